@@ -148,14 +148,27 @@ pub struct DynamicsSpec {
     /// `plant/firmware.rs` for why 2.5e-4.
     pub pid_torque_per_unit_nm: f64,
 
+    /// Commands arrive in the firmware's units: V in whole mm/s, W in whole °/s (the
+    /// ARCOS VEL and RVEL commands take integer arguments).
+    pub command_resolution: bool,
+
     /// Commands reach the firmware this late (the serial link and the host's cycle).
     pub latency: bool,
-    /// s, a whole number of physics ticks. 30 ms: a 9600-baud packet (~10 ms) plus
-    /// the firmware's command handling (estimate).
+    /// s, a whole number of physics ticks. 30 ms: a 9600-baud packet (~10 ms) plus the
+    /// firmware's command handling (estimate). `tracksim calibrate` moves it to 37 ms for
+    /// a cost change within the seeds' spread, and the lab then fails on 6 of 16 seeds,
+    /// so the default stays (README, "Calibration").
     pub latency_s: f64,
 
     /// Encoders count whole ticks; off: exact wheel angles.
     pub encoder_quantisation: bool,
+
+    /// The host reads the odometry from the robot's last SIP, up to one SIP cycle old
+    /// (`sensors/sip.rs`); off: the host reads the odometry of the sampling instant.
+    pub odometry_age: bool,
+    /// ARCOS's SIP cycle, s: 100 ms, the firmware default (a whole number of ticks).
+    /// `tracksim calibrate` fits it too and keeps it at its upper bound, 100 ms.
+    pub sip_cycle_s: f64,
 
     /// Rolling resistance of the rear caster.
     pub caster_drag: bool,
@@ -195,9 +208,12 @@ impl DynamicsSpec {
             rot_kv: 200.0,
             rot_ki: 0.0,
             pid_torque_per_unit_nm: 2.5e-4,
+            command_resolution: true,
             latency: true,
             latency_s: 0.03,
             encoder_quantisation: true,
+            odometry_age: true,
+            sip_cycle_s: 0.1,
             caster_drag: true,
             caster_rolling_coeff: 0.03,
         }
@@ -211,15 +227,17 @@ impl DynamicsSpec {
             wheel_inertia: false,
             accel_limits: false,
             pid: false,
+            command_resolution: false,
             latency: false,
             encoder_quantisation: false,
+            odometry_age: false,
             caster_drag: false,
             ..Self::pioneer_2dx()
         }
     }
 
     /// The switches by name, in a fixed order (for tables and `--set`).
-    pub fn switches(&self) -> [(&'static str, bool); 8] {
+    pub fn switches(&self) -> [(&'static str, bool); 10] {
         [
             ("torque_limit", self.torque_limit),
             ("slip", self.slip),
@@ -227,7 +245,9 @@ impl DynamicsSpec {
             ("accel_limits", self.accel_limits),
             ("pid", self.pid),
             ("latency", self.latency),
+            ("command_resolution", self.command_resolution),
             ("encoder_quantisation", self.encoder_quantisation),
+            ("odometry_age", self.odometry_age),
             ("caster_drag", self.caster_drag),
         ]
     }

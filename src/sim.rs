@@ -17,6 +17,7 @@ use crate::map::ObstacleMap;
 use crate::plant::{KinematicPlant, PhysicsPlant, Plant, PlantStats};
 use crate::pose::{Pose, Vec2};
 use crate::sensors::laser::{Laser, Scan};
+use crate::sensors::sip::SipLink;
 use crate::world::{whole_ticks, PlantKind, PoseSource, World};
 
 /// Cell size of the obstacle map, m.
@@ -132,6 +133,9 @@ pub fn simulate_with(world: &World, observer: &mut dyn Observer) -> Trace {
     let mut scan: Option<Scan> = None;
     let mut map = ObstacleMap::new(MAP_CELL_M);
     let mut scans = 0;
+    // The host's stale odometry (physics plant only: the kinematic plant is the ideal robot).
+    let mut sip = (world.plant == PlantKind::Physics && world.dynamics.odometry_age)
+        .then(|| SipLink::new(world.sip_ticks, world.seed));
 
     // Reserve for the run, but not beyond a million samples: a very long run grows as it goes.
     let mut samples: Vec<Sample> = Vec::with_capacity((ticks / to_ticks + 1).min(1 << 20) as usize);
@@ -144,6 +148,9 @@ pub fn simulate_with(world: &World, observer: &mut dyn Observer) -> Trace {
         let truth = plant.pose_in_world();
         let ref_at_t = reference.position(t);
         let error_truth_m = (ref_at_t - truth.position()).norm();
+        if let Some(sip) = &mut sip {
+            sip.push(plant.pose_in_odom());
+        }
         if tick > 0 {
             interval_max = interval_max.max(error_truth_m);
         }
@@ -164,7 +171,7 @@ pub fn simulate_with(world: &World, observer: &mut dyn Observer) -> Trace {
             interval_max = 0.0;
             let pose_in_odom = plant.pose_in_odom();
             let pose = match world.pose_source {
-                PoseSource::Odometry => pose_in_odom,
+                PoseSource::Odometry => sip.as_mut().and_then(|s| s.read()).unwrap_or(pose_in_odom),
                 PoseSource::Truth => truth,
             };
             let ref_next = reference.position((tick + to_ticks) as f64 * dt);

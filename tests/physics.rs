@@ -159,6 +159,41 @@ fn with_every_effect_on_the_true_error_rises_with_vref() {
     assert!(truth[7] > 5.0 * truth[0], "{truth:?}");
 }
 
+/// The error the paper measured (by odometry) has Table 1's size and trend with the
+/// default Pioneer: within ×1.6 of every entry (mean of 3 seeds), and larger at 0.8 m/s
+/// than at 0.1 m/s by more than ×4 (Table 1: ×6). The stale odometry makes it
+/// (`sensors/sip.rs`); without it the same runs give hundredths of a millimetre.
+#[test]
+fn by_odometry_the_error_has_the_size_of_table_1() {
+    let mut ours = Vec::new();
+    for (vref, paper) in tracksim::study::paper::TABLE_1 {
+        let mean = (0..3)
+            .map(|seed| {
+                let mut w = circle_physics(vref, |t| t);
+                w.seed = seed;
+                run(&w).report.max_error_m.unwrap()
+            })
+            .sum::<f64>()
+            / 3.0;
+        let ratio = mean / paper;
+        eprintln!(
+            "Vref {vref}: {:.1} mm, Table 1 {:.0} mm, ratio {ratio:.2}",
+            mean * 1e3,
+            paper * 1e3
+        );
+        assert!(
+            (1.0 / 1.6..=1.6).contains(&ratio),
+            "Vref {vref}: ratio {ratio}"
+        );
+        ours.push(mean);
+    }
+    assert!(ours[7] > 4.0 * ours[0], "{ours:?}");
+    let fresh = run(&circle_physics(0.8, |t| {
+        format!("{t}\n[dynamics]\nodometry_age = false\n")
+    }));
+    assert!(fresh.report.max_error_m.unwrap() < 1e-3);
+}
+
 #[test]
 fn sub_stepping_the_wheels_inside_rapier_steps_keeps_the_errors() {
     let rigid_every = |dt: f64| {

@@ -211,22 +211,33 @@ fn the_budget_tells_which_effect_makes_the_true_error() {
         text,
         std::fs::read_to_string(dir.join("budget.md")).unwrap()
     );
-    let truth = |variant: &str| -> f64 {
+    // "| variant | odom / truth |": column 0 by odometry, 1 by truth, mm.
+    let cell = |variant: &str, column: usize| -> f64 {
         let line = text
             .lines()
             .find(|l| l.starts_with(&format!("| {variant} |")))
             .unwrap();
-        line.split('/')
-            .nth(1)
+        line.split('|')
+            .nth(2)
             .unwrap()
-            .trim()
-            .trim_end_matches('|')
+            .split('/')
+            .nth(column)
+            .unwrap()
             .trim()
             .parse()
             .unwrap()
     };
-    assert_eq!(text.lines().count(), 2 + 1 + 8 + 8 + 1);
-    // Every effect off is the unicycle; without slip the true error all but vanishes.
-    assert!(truth("all off") < 1e-3);
-    assert!(truth("slip off") < 0.01 * truth("all on"), "{text}");
+    let switches = tracksim::robot::DynamicsSpec::pioneer_2dx()
+        .switches()
+        .len();
+    assert_eq!(text.lines().count(), 2 + 1 + 2 * switches + 1);
+    // Every effect off is the unicycle.
+    assert!(cell("all off", 1) < 1e-3);
+    // The error the tracker sees is the stale odometry's: without it, it all but vanishes.
+    assert!(
+        cell("odometry_age off", 0) < 0.05 * cell("all on", 0),
+        "{text}"
+    );
+    // The true error is slip's (odometry drift) on top: without slip it falls by half.
+    assert!(cell("slip off", 1) < 0.6 * cell("all on", 1), "{text}");
 }

@@ -32,7 +32,8 @@
 //! With these the rotational loop (RotKi = 0) has poles at −15 ± 26j rad/s and the
 //! translational loop −64, −3.5 ± 3.5j rad/s. A P term on position makes both loops reach
 //! the commanded *velocity* exactly in steady state, integral term or not. The
-//! calibration of the study fits these gains to the paper's Table 1.
+//! calibration (`study/calibrate.rs`) can fit κ and RotKv to Table 1; the defaults stay,
+//! because the soft servo it finds hits walls in the lab.
 //!
 //! As servo firmware does, the position error is held within a following-error limit
 //! (here: the error at which the P term alone saturates the motor, twice over), so a robot
@@ -115,6 +116,14 @@ pub struct Firmware {
     saturated: bool,
 }
 
+/// (V, W) as the ARCOS motion commands carry them: VEL in whole mm/s and RVEL in whole
+/// degrees per second (signed 16-bit integer arguments).
+pub fn command_in_firmware_units(v: f64, w: f64) -> (f64, f64) {
+    let v_mm_s = (v * 1e3).round().clamp(-32768.0, 32767.0);
+    let w_deg_s = w.to_degrees().round().clamp(-32768.0, 32767.0);
+    (v_mm_s / 1e3, w_deg_s.to_radians())
+}
+
 /// Moves `current` towards `target` by at most `up` (speeding up) or `down` (slowing).
 fn ramp(current: f64, target: f64, up: f64, down: f64) -> f64 {
     if target * current < 0.0 {
@@ -161,6 +170,11 @@ impl Firmware {
 
     /// The host sends (V, W) at `tick`; it arrives `latency` later.
     pub fn send(&mut self, tick: u64, v: f64, w: f64) {
+        let (v, w) = if self.spec.command_resolution {
+            command_in_firmware_units(v, w)
+        } else {
+            (v, w)
+        };
         self.in_flight.push_back((tick + self.latency_ticks, v, w));
     }
 
@@ -281,11 +295,29 @@ mod tests {
     fn latency_delays_delivery() {
         let robot = RobotSpec::pioneer_2dx();
         let mut fw = Firmware::new(&robot, &DynamicsSpec::pioneer_2dx(), 30);
+        // 0.1 rad/s is 5.73 °/s: it arrives as RVEL 6 °/s.
         fw.send(100, 0.5, 0.1);
         fw.receive(129);
         assert_eq!(fw.command, (0.0, 0.0));
         fw.receive(130);
-        assert_eq!(fw.command, (0.5, 0.1));
+        assert_eq!(fw.command, (0.5, 6f64.to_radians()));
+    }
+
+    #[test]
+    fn commands_arrive_in_whole_mm_per_s_and_degrees_per_s() {
+        let (v, w) = command_in_firmware_units(0.3704, -0.0262);
+        assert!((v - 0.370).abs() < 1e-12);
+        assert!((w - (-2f64).to_radians()).abs() < 1e-12);
+        // Off, they arrive as sent.
+        let robot = RobotSpec::pioneer_2dx();
+        let spec = DynamicsSpec {
+            command_resolution: false,
+            ..DynamicsSpec::pioneer_2dx()
+        };
+        let mut fw = Firmware::new(&robot, &spec, 0);
+        fw.send(0, 0.3704, -0.0262);
+        fw.receive(0);
+        assert_eq!(fw.command, (0.3704, -0.0262));
     }
 
     #[test]

@@ -2,3 +2,4 @@
 
 pub mod laser;
 pub mod odometry;
+pub mod sip;

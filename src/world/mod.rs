@@ -43,6 +43,8 @@ pub struct World {
     pub rigid_body_ticks: u64,
     pub pid_ticks: u64,
     pub latency_ticks: u64,
+    /// Ticks per SIP cycle (the age range of the host's odometry).
+    pub sip_ticks: u64,
     pub laser: Option<crate::sensors::laser::LaserSpec>,
     pub laser_ticks: u64,
     pub avoid: Option<crate::avoid::AvoidSpec>,
@@ -226,6 +228,7 @@ impl World {
         } else {
             ticks_of("dynamics.latency_s", dynamics.latency_s, dt)?
         };
+        let sip_ticks = ticks_of("dynamics.sip_cycle_s", dynamics.sip_cycle_s, dt)?;
         let obstacles = obstacles(&file)?;
         let laser = file.laser.map(|l| laser(&l)).transpose()?;
         let laser_ticks = match &laser {
@@ -265,6 +268,7 @@ impl World {
             rigid_body_ticks,
             pid_ticks,
             latency_ticks,
+            sip_ticks,
             laser,
             laser_ticks,
             avoid,
