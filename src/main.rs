@@ -15,6 +15,8 @@ use tracksim::record::Recorder;
 use tracksim::report::Status;
 use tracksim::world::{self, Overrides, WorldError};
 
+mod progress;
+
 #[derive(Parser)]
 #[command(name = "tracksim", version, about, long_about = None)]
 struct Cli {
@@ -31,8 +33,40 @@ enum Command {
     Replay(ReplayArgs),
     /// Run a grid of Vref × To × plant × seed in parallel and tabulate it against the paper.
     Sweep(SweepArgs),
+    /// Fit physics parameters to the paper's Table 1 (Nelder–Mead) and write them as a
+    /// `[dynamics]` fragment.
+    Calibrate(CalibrateArgs),
     /// List the built-in worlds.
     Worlds,
+}
+
+#[derive(Args)]
+struct CalibrateArgs {
+    /// The circle world to fit on (a file or a built-in name).
+    #[arg(value_name = "WORLD_FILE_OR_BUILTIN", default_value = "circle")]
+    world: String,
+    /// The parameters to fit, a comma list of pid_torque_per_unit_nm, latency_s,
+    /// sip_cycle_s, rot_kv.
+    #[arg(long, value_delimiter = ',', default_values_t = tracksim::study::calibrate::DEFAULT_FIT.map(String::from))]
+    fit: Vec<String>,
+    /// Replace a world value for every run: TABLE.NAME=VALUE; repeatable.
+    #[arg(long = "set", value_name = "TABLE.NAME=VALUE")]
+    sets: Vec<String>,
+    /// Seeds per Vref (the cost uses their mean).
+    #[arg(long, default_value_t = 5)]
+    seeds: u64,
+    /// Nelder–Mead iterations at most.
+    #[arg(long, default_value_t = 40)]
+    iters: u64,
+    /// Parallel runs (default: the machine's cores).
+    #[arg(long)]
+    jobs: Option<usize>,
+    /// Where to write the fitted `[dynamics]` fragment (calibration.md goes beside it).
+    #[arg(long, default_value = "calibration/dynamics.toml")]
+    out: PathBuf,
+    /// Print the result as JSON instead of the tables.
+    #[arg(long)]
+    json: bool,
 }
 
 #[derive(Args, Default)]
@@ -123,6 +157,9 @@ struct SweepArgs {
     /// Run the shard of N whose index is in SLURM_ARRAY_TASK_ID or JOB_COMPLETION_INDEX.
     #[arg(long, value_name = "N")]
     shards: Option<u32>,
+    /// Keep every point's MCAP log in DIR/logs/<id>.mcap.
+    #[arg(long)]
+    logs: bool,
     /// Print the table as JSON rows instead of Markdown.
     #[arg(long)]
     json: bool,
@@ -171,6 +208,7 @@ fn main() -> ExitCode {
         Some(Command::Run(args)) => run(args),
         Some(Command::Replay(args)) => replay(args),
         Some(Command::Sweep(args)) => sweep(args),
+        Some(Command::Calibrate(args)) => calibrate(args),
         Some(Command::Worlds) => list_worlds().map(|()| Outcome::Pass),
     };
     match result {
@@ -326,13 +364,7 @@ fn sweep(args: SweepArgs) -> Result<Outcome> {
     let bad = |e: grid::GridError| BadInput(e.to_string());
     let name = args.world.expect("clap requires it without a subcommand");
     let world = world::load(&name)?;
-    let world_text = if Path::new(&name).is_file() {
-        std::fs::read_to_string(&name).with_context(|| format!("reading {name}"))?
-    } else {
-        world::builtin_text(&name)
-            .expect("loaded, so built in")
-            .to_string()
-    };
+    let world_text = world_text(&name)?;
     let sets = args
         .sets
         .iter()
@@ -379,9 +411,10 @@ fn sweep(args: SweepArgs) -> Result<Outcome> {
     let out = args
         .out
         .unwrap_or_else(|| Path::new("sweeps").join(&world.name));
-    let jobs = args
-        .jobs
-        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let options = sweep::RunOptions {
+        jobs: jobs_or_cores(args.jobs),
+        logs: args.logs,
+    };
     if args.budget {
         let mut tables = Vec::new();
         let mut failed = 0;
@@ -397,7 +430,9 @@ fn sweep(args: SweepArgs) -> Result<Outcome> {
                 sets: sets.iter().cloned().chain(variant_sets).collect(),
             };
             let dir = out.join("budget").join(name.replace(' ', "_"));
-            failed += sweep::run(&study, &physics, &dir, jobs, &|_: &str| {})?.failed;
+            let bar = progress::Progress::bar(&name, physics.len() as u64);
+            failed += sweep::run(&study, &physics, &dir, options, &|l: &str| bar.step(l))?.failed;
+            bar.finish();
             tables.push((name, sweep::write_tables(std::slice::from_ref(&dir), &dir)?));
         }
         let text = sweep::budget_markdown(&tables);
@@ -414,10 +449,10 @@ fn sweep(args: SweepArgs) -> Result<Outcome> {
         world_text,
         sets,
     };
-    let counts = sweep::run(&study, &points, &out, jobs, &|line: &str| {
-        eprintln!("{line}")
-    })
-    .with_context(|| format!("writing results in {}", out.display()))?;
+    let bar = progress::Progress::bar("sweep", points.len() as u64);
+    let counts = sweep::run(&study, &points, &out, options, &|line: &str| bar.step(line))
+        .with_context(|| format!("writing results in {}", out.display()))?;
+    bar.finish();
     eprintln!(
         "sweep: {} done, {} failed, {} already done; results in {}",
         counts.done,
@@ -432,6 +467,78 @@ fn sweep(args: SweepArgs) -> Result<Outcome> {
         Outcome::Fail
     } else {
         Outcome::Pass
+    })
+}
+
+/// The world's text: the file's, or the built-in's.
+fn world_text(name: &str) -> Result<String> {
+    Ok(if Path::new(name).is_file() {
+        std::fs::read_to_string(name).with_context(|| format!("reading {name}"))?
+    } else {
+        world::builtin_text(name)
+            .expect("loaded, so built in")
+            .to_string()
+    })
+}
+
+fn jobs_or_cores(jobs: Option<usize>) -> usize {
+    jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+}
+
+fn calibrate(args: CalibrateArgs) -> Result<Outcome> {
+    use tracksim::study::calibrate::{self, Calibration, Parameter};
+    let world = world::load(&args.world)?;
+    let fit = args
+        .fit
+        .iter()
+        .map(|n| Parameter::by_name(n.trim()))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(|e| BadInput(e.to_string()))?;
+    let sets = args
+        .sets
+        .iter()
+        .map(|s| tracksim::study::grid::parse_set(s))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(|e| BadInput(e.to_string()))?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(jobs_or_cores(args.jobs))
+        .build()?;
+    let bar = progress::Progress::spinner("calibrate");
+    let calibration = Calibration {
+        world_name: world.name.clone(),
+        world_text: world_text(&args.world)?,
+        sets,
+        fit,
+        seeds: args.seeds,
+        max_iters: args.iters,
+        pool: &pool,
+        progress: &|n, best| bar.tell(&format!("evaluation {n}, best cost {best:.4}")),
+    };
+    let fitted = calibration.run().map_err(|e| match e {
+        calibrate::CalibrateError::World(w) => anyhow::Error::new(BadInput(w)),
+        other => other.into(),
+    })?;
+    bar.finish();
+    if let Some(dir) = args.out.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    }
+    std::fs::write(&args.out, fitted.toml_fragment())
+        .with_context(|| format!("writing {}", args.out.display()))?;
+    let tables = calibrate::markdown(&fitted);
+    let md = args.out.with_file_name("calibration.md");
+    std::fs::write(&md, &tables).with_context(|| format!("writing {}", md.display()))?;
+    let mut out = std::io::stdout().lock();
+    if args.json {
+        writeln!(out, "{}", serde_json::to_string_pretty(&fitted)?)?;
+    } else {
+        write!(out, "{tables}\n{}", fitted.toml_fragment())?;
+        writeln!(out, "wrote {} and {}", args.out.display(), md.display())?;
+    }
+    Ok(if fitted.within(0.2) {
+        Outcome::Pass
+    } else {
+        eprintln!("calibrate: not every Vref is within ±20 % of Table 1");
+        Outcome::Fail
     })
 }
 

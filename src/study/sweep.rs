@@ -39,7 +39,7 @@ pub struct PointResult {
 impl Study {
     /// The world of `point`: the study's text with its `--set` values, on the point's
     /// plant, Vref, To and seed.
-    fn world(&self, point: &GridPoint) -> Result<world::World, String> {
+    pub fn world(&self, point: &GridPoint) -> Result<world::World, String> {
         let mut table: toml::Table = toml::from_str(&self.world_text).map_err(|e| e.to_string())?;
         for (section, name, value) in &self.sets {
             let parsed: toml::Table = toml::from_str(&format!("v = {value}"))
@@ -68,10 +68,17 @@ impl Study {
             .map_err(|e| e.to_string())
     }
 
-    fn run_point(&self, point: &GridPoint) -> PointResult {
+    /// Runs `point`; with `log`, records it there (through a temporary file, so a killed
+    /// sweep never leaves a log that looks finished but is not).
+    fn run_point(&self, point: &GridPoint, log: Option<&Path>) -> PointResult {
         let outcome = std::panic::catch_unwind(|| {
             let world = self.world(point)?;
-            let report = crate::run::run(&world).report;
+            let report = match log {
+                None => crate::run::run(&world).report,
+                Some(path) => {
+                    record_run(&world, path).map_err(|e| format!("{}: {e}", path.display()))?
+                }
+            };
             serde_json::to_value(&report).map_err(|e| e.to_string())
         });
         let (status, report, error) = match outcome {
@@ -95,6 +102,21 @@ impl Study {
     }
 }
 
+fn record_run(world: &world::World, path: &Path) -> Result<crate::report::RunReport, String> {
+    let tmp = path.with_extension("mcap.tmp");
+    let file = std::fs::File::create(&tmp).map_err(|e| e.to_string())?;
+    let mut recorder = crate::record::Recorder::new(world, std::io::BufWriter::new(file), None)
+        .map_err(|e| e.to_string())?;
+    let outcome = crate::run::run_with(world, &mut recorder);
+    let (mut sink, _) = recorder
+        .finish(&outcome.trace, &outcome.report)
+        .map_err(|e| e.to_string())?;
+    std::io::Write::flush(&mut sink).map_err(|e| e.to_string())?;
+    drop(sink);
+    std::fs::rename(&tmp, path).map_err(|e| e.to_string())?;
+    Ok(outcome.report)
+}
+
 fn point_path(out: &Path, id: &str) -> PathBuf {
     out.join("points").join(format!("{id}.json"))
 }
@@ -114,15 +136,27 @@ pub struct SweepCounts {
     pub skipped: usize,
 }
 
-/// Runs `points` on `jobs` threads into `out`, reporting progress through `progress`.
+/// How a sweep runs: threads, and whether each point keeps its MCAP log
+/// (`<out>/logs/<id>.mcap`).
+#[derive(Debug, Clone, Copy)]
+pub struct RunOptions {
+    pub jobs: usize,
+    pub logs: bool,
+}
+
+/// Runs `points` into `out`, reporting progress through `progress` (one line per point).
 pub fn run(
     study: &Study,
     points: &[GridPoint],
     out: &Path,
-    jobs: usize,
+    options: RunOptions,
     progress: &(dyn Fn(&str) + Sync),
 ) -> std::io::Result<SweepCounts> {
+    let jobs = options.jobs;
     std::fs::create_dir_all(out.join("points"))?;
+    if options.logs {
+        std::fs::create_dir_all(out.join("logs"))?;
+    }
     let todo: Vec<&GridPoint> = points
         .iter()
         .filter(|p| !already_done(out, &p.id))
@@ -137,7 +171,10 @@ pub fn run(
     let results: Vec<std::io::Result<bool>> = pool.install(|| {
         todo.par_iter()
             .map(|p| {
-                let r = study.run_point(p);
+                let log = options
+                    .logs
+                    .then(|| out.join("logs").join(format!("{}.mcap", p.id)));
+                let r = study.run_point(p, log.as_deref());
                 let ok = r.status == "done";
                 let json = serde_json::to_vec_pretty(&r).expect("a result serialises");
                 // Write then rename, so a killed sweep never leaves a half-written result.

@@ -1,0 +1,469 @@
+//! `tracksim calibrate`: fits a few physics parameters to the paper's Table 1.
+//!
+//! The paper measured its error from the robot's odometry, so the fit does too: the cost
+//! is Σ over Table 1's Vref of ln(ours / paper)², where "ours" is the mean over seeds of
+//! `max_error_m` (by odometry) on the circle at To = 0.1 s. A log ratio weighs 9 mm and
+//! 54 mm alike and penalises ×2 and ×½ the same. The error by truth is reported beside it.
+//!
+//! The optimiser is argmin's Nelder–Mead (the cost is a max over a simulated run: not
+//! smooth, no gradient). It searches the unit cube: each parameter maps from [0, 1] onto
+//! its bounds, linearly or on a log scale, and a point outside the cube costs its distance
+//! to it, so the bounds hold. Times are rounded to whole physics ticks, so the cost is flat
+//! between ticks; the simplex's first steps are a fifth of each range, well above a tick.
+
+use super::grid::GridPoint;
+use super::paper::TABLE_1;
+use super::sweep::{Setting, Study};
+use argmin::core::{CostFunction, Executor, State};
+use argmin::solver::neldermead::NelderMead;
+use rayon::prelude::*;
+use serde::Serialize;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// A fitted parameter of `[dynamics]`, with the bounds physics allows it.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Parameter {
+    pub name: &'static str,
+    pub lo: f64,
+    pub hi: f64,
+    /// Searched on a log scale (a scale factor) or linearly.
+    pub log: bool,
+    /// A time that must be a whole number of 1 ms physics ticks.
+    pub ticks: bool,
+}
+
+/// The parameters `calibrate` may fit, each bound justified.
+pub const PARAMETERS: [Parameter; 4] = [
+    // κ, the wheel torque per firmware unit (not published). Above 1e-3 N·m the 5 ms
+    // sampled velocity loop chatters (plant/firmware.rs); below 2e-5 the translational
+    // loop's P term gives under 0.1 N·m per cm of following error, too weak for the servo
+    // to hold TransAcc's 0.3 m/s² ramp on the 13.5 kg robot (it needs ≈ 2 N at the rims).
+    Parameter {
+        name: "pid_torque_per_unit_nm",
+        lo: 2e-5,
+        hi: 1e-3,
+        log: true,
+        ticks: false,
+    },
+    // Command latency. At least the 9-byte motion command's 9.4 ms on a 9600-baud link;
+    // at most one host cycle of the paper (100 ms), or commands would overtake each other.
+    Parameter {
+        name: "latency_s",
+        lo: 0.01,
+        hi: 0.1,
+        log: false,
+        ticks: true,
+    },
+    // The span of the host's odometry age (sensors/sip.rs). At most ARCOS's default SIP
+    // cycle, 100 ms (the pose is never older than the last SIP); at least 20 ms: a standard
+    // SIP (~ 50 bytes) takes 13 ms on the wire at 38 400 baud, the fastest the P2DX's
+    // serial port runs, so no SIP cycle is shorter.
+    Parameter {
+        name: "sip_cycle_s",
+        lo: 0.02,
+        hi: 0.1,
+        log: false,
+        ticks: true,
+    },
+    // Rotational damping gain. The Pioneer manuals' RotKv default is 200; ±1× around it
+    // (100–400) spans the values the manuals suggest when retuning for a payload.
+    Parameter {
+        name: "rot_kv",
+        lo: 100.0,
+        hi: 400.0,
+        log: false,
+        ticks: false,
+    },
+];
+
+/// The parameters fitted when none are named.
+/// The parameters fitted when none are named: the two timings of the serial link. κ and
+/// RotKv are left out by default: the fit softens the servo to κ ≈ 3e-5, which then hits
+/// walls in the lab (2 of 16 seeds), and buys no better shape (see the README's study).
+pub const DEFAULT_FIT: [&str; 2] = ["latency_s", "sip_cycle_s"];
+
+#[derive(Debug, thiserror::Error)]
+pub enum CalibrateError {
+    #[error("--fit: `{0}` is not a parameter calibrate can fit (one of: {1})")]
+    UnknownParameter(String, String),
+    #[error("the world does not load: {0}")]
+    World(String),
+    #[error("the optimiser failed: {0}")]
+    Optimiser(String),
+}
+
+impl Parameter {
+    pub fn by_name(name: &str) -> Result<Parameter, CalibrateError> {
+        PARAMETERS
+            .iter()
+            .find(|p| p.name == name)
+            .copied()
+            .ok_or_else(|| {
+                let names: Vec<&str> = PARAMETERS.iter().map(|p| p.name).collect();
+                CalibrateError::UnknownParameter(name.into(), names.join(", "))
+            })
+    }
+
+    /// The value at `u` of the unit interval (clamped to it).
+    pub fn value(&self, u: f64) -> f64 {
+        let u = u.clamp(0.0, 1.0);
+        let v = if self.log {
+            (self.lo.ln() + u * (self.hi.ln() - self.lo.ln())).exp()
+        } else {
+            self.lo + u * (self.hi - self.lo)
+        };
+        if self.ticks {
+            (v * 1e3).round() / 1e3
+        } else {
+            v
+        }
+    }
+
+    /// Where `value` sits in the unit interval (clamped to the bounds).
+    pub fn unit(&self, value: f64) -> f64 {
+        let v = value.clamp(self.lo, self.hi);
+        if self.log {
+            (v.ln() - self.lo.ln()) / (self.hi.ln() - self.lo.ln())
+        } else {
+            (v - self.lo) / (self.hi - self.lo)
+        }
+    }
+}
+
+/// What a calibration runs: the circle world, fixed `--set` values, the seeds.
+pub struct Calibration<'a> {
+    pub world_name: String,
+    pub world_text: String,
+    pub sets: Vec<Setting>,
+    pub fit: Vec<Parameter>,
+    pub seeds: u64,
+    pub max_iters: u64,
+    pub pool: &'a rayon::ThreadPool,
+    /// Told every evaluation of the cost: (evaluations so far, best cost so far).
+    pub progress: &'a (dyn Fn(usize, f64) + Sync),
+}
+
+/// One Vref of a table: the paper's figure, ours by odometry (mean, min, max over the
+/// seeds) and by truth, mm; the residual ours − paper and the ratio.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Residual {
+    pub vref: f64,
+    pub to: f64,
+    pub paper_mm: Option<f64>,
+    pub mean_mm: Option<f64>,
+    pub min_mm: Option<f64>,
+    pub max_mm: Option<f64>,
+    pub truth_mm: Option<f64>,
+    pub failed: usize,
+    pub residual_mm: Option<f64>,
+    pub ratio: Option<f64>,
+}
+
+/// A calibration's outcome.
+#[derive(Debug, Clone, Serialize)]
+pub struct Fitted {
+    /// (name, value) of each fitted parameter.
+    pub values: Vec<(String, f64)>,
+    pub start: Vec<(String, f64)>,
+    pub start_cost: f64,
+    pub cost: f64,
+    pub iterations: u64,
+    pub evaluations: usize,
+    pub seeds: u64,
+    /// Table 1 with the fitted values, To = 0.1 s.
+    pub table_1: Vec<Residual>,
+    /// The same values at To = 0.05 s, with no refit: the model's prediction.
+    pub prediction: Vec<Residual>,
+}
+
+impl Fitted {
+    /// The fitted values as a `[dynamics]` fragment of a world file.
+    pub fn toml_fragment(&self) -> String {
+        let mut s = format!(
+            "# tracksim calibrate: Table 1 (To = 0.1 s) by odometry, {} seeds, cost {:.4}\n[dynamics]\n",
+            self.seeds, self.cost
+        );
+        for (name, value) in &self.values {
+            s.push_str(&format!("{name} = {value:e}\n"));
+        }
+        s
+    }
+
+    /// Every To = 0.1 s entry within `tolerance` (0.2: ±20 %) of Table 1.
+    pub fn within(&self, tolerance: f64) -> bool {
+        self.table_1
+            .iter()
+            .all(|r| r.ratio.is_some_and(|q| (q - 1.0).abs() <= tolerance))
+    }
+}
+
+/// A run's two errors, m; `None` if the point failed to load.
+type PointErrors = Option<(f64, f64)>;
+
+impl Calibration<'_> {
+    fn study(&self, values: &[(String, f64)]) -> Study {
+        let mut sets = self.sets.clone();
+        for (name, value) in values {
+            sets.push(("dynamics".into(), name.clone(), format!("{value:e}")));
+        }
+        Study {
+            world_name: self.world_name.clone(),
+            world_text: self.world_text.clone(),
+            sets,
+        }
+    }
+
+    /// The circle at every Table 1 Vref and every seed, at `to`.
+    fn errors(&self, values: &[(String, f64)], to: f64) -> Vec<Vec<PointErrors>> {
+        let study = self.study(values);
+        let points: Vec<GridPoint> = TABLE_1
+            .iter()
+            .flat_map(|&(vref, _)| {
+                (0..self.seeds.max(1)).map(move |seed| GridPoint {
+                    id: format!("calibrate-v{vref}-s{seed}"),
+                    vref,
+                    to,
+                    plant: "physics".into(),
+                    seed,
+                })
+            })
+            .collect();
+        let flat: Vec<PointErrors> = self.pool.install(|| {
+            points
+                .par_iter()
+                .map(|p| {
+                    let world = study.world(p).ok()?;
+                    let r = crate::run::run(&world).report;
+                    // A run that never settles has no max error: a failed point.
+                    Some((r.max_error_m?, r.max_error_truth_m?))
+                })
+                .collect()
+        });
+        flat.chunks(self.seeds.max(1) as usize)
+            .map(<[PointErrors]>::to_vec)
+            .collect()
+    }
+
+    fn residuals(&self, values: &[(String, f64)], to: f64) -> Vec<Residual> {
+        self.errors(values, to)
+            .iter()
+            .zip(TABLE_1)
+            .map(|(runs, (vref, paper))| residual(vref, to, (to == 0.1).then_some(paper), runs))
+            .collect()
+    }
+
+    fn values_at(&self, u: &[f64]) -> Vec<(String, f64)> {
+        self.fit
+            .iter()
+            .zip(u)
+            .map(|(p, &u)| (p.name.to_string(), p.value(u)))
+            .collect()
+    }
+
+    /// Σ ln(ours / paper)² over Table 1; a failed or zero-error run costs as a ratio of e⁵.
+    pub fn cost_of(&self, values: &[(String, f64)]) -> f64 {
+        cost(&self.residuals(values, 0.1))
+    }
+
+    /// Runs Nelder–Mead from the world's current values of the fitted parameters.
+    pub fn run(&self) -> Result<Fitted, CalibrateError> {
+        let base = self
+            .study(&[])
+            .world(&GridPoint {
+                id: "calibrate".into(),
+                vref: 0.1,
+                to: 0.1,
+                plant: "physics".into(),
+                seed: 0,
+            })
+            .map_err(CalibrateError::World)?;
+        let current = serde_json::to_value(base.dynamics).expect("dynamics serialise");
+        let start: Vec<(String, f64)> = self
+            .fit
+            .iter()
+            .map(|p| {
+                let v = current[p.name].as_f64().expect("a numeric field");
+                (p.name.to_string(), v)
+            })
+            .collect();
+        let u0: Vec<f64> = self
+            .fit
+            .iter()
+            .zip(&start)
+            .map(|(p, (_, v))| p.unit(*v))
+            .collect();
+        // The first simplex: the start and a fifth of each range along each axis, inward.
+        let mut simplex = vec![u0.clone()];
+        for i in 0..u0.len() {
+            let mut u = u0.clone();
+            u[i] += if u[i] > 0.5 { -0.2 } else { 0.2 };
+            simplex.push(u);
+        }
+        let objective = Objective {
+            calibration: self,
+            evaluations: AtomicUsize::new(0),
+            best: std::sync::Mutex::new(f64::INFINITY),
+        };
+        let solver = NelderMead::new(simplex)
+            .with_sd_tolerance(1e-4)
+            .map_err(|e| CalibrateError::Optimiser(e.to_string()))?;
+        let result = Executor::new(objective, solver)
+            .configure(|s| s.max_iters(self.max_iters))
+            .run()
+            .map_err(|e| CalibrateError::Optimiser(e.to_string()))?;
+        let state = result.state();
+        let u_best = state
+            .get_best_param()
+            .cloned()
+            .ok_or_else(|| CalibrateError::Optimiser("no best point".into()))?;
+        let evaluations = result
+            .problem
+            .problem
+            .as_ref()
+            .map_or(0, |o| o.evaluations.load(Ordering::Relaxed));
+        let values = self.values_at(&u_best);
+        let table_1 = self.residuals(&values, 0.1);
+        Ok(Fitted {
+            start_cost: self.cost_of(&start),
+            cost: cost(&table_1),
+            iterations: state.get_iter(),
+            evaluations,
+            seeds: self.seeds,
+            prediction: self.residuals(&values, 0.05),
+            table_1,
+            start,
+            values,
+        })
+    }
+}
+
+fn residual(vref: f64, to: f64, paper: Option<f64>, runs: &[PointErrors]) -> Residual {
+    let done: Vec<(f64, f64)> = runs.iter().flatten().copied().collect();
+    let mm = |v: Vec<f64>| (!v.is_empty()).then(|| 1e3 * v.iter().sum::<f64>() / v.len() as f64);
+    let odom: Vec<f64> = done.iter().map(|e| e.0).collect();
+    let mean_mm = mm(odom.clone());
+    let paper_mm = paper.map(|p| p * 1e3);
+    Residual {
+        vref,
+        to,
+        paper_mm,
+        mean_mm,
+        min_mm: odom.iter().copied().reduce(f64::min).map(|e| e * 1e3),
+        max_mm: odom.iter().copied().reduce(f64::max).map(|e| e * 1e3),
+        truth_mm: mm(done.iter().map(|e| e.1).collect()),
+        failed: runs.len() - done.len(),
+        residual_mm: mean_mm.zip(paper_mm).map(|(o, p)| o - p),
+        ratio: mean_mm.zip(paper_mm).map(|(o, p)| o / p),
+    }
+}
+
+/// Σ ln(ratio)², a missing or non-positive ratio (a failed run) counting as ln = 5.
+fn cost(rows: &[Residual]) -> f64 {
+    rows.iter()
+        .map(|r| {
+            let l = r
+                .ratio
+                .filter(|q| *q > 0.0 && q.is_finite() && r.failed == 0)
+                .map_or(5.0, f64::ln);
+            l * l
+        })
+        .sum()
+}
+
+struct Objective<'a, 'b> {
+    calibration: &'a Calibration<'b>,
+    evaluations: AtomicUsize,
+    best: std::sync::Mutex<f64>,
+}
+
+impl CostFunction for Objective<'_, '_> {
+    type Param = Vec<f64>;
+    type Output = f64;
+
+    fn cost(&self, u: &Self::Param) -> Result<f64, argmin::core::Error> {
+        let c = self.calibration;
+        let outside: f64 = u
+            .iter()
+            .map(|&x| (x - x.clamp(0.0, 1.0)).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        let cost = c.cost_of(&c.values_at(u)) + 10.0 * outside;
+        let n = self.evaluations.fetch_add(1, Ordering::Relaxed) + 1;
+        let best = {
+            let mut b = self.best.lock().expect("not poisoned");
+            *b = b.min(cost);
+            *b
+        };
+        (c.progress)(n, best);
+        Ok(cost)
+    }
+}
+
+/// The calibration's tables: Table 1 with residuals, then the To = 0.05 s prediction.
+pub fn markdown(f: &Fitted) -> String {
+    let cell = |v: Option<f64>, d: usize| v.map_or_else(|| "—".into(), |x| format!("{x:.d$}"));
+    let mut s = String::from("| parameter | start | fitted |\n|---|---|---|\n");
+    for ((name, start), (_, fitted)) in f.start.iter().zip(&f.values) {
+        s.push_str(&format!("| {name} | {start:e} | {fitted:e} |\n"));
+    }
+    s.push_str(&format!(
+        "\ncost Σ ln(ours/paper)²: {:.4} → {:.4} ({} iterations, {} evaluations, {} seeds)\n\n",
+        f.start_cost, f.cost, f.iterations, f.evaluations, f.seeds
+    ));
+    s.push_str("| Vref (m/s) | paper To 0.1 (mm) | by odometry (mm) | min | max | residual (mm) | ours / paper | by truth (mm) | predicted To 0.05, by odometry (mm) | min | max | by truth | failed |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+    for (a, b) in f.table_1.iter().zip(&f.prediction) {
+        s.push_str(&format!(
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
+            a.vref,
+            cell(a.paper_mm, 0),
+            cell(a.mean_mm, 1),
+            cell(a.min_mm, 1),
+            cell(a.max_mm, 1),
+            cell(a.residual_mm, 1),
+            cell(a.ratio, 2),
+            cell(a.truth_mm, 1),
+            cell(b.mean_mm, 1),
+            cell(b.min_mm, 1),
+            cell(b.max_mm, 1),
+            cell(b.truth_mm, 1),
+            a.failed + b.failed,
+        ));
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parameters_map_the_unit_interval_onto_their_bounds() {
+        for p in PARAMETERS {
+            assert!(p.lo < p.hi, "{}", p.name);
+            assert!(
+                (p.value(0.0) - p.lo).abs() <= 1e-12 * p.hi.max(1.0),
+                "{}",
+                p.name
+            );
+            assert!(
+                (p.value(1.0) - p.hi).abs() <= 1e-12 * p.hi.max(1.0),
+                "{}",
+                p.name
+            );
+            assert_eq!(p.value(-3.0), p.value(0.0));
+            assert_eq!(p.value(7.0), p.value(1.0));
+            let mid = p.value(0.5);
+            assert!((p.unit(mid) - 0.5).abs() < 0.02, "{}", p.name);
+        }
+        assert!(Parameter::by_name("mu_of_the_moon").is_err());
+    }
+
+    #[test]
+    fn the_cost_is_zero_on_the_paper_and_symmetric_in_log_ratio() {
+        let row = |q: f64| residual(0.1, 0.1, Some(0.01), &[Some((0.01 * q, 0.0))]);
+        assert_eq!(cost(&[row(1.0)]), 0.0);
+        assert!((cost(&[row(2.0)]) - cost(&[row(0.5)])).abs() < 1e-12);
+        let failed = residual(0.1, 0.1, Some(0.01), &[None]);
+        assert_eq!(cost(&[failed]), 25.0);
+    }
+}
