@@ -459,6 +459,20 @@ mod tests {
     }
 
     #[test]
+    fn every_parameter_is_a_number_of_dynamics_inside_its_bounds_by_default() {
+        let defaults = serde_json::to_value(crate::robot::DynamicsSpec::pioneer_2dx()).unwrap();
+        for p in PARAMETERS {
+            let v = defaults[p.name]
+                .as_f64()
+                .unwrap_or_else(|| panic!("{}", p.name));
+            assert!((p.lo..=p.hi).contains(&v), "{} = {v}", p.name);
+        }
+        for name in DEFAULT_FIT {
+            assert!(Parameter::by_name(name).is_ok(), "{name}");
+        }
+    }
+
+    #[test]
     fn the_cost_is_zero_on_the_paper_and_symmetric_in_log_ratio() {
         let row = |q: f64| residual(0.1, 0.1, Some(0.01), &[Some((0.01 * q, 0.0))]);
         assert_eq!(cost(&[row(1.0)]), 0.0);
