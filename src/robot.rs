@@ -156,7 +156,7 @@ pub struct DynamicsSpec {
     pub latency: bool,
     /// s, a whole number of physics ticks. 30 ms: a 9600-baud packet (~10 ms) plus the
     /// firmware's command handling (estimate). `tracksim calibrate` moves it to 37 ms for
-    /// a cost change within the seeds' spread, and the lab then fails on 6 of 16 seeds,
+    /// a cost change within the seeds' spread, and the lab then fails on 6 of seeds 0–7,
     /// so the default stays (README, "Calibration").
     pub latency_s: f64,
 

@@ -79,7 +79,7 @@ pub const PARAMETERS: [Parameter; 4] = [
 /// The parameters fitted when none are named.
 /// The parameters fitted when none are named: the two timings of the serial link. κ and
 /// RotKv are left out by default: the fit softens the servo to κ ≈ 3e-5, which then hits
-/// walls in the lab (2 of 16 seeds), and buys no better shape (see the README's study).
+/// walls in the lab (2 of seeds 0–7), and buys no better shape (see the README's study).
 pub const DEFAULT_FIT: [&str; 2] = ["latency_s", "sip_cycle_s"];
 
 #[derive(Debug, thiserror::Error)]
