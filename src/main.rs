@@ -11,7 +11,6 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
-use tracksim::record::Recorder;
 use tracksim::report::Status;
 use tracksim::world::{self, Overrides, WorldError};
 
@@ -267,16 +266,8 @@ fn run(args: RunArgs) -> Result<Outcome> {
         if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
             std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
         }
-        let file =
-            std::fs::File::create(&path).with_context(|| format!("creating {}", path.display()))?;
-        let mut recorder = Recorder::new(&world, std::io::BufWriter::new(file), Some(stop.clone()))
-            .with_context(|| format!("starting {}", path.display()))?;
-        let outcome = tracksim::run::run_with(&world, &mut recorder);
-        recorder
-            .finish(&outcome.trace, &outcome.report)
-            .with_context(|| format!("finishing {}", path.display()))?
-            .0
-            .flush()?;
+        let outcome = tracksim::run::run_recorded(&world, &path, Some(stop.clone()))
+            .with_context(|| format!("recording {}", path.display()))?;
         (outcome, Some(path))
     };
     let report = &outcome.report;

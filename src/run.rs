@@ -26,6 +26,22 @@ pub fn run_with(world: &World, observer: &mut dyn Observer) -> RunOutcome {
     judge(world, trace, wall_time_s)
 }
 
+/// One run recorded to an MCAP file at `path` (created, or replaced): the log is finished
+/// and flushed before this returns. `stop` is the recorder's Ctrl-C flag.
+pub fn run_recorded(
+    world: &World,
+    path: &std::path::Path,
+    stop: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
+) -> Result<RunOutcome, crate::record::RecordError> {
+    let file = std::io::BufWriter::new(std::fs::File::create(path)?);
+    let mut recorder = crate::record::Recorder::new(world, file, stop)?;
+    let outcome = run_with(world, &mut recorder);
+    let (sink, _) = recorder.finish(&outcome.trace, &outcome.report)?;
+    // Flush before closing: a BufWriter dropped unflushed would swallow a write error.
+    sink.into_inner().map_err(|e| e.into_error())?;
+    Ok(outcome)
+}
+
 /// The report of a finished trace: of a run just made, or of one read back from a log.
 pub fn judge(world: &World, trace: Trace, wall_time_s: f64) -> RunOutcome {
     let metrics = metrics::evaluate(world, &trace);

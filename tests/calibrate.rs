@@ -1,21 +1,13 @@
 //! `tracksim calibrate` and `sweep --logs` through the real binary.
 
+mod common;
+
+use common::tracksim;
 use std::path::PathBuf;
-use std::process::{Command, Output};
 use tracksim::study::paper::TABLE_1;
 
 fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("tracksim-cal-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn tracksim(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_tracksim"))
-        .args(args)
-        .output()
-        .unwrap()
+    common::scratch("calibrate", name)
 }
 
 #[test]

@@ -1,33 +1,17 @@
 //! Logs: written, replayed to the same report, verified, and read safely when damaged.
 
+mod common;
+
+use common::{assert_exit, tracksim};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::process::{Command, Stdio};
 use std::time::Duration;
 use tracksim::record::read::{read_log, recover};
 use tracksim::record::Recorder;
 use tracksim::world::{self, Overrides, World};
 
 fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("tracksim-record-{}-{name}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn tracksim(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_tracksim"))
-        .args(args)
-        .output()
-        .unwrap()
-}
-
-/// The command ended with `code`; its stderr is shown if not.
-fn assert_exit(o: &Output, code: i32) {
-    assert_eq!(
-        o.status.code(),
-        Some(code),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    common::scratch("record", name)
 }
 
 fn lab_physics() -> World {

@@ -1,30 +1,13 @@
 //! Sweeps: the same table sharded or not, resumed, and with broken points.
 
+mod common;
+
+use common::{assert_exit, tracksim};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("tracksim-sweep-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn tracksim(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_tracksim"))
-        .args(args)
-        .output()
-        .unwrap()
-}
-
-/// The command ended with `code`; its stderr is shown if not.
-fn assert_exit(o: &Output, code: i32) {
-    assert_eq!(
-        o.status.code(),
-        Some(code),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    common::scratch("sweep", name)
 }
 
 const GRID: &[&str] = &[

@@ -260,11 +260,6 @@ impl Calibration<'_> {
             .collect()
     }
 
-    /// Σ ln(ours / paper)² over Table 1; a failed or zero-error run costs as a ratio of e⁵.
-    pub fn cost_of(&self, values: &[(String, f64)]) -> f64 {
-        cost(&self.residuals(values, 0.1))
-    }
-
     /// Runs Nelder–Mead from the world's current values of the fitted parameters.
     pub fn run(&self) -> Result<Fitted, CalibrateError> {
         let base = self
@@ -303,6 +298,7 @@ impl Calibration<'_> {
             calibration: self,
             evaluations: AtomicUsize::new(0),
             best: std::sync::Mutex::new(f64::INFINITY),
+            seen: std::sync::Mutex::new(Vec::new()),
         };
         let solver = NelderMead::new(simplex)
             .with_sd_tolerance(1e-4)
@@ -316,18 +312,19 @@ impl Calibration<'_> {
             .get_best_param()
             .cloned()
             .ok_or_else(|| CalibrateError::Optimiser("no best point".into()))?;
-        let evaluations = result
+        let objective = result
             .problem
             .problem
             .as_ref()
-            .map_or(0, |o| o.evaluations.load(Ordering::Relaxed));
+            .ok_or_else(|| CalibrateError::Optimiser("the problem was not returned".into()))?;
         let values = self.values_at(&u_best);
-        let table_1 = self.residuals(&values, 0.1);
+        // Both were evaluated during the search (the start is the simplex's first vertex).
+        let table_1 = objective.table_1(&values);
         Ok(Fitted {
-            start_cost: self.cost_of(&start),
+            start_cost: cost(&objective.table_1(&start)),
+            evaluations: objective.evaluations.load(Ordering::Relaxed),
             cost: cost(&table_1),
             iterations: state.get_iter(),
-            evaluations,
             seeds: self.seeds,
             prediction: self.residuals(&values, 0.05),
             table_1,
@@ -370,10 +367,34 @@ fn cost(rows: &[Residual]) -> f64 {
         .sum()
 }
 
+/// Values run, and their Table 1.
+type Evaluated = (Vec<(String, f64)>, Vec<Residual>);
+
 struct Objective<'a, 'b> {
     calibration: &'a Calibration<'b>,
     evaluations: AtomicUsize,
     best: std::sync::Mutex<f64>,
+    /// Table 1 for every set of values run so far: the simplex revisits points (and
+    /// points outside the cube clamp onto ones on its faces), and a point costs 8 × seeds
+    /// runs.
+    seen: std::sync::Mutex<Vec<Evaluated>>,
+}
+
+impl Objective<'_, '_> {
+    fn table_1(&self, values: &[(String, f64)]) -> Vec<Residual> {
+        let known = |seen: &[Evaluated]| {
+            seen.iter()
+                .find(|(v, _)| v == values)
+                .map(|(_, r)| r.clone())
+        };
+        if let Some(r) = known(&self.seen.lock().expect("not poisoned")) {
+            return r;
+        }
+        let rows = self.calibration.residuals(values, 0.1);
+        let mut seen = self.seen.lock().expect("not poisoned");
+        seen.push((values.to_vec(), rows.clone()));
+        rows
+    }
 }
 
 impl CostFunction for Objective<'_, '_> {
@@ -387,7 +408,8 @@ impl CostFunction for Objective<'_, '_> {
             .map(|&x| (x - x.clamp(0.0, 1.0)).powi(2))
             .sum::<f64>()
             .sqrt();
-        let cost = c.cost_of(&c.values_at(u)) + 10.0 * outside;
+        // Σ ln(ours / paper)² over Table 1, plus the distance outside the bounds.
+        let cost = cost(&self.table_1(&c.values_at(u))) + 10.0 * outside;
         let n = self.evaluations.fetch_add(1, Ordering::Relaxed) + 1;
         let best = {
             let mut b = self.best.lock().expect("not poisoned");

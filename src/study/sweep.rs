@@ -104,15 +104,7 @@ impl Study {
 
 fn record_run(world: &world::World, path: &Path) -> Result<crate::report::RunReport, String> {
     let tmp = path.with_extension("mcap.tmp");
-    let file = std::fs::File::create(&tmp).map_err(|e| e.to_string())?;
-    let mut recorder = crate::record::Recorder::new(world, std::io::BufWriter::new(file), None)
-        .map_err(|e| e.to_string())?;
-    let outcome = crate::run::run_with(world, &mut recorder);
-    let (mut sink, _) = recorder
-        .finish(&outcome.trace, &outcome.report)
-        .map_err(|e| e.to_string())?;
-    std::io::Write::flush(&mut sink).map_err(|e| e.to_string())?;
-    drop(sink);
+    let outcome = crate::run::run_recorded(world, &tmp, None).map_err(|e| e.to_string())?;
     std::fs::rename(&tmp, path).map_err(|e| e.to_string())?;
     Ok(outcome.report)
 }
