@@ -362,13 +362,7 @@ fn sweep(args: SweepArgs) -> Result<Outcome> {
         .map(|s| grid::parse_set(s))
         .collect::<Result<Vec<_>, _>>()
         .map_err(bad)?;
-    // The id names the world's contents too (its CRC-32), so a sweep resumed after the
-    // world file changed does not keep results of the old one.
-    let settings: String = sets
-        .iter()
-        .map(|(t, n, v)| format!("-{t}.{n}={v}"))
-        .collect();
-    let variant = format!("-{:08x}{settings}", crc32fast::hash(world_text.as_bytes()));
+    let variant = grid::variant_id(&world_text, &sets);
     let points = grid::grid(
         &world.name,
         &grid::parse_vref(&args.vref).map_err(bad)?,

@@ -109,6 +109,26 @@ pub fn shard_of(id: &str, shards: u32) -> u32 {
     crc32fast::hash(id.as_bytes()) % shards
 }
 
+/// Longest `--set` list spelled out in a point id; a longer one is named by its CRC-32,
+/// so that ids stay well inside a file name's 255 bytes.
+const MAX_SETTINGS_IN_ID: usize = 96;
+
+/// The part of a point id that names what was run: the world's contents (their CRC-32, so
+/// that a sweep resumed after the world file changed does not keep results of the old
+/// one) and the `--set` replacements.
+pub fn variant_id(world_text: &str, sets: &[(String, String, String)]) -> String {
+    let settings: String = sets
+        .iter()
+        .map(|(t, n, v)| format!("-{t}.{n}={v}"))
+        .collect();
+    let settings = if settings.len() > MAX_SETTINGS_IN_ID {
+        format!("-sets{:08x}", crc32fast::hash(settings.as_bytes()))
+    } else {
+        settings
+    };
+    format!("-{:08x}{settings}", crc32fast::hash(world_text.as_bytes()))
+}
+
 /// Every point, in a fixed order: plant, To, Vref, seed.
 pub fn grid(
     world: &str,
@@ -171,5 +191,19 @@ mod tests {
         assert!(parse_shard("3/3").is_err());
         assert!(parse_set("dynamics.mu=0.5").is_ok());
         assert!(parse_set("tracker.kx=0.5").is_err());
+    }
+
+    #[test]
+    fn a_long_set_list_is_named_by_its_hash() {
+        let set = |n: &str| ("dynamics".to_string(), n.to_string(), "false".to_string());
+        let short = variant_id("w", &[set("slip")]);
+        assert!(short.ends_with("-dynamics.slip=false"), "{short}");
+        let many: Vec<_> = (0..12)
+            .map(|i| set(&format!("effect_number_{i}")))
+            .collect();
+        let long = variant_id("w", &many);
+        assert!(long.len() < 40, "{long}");
+        assert_ne!(long, variant_id("w", &many[1..]));
+        assert_eq!(long, variant_id("w", &many));
     }
 }
