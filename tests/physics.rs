@@ -194,6 +194,40 @@ fn by_odometry_the_error_has_the_size_of_table_1() {
     assert!(fresh.report.max_error_m.unwrap() < 1e-3);
 }
 
+/// The stale pose alone (every other effect off) gives an error proportional to Vref:
+/// the along-track jitter is Vref × the age, and nothing else moves the pose the tracker
+/// reads. This is why no SIP cycle fits Table 1, whose errors have an offset (≈ 3 mm +
+/// 64 mm × Vref): error / Vref here is the same at 0.1, 0.4 and 0.8 m/s within 10 %,
+/// Table 1's falls from 90 to 68 mm per m/s.
+#[test]
+fn the_stale_pose_alone_makes_an_error_proportional_to_vref() {
+    let only_age =
+        |text: String| all_effects_off(text).replace("odometry_age = false", "odometry_age = true");
+    let per_speed: Vec<f64> = [0.1, 0.4, 0.8]
+        .into_iter()
+        .map(|vref| {
+            let mean = (0..3)
+                .map(|seed| {
+                    let mut w = circle_physics(vref, only_age);
+                    w.seed = seed;
+                    run(&w).report.max_error_m.unwrap()
+                })
+                .sum::<f64>()
+                / 3.0;
+            mean / vref
+        })
+        .collect();
+    eprintln!("error / Vref, s: {per_speed:?}");
+    let (lo, hi) = per_speed
+        .iter()
+        .fold((f64::INFINITY, 0.0_f64), |(lo, hi), &x| {
+            (lo.min(x), hi.max(x))
+        });
+    assert!(hi / lo < 1.1, "{per_speed:?}");
+    // And it has the size of half a SIP cycle's travel: the mean age is compensated.
+    assert!((0.04..0.08).contains(&lo), "{per_speed:?}");
+}
+
 #[test]
 fn sub_stepping_the_wheels_inside_rapier_steps_keeps_the_errors() {
     let rigid_every = |dt: f64| {
