@@ -24,15 +24,19 @@
 //! turn        W' = (1 − a)·W + a·clamp(δ/T, ±max_turn_rad_s),   δ = atan2(Dy, Dx),
 //!                                                               T = heading_time_s
 //! speed       V' = min(V, c) · clamp((d − stop_m)/(slow_m − stop_m), 0, 1) · max(cos δ, 0),
-//!             c  = max_speed_m_s − (max_speed_m_s − near_speed_m_s)·a
+//!             c  = top − (top − near_speed_m_s)·a,   top = min(max_speed_m_s, √(2·b·g))
 //! ```
+//!
+//! g is the distance to the reference's end (a line's end or a pose target; a circle has
+//! none) and b = `brake_m_s2`: the robot is asked to slow at a rate its firmware can give,
+//! so it stops at the goal instead of past it.
 //!
 //! d is the free path ahead of the chassis' front, in the corridor it sweeps going
 //! straight; with nothing ahead within `stop_m` the robot turns in place towards s. The
 //! obstacle in the way is circulated (a vortex field, which a plain potential field lacks
 //! and so stalls in front of it), the ones beside are only pushed off, so a robot goes
 //! through a doorway instead of round its posts. With nothing within ρ0 and none ahead
-//! within `slow_m`, (V', W') = (min(V, max_speed_m_s), W) for a forward command.
+//! within `slow_m`, (V', W') = (min(V, top), W) for a forward command.
 //!
 //! The laser sees only ahead, so the avoider drives forward only: where the tracker
 //! would reverse (V < 0, or its aim point behind) by more than 0.1 m, the robot turns in
@@ -75,6 +79,12 @@ pub struct AvoidSpec {
     /// Cap on V at full activation (a = 1), m/s; the cap falls linearly in a from
     /// `max_speed_m_s`, so the robot slows as obstacles close in on any side.
     pub near_speed_m_s: f64,
+    /// b: the deceleration the robot is asked to stop at its goal with, m/s²: V is capped
+    /// at √(2·b·g), g the distance to the reference's end. The tracker's approach asks
+    /// for V ≈ g per second, 1.2 m/s² from the catch-up speed, which the firmware's
+    /// TransDecel (0.3 m/s²) cannot give: without the cap the robot overshoots its goal
+    /// by more than a metre. 0.25 leaves room for the command's latency. 0: no cap.
+    pub brake_m_s2: f64,
 }
 
 impl Default for AvoidSpec {
@@ -90,6 +100,7 @@ impl Default for AvoidSpec {
             corridor_margin_m: 0.1,
             max_speed_m_s: 1.2,
             near_speed_m_s: 0.6,
+            brake_m_s2: 0.25,
         }
     }
 }
@@ -131,6 +142,7 @@ impl Avoider {
         v: f64,
         w: f64,
         aim_in_base: Vec2,
+        to_goal_m: Option<f64>,
         finishing: bool,
     ) -> Avoidance {
         let spec = self.spec;
@@ -221,12 +233,17 @@ impl Avoider {
             (delta / spec.heading_time_s).clamp(-max_turn, max_turn)
         };
         let slow = ((path_ahead - spec.stop_m) / (spec.slow_m - spec.stop_m)).clamp(0.0, 1.0);
-        let cap =
-            spec.max_speed_m_s - (spec.max_speed_m_s - spec.near_speed_m_s).max(0.0) * activation;
+        let top = match to_goal_m {
+            Some(g) if spec.brake_m_s2 > 0.0 => {
+                spec.max_speed_m_s.min((2.0 * spec.brake_m_s2 * g).sqrt())
+            }
+            _ => spec.max_speed_m_s,
+        };
+        let cap = top - (top - spec.near_speed_m_s).max(0.0) * activation;
         let speed = |v: f64| v.min(cap) * slow * delta.cos().max(0.0);
         if v > 0.0 && phi.abs() <= half_pi && activation == 0.0 && path_ahead > spec.slow_m {
             // Nothing near and nothing ahead: the tracker's command, only capped.
-            status(v.min(spec.max_speed_m_s), w, self.side)
+            status(v.min(top), w, self.side)
         } else if v > 0.0 && phi.abs() <= half_pi {
             status(
                 speed(v),
@@ -241,5 +258,42 @@ impl Avoider {
             // A small reverse close to the aim is the tracker's to make.
             status(v, w, self.side)
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A scan in which no beam returned: nothing within range.
+    fn empty_scan(laser: &LaserSpec) -> Scan {
+        Scan {
+            t: 0.0,
+            angle_min: -std::f64::consts::FRAC_PI_2,
+            angle_increment: std::f64::consts::PI / 180.0,
+            range_max: laser.range_m,
+            ranges: vec![laser.range_m; 181],
+        }
+    }
+
+    #[test]
+    fn near_its_goal_the_speed_is_what_the_brake_can_stop() {
+        let (robot, laser) = (RobotSpec::default(), LaserSpec::default());
+        let scan = empty_scan(&laser);
+        let mut avoider = Avoider::new(AvoidSpec::default());
+        let aim = Vec2::new(0.12, 0.0);
+        let mut at = |to_goal| {
+            avoider
+                .adjust(&robot, &laser, &scan, 0.1, 1.2, 0.0, aim, to_goal, false)
+                .v
+        };
+        // √(2 · 0.25 m/s² · 0.5 m) = 0.5 m/s.
+        assert!((at(Some(0.5)) - 0.5).abs() < 1e-12);
+        // Far from the goal, or with no goal, only the catch-up cap.
+        assert_eq!(at(Some(10.0)), 1.2);
+        assert_eq!(at(None), 1.2);
+        // The cap is on V only; a slower command passes.
+        let slow = avoider.adjust(&robot, &laser, &scan, 0.1, 0.2, 0.1, aim, Some(0.5), false);
+        assert_eq!((slow.v, slow.w), (0.2, 0.1));
     }
 }

@@ -171,6 +171,17 @@ impl Reference {
         }
     }
 
+    /// Where the reference ends by design: the end of a line or a pose target, which
+    /// the host may plan its stop for. None for a circle: its freeze comes at a random
+    /// instant, unknown to the robot.
+    pub fn destination(&self) -> Option<Vec2> {
+        match self.path {
+            Path::Line { b, .. } => Some(b),
+            Path::PoseTarget { target, .. } => Some(target),
+            Path::Circle { .. } => None,
+        }
+    }
+
     /// How far the reference point has travelled by time `t`, m.
     pub fn travelled(&self, t: f64) -> f64 {
         let t = self.path_time(t);

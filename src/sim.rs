@@ -188,6 +188,9 @@ pub fn simulate_with(world: &World, observer: &mut dyn Observer) -> Trace {
                     let aim_in_base = Vec2::new(c * ax + s * ay, -s * ax + c * ay);
                     let (v, w, to) = (out.v, out.w, world.gains.to);
                     let finishing = out.final_heading_active;
+                    let to_goal_m = reference
+                        .destination()
+                        .map(|goal| (goal - pose.position()).norm());
                     Some(avoider.adjust(
                         &world.robot,
                         laser,
@@ -196,6 +199,7 @@ pub fn simulate_with(world: &World, observer: &mut dyn Observer) -> Trace {
                         v,
                         w,
                         aim_in_base,
+                        to_goal_m,
                         finishing,
                     ))
                 }

@@ -197,3 +197,59 @@ fn laser_pose_adds_the_mount() {
     let p = spec.laser_pose(Pose::new(1.0, 2.0, std::f64::consts::FRAC_PI_2));
     assert!((p.x - 1.0).abs() < 1e-12 && (p.y - (2.0 + spec.mount[0])).abs() < 1e-12);
 }
+
+/// The lab on the physics plant with `brake_m_s2` = `brake`.
+fn lab_physics_braking(brake: f64) -> tracksim::report::RunReport {
+    let mut world = world::load("lab")
+        .unwrap()
+        .with_overrides(&Overrides {
+            plant: Some("physics".into()),
+            ..Overrides::default()
+        })
+        .unwrap();
+    world.avoid.as_mut().unwrap().brake_m_s2 = brake;
+    run(&world).report
+}
+
+/// After the detour the robot catches up at 1.2 m/s; the firmware slows at 0.3 m/s², so a
+/// robot asked to stop as the tracker asks runs more than a metre past its goal and back
+/// (its path grows by 2–3 m). With the braking cap it stops there, and its path is as
+/// long as the ideal robot's.
+#[test]
+fn the_dynamic_robot_brakes_in_time_to_stop_at_its_goal() {
+    let ideal = lab("kinematic").report.detour_length_m;
+    let braking = lab_physics_braking(0.25);
+    assert!(
+        braking.detour_length_m < ideal + 0.3,
+        "{} vs {ideal}",
+        braking.detour_length_m
+    );
+    assert!(braking.goal_distance_m.unwrap() < 0.1);
+    let overshooting = lab_physics_braking(0.0).detour_length_m;
+    assert!(overshooting > ideal + 1.5, "{overshooting} vs {ideal}");
+}
+
+/// The navigation worlds pass on the physics plant for every seed tried (the seed moves
+/// the laser noise and the odometry's age).
+#[test]
+fn lab_and_corridor_pass_on_the_physics_plant_for_seeds_0_to_15() {
+    for name in ["lab", "corridor"] {
+        for seed in 0..16 {
+            let mut world = world::load(name)
+                .unwrap()
+                .with_overrides(&Overrides {
+                    plant: Some("physics".into()),
+                    ..Overrides::default()
+                })
+                .unwrap();
+            world.seed = seed;
+            let r = run(&world).report;
+            assert_eq!(
+                r.status,
+                Status::Pass,
+                "{name} seed {seed}: {:?}",
+                r.failure_reasons
+            );
+        }
+    }
+}

@@ -502,6 +502,7 @@ fn avoid(a: &crate::avoid::AvoidSpec) -> Result<crate::avoid::AvoidSpec, Invalid
     non_negative("avoid.corridor_margin_m", a.corridor_margin_m)?;
     positive("avoid.max_speed_m_s", a.max_speed_m_s)?;
     non_negative("avoid.near_speed_m_s", a.near_speed_m_s)?;
+    non_negative("avoid.brake_m_s2", a.brake_m_s2)?;
     Ok(*a)
 }
 
