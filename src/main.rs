@@ -346,7 +346,7 @@ fn sweep(args: SweepArgs) -> Result<Outcome> {
     use tracksim::study::{grid, sweep};
     if let Some(SweepCommand::Merge { dirs, out, json }) = args.command {
         let out = out.unwrap_or_else(|| dirs[0].clone());
-        let rows = sweep::write_tables(&dirs, &out)
+        let rows = sweep::write_tables(&dirs, &out, None)
             .with_context(|| format!("writing tables in {}", out.display()))?;
         tracksim::plot::write_sweep_figures(&rows, &out)?;
         print_table(&rows, json)?;
@@ -418,7 +418,8 @@ fn sweep(args: SweepArgs) -> Result<Outcome> {
             let bar = progress::Progress::bar(&name, physics.len() as u64);
             failed += sweep::run(&study, &physics, &dir, options, &|l: &str| bar.step(l))?.failed;
             bar.finish();
-            tables.push((name, sweep::write_tables(std::slice::from_ref(&dir), &dir)?));
+            let rows = sweep::write_tables(std::slice::from_ref(&dir), &dir, Some(&physics))?;
+            tables.push((name, rows));
         }
         let text = sweep::budget_markdown(&tables);
         std::fs::write(out.join("budget.md"), &text)?;
@@ -445,7 +446,7 @@ fn sweep(args: SweepArgs) -> Result<Outcome> {
         counts.skipped,
         out.display()
     );
-    let rows = sweep::write_tables(std::slice::from_ref(&out), &out)?;
+    let rows = sweep::write_tables(std::slice::from_ref(&out), &out, Some(&points))?;
     tracksim::plot::write_sweep_figures(&rows, &out)?;
     print_table(&rows, args.json)?;
     Ok(if counts.failed > 0 {

@@ -110,6 +110,22 @@ fn a_resumed_sweep_skips_what_is_done() {
 }
 
 #[test]
+fn a_sweep_tabulates_only_its_own_points() {
+    // Into a directory that holds an earlier sweep of the same grid with another setting:
+    // the table is that of a fresh directory, the earlier results left on disk.
+    let fresh = scratch("own_fresh");
+    let shared = scratch("own_shared");
+    assert_exit(&sweep(&shared, &["--set", "dynamics.latency_s=0.01"]), 0);
+    let before = std::fs::read_dir(shared.join("points")).unwrap().count();
+    let a = sweep(&fresh, &[]);
+    let b = sweep(&shared, &[]);
+    assert_exit(&b, 0);
+    assert_eq!(a.stdout, b.stdout, "the same table");
+    let after = std::fs::read_dir(shared.join("points")).unwrap().count();
+    assert_eq!(after, 2 * before, "both sweeps' results kept");
+}
+
+#[test]
 fn a_broken_point_is_failed_and_the_others_finish() {
     let dir = scratch("broken");
     // 0.0015 s is not a whole number of 1 ms ticks: those points fail to load.

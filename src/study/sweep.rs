@@ -351,8 +351,20 @@ pub fn csv(rows: &[Row]) -> String {
 }
 
 /// Writes `table.md` and `table.csv` of `dirs`' results into `out`; returns the rows.
-pub fn write_tables(dirs: &[PathBuf], out: &Path) -> std::io::Result<Vec<Row>> {
-    let rows = table(&collect(dirs)?);
+/// The tables of the results in `dirs`: of every point there (a merge), or `only` of the
+/// points of one grid (a sweep, whose directory may also hold the results of an earlier
+/// sweep of another world or `--set`, which must not be averaged in).
+pub fn write_tables(
+    dirs: &[PathBuf],
+    out: &Path,
+    only: Option<&[GridPoint]>,
+) -> std::io::Result<Vec<Row>> {
+    let mut results = collect(dirs)?;
+    if let Some(points) = only {
+        let ids: std::collections::BTreeSet<&str> = points.iter().map(|p| p.id.as_str()).collect();
+        results.retain(|r| ids.contains(r.point.id.as_str()));
+    }
+    let rows = table(&results);
     std::fs::create_dir_all(out)?;
     std::fs::write(out.join("table.md"), markdown(&rows))?;
     std::fs::write(out.join("table.csv"), csv(&rows))?;
