@@ -154,10 +154,9 @@ pub struct DynamicsSpec {
 
     /// Commands reach the firmware this late (the serial link and the host's cycle).
     pub latency: bool,
-    /// s, a whole number of physics ticks. 30 ms: a 9600-baud packet (~10 ms) plus the
-    /// firmware's command handling (estimate). `tracksim calibrate` moves it to 37 ms for
-    /// a cost change within the seeds' spread, and the lab then fails on 6 of seeds 0–7,
-    /// so the default stays (README, "Calibration").
+    /// s, a whole number of physics ticks. Fitted by `tracksim calibrate` to Table 1
+    /// (README, "Calibration"): 38 ms, from a start of 30 ms, a 9600-baud packet (~10 ms)
+    /// plus the firmware's command handling (an estimate).
     pub latency_s: f64,
 
     /// Encoders count whole ticks; off: exact wheel angles.
@@ -166,8 +165,12 @@ pub struct DynamicsSpec {
     /// The host reads the odometry from the robot's last SIP, up to one SIP cycle old
     /// (`sensors/sip.rs`); off: the host reads the odometry of the sampling instant.
     pub odometry_age: bool,
-    /// ARCOS's SIP cycle, s: 100 ms, the firmware default (a whole number of ticks).
-    /// `tracksim calibrate` fits it too and keeps it at its upper bound, 100 ms.
+    /// The host reads the pose in the SIP's integer units (0.84 mm, 2π/4096 rad on a P2DX:
+    /// `sensors/sip.rs`); off: in full precision.
+    pub sip_resolution: bool,
+    /// The range of the odometry's age, s (a whole number of ticks): fitted by `tracksim
+    /// calibrate` to 98 ms, from ARCOS's 100 ms SIP cycle (the firmware default, the
+    /// search's upper bound); the 2 ms are within the seeds' spread.
     pub sip_cycle_s: f64,
 
     /// Rolling resistance of the rear caster.
@@ -210,10 +213,11 @@ impl DynamicsSpec {
             pid_torque_per_unit_nm: 2.5e-4,
             command_resolution: true,
             latency: true,
-            latency_s: 0.03,
+            latency_s: 0.038,
             encoder_quantisation: true,
             odometry_age: true,
-            sip_cycle_s: 0.1,
+            sip_resolution: true,
+            sip_cycle_s: 0.098,
             caster_drag: true,
             caster_rolling_coeff: 0.03,
         }
@@ -231,13 +235,14 @@ impl DynamicsSpec {
             latency: false,
             encoder_quantisation: false,
             odometry_age: false,
+            sip_resolution: false,
             caster_drag: false,
             ..Self::pioneer_2dx()
         }
     }
 
     /// The switches by name, in a fixed order (for tables and `--set`).
-    pub fn switches(&self) -> [(&'static str, bool); 10] {
+    pub fn switches(&self) -> [(&'static str, bool); 11] {
         [
             ("torque_limit", self.torque_limit),
             ("slip", self.slip),
@@ -248,6 +253,7 @@ impl DynamicsSpec {
             ("command_resolution", self.command_resolution),
             ("encoder_quantisation", self.encoder_quantisation),
             ("odometry_age", self.odometry_age),
+            ("sip_resolution", self.sip_resolution),
             ("caster_drag", self.caster_drag),
         ]
     }

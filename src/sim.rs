@@ -17,7 +17,7 @@ use crate::map::ObstacleMap;
 use crate::plant::{KinematicPlant, PhysicsPlant, Plant, PlantStats};
 use crate::pose::{Pose, Vec2};
 use crate::sensors::laser::{Laser, Scan};
-use crate::sensors::sip::SipLink;
+use crate::sensors::sip::{in_sip_units, SipLink};
 use crate::world::{whole_ticks, PlantKind, PoseSource, World};
 
 /// Cell size of the obstacle map, m.
@@ -136,6 +136,7 @@ pub fn simulate_with(world: &World, observer: &mut dyn Observer) -> Trace {
     // The host's stale odometry (physics plant only: the kinematic plant is the ideal robot).
     let mut sip = (world.plant == PlantKind::Physics && world.dynamics.odometry_age)
         .then(|| SipLink::new(world.sip_ticks, world.seed));
+    let sip_units = world.plant == PlantKind::Physics && world.dynamics.sip_resolution;
 
     // Reserve for the run, but not beyond a million samples: a very long run grows as it goes.
     let mut samples: Vec<Sample> = Vec::with_capacity((ticks / to_ticks + 1).min(1 << 20) as usize);
@@ -171,7 +172,14 @@ pub fn simulate_with(world: &World, observer: &mut dyn Observer) -> Trace {
             interval_max = 0.0;
             let pose_in_odom = plant.pose_in_odom();
             let pose = match world.pose_source {
-                PoseSource::Odometry => sip.as_mut().and_then(|s| s.read()).unwrap_or(pose_in_odom),
+                PoseSource::Odometry => {
+                    let read = sip.as_mut().and_then(|s| s.read()).unwrap_or(pose_in_odom);
+                    if sip_units {
+                        in_sip_units(read, world.start)
+                    } else {
+                        read
+                    }
+                }
                 PoseSource::Truth => truth,
             };
             let ref_next = reference.position((tick + to_ticks) as f64 * dt);

@@ -162,7 +162,7 @@ fn with_every_effect_on_the_true_error_rises_with_vref() {
 /// The error the paper measured (by odometry) has Table 1's size and trend with the
 /// default Pioneer: within ×1.6 of every entry (mean of 3 seeds), and larger at 0.8 m/s
 /// than at 0.1 m/s by more than ×4 (Table 1: ×6). The stale odometry makes it
-/// (`sensors/sip.rs`); without it the same runs give hundredths of a millimetre.
+/// (`sensors/sip.rs`); without it the same runs give under a millimetre.
 #[test]
 fn by_odometry_the_error_has_the_size_of_table_1() {
     let mut ours = Vec::new();
@@ -188,10 +188,21 @@ fn by_odometry_the_error_has_the_size_of_table_1() {
         ours.push(mean);
     }
     assert!(ours[7] > 4.0 * ours[0], "{ours:?}");
+    // A fresh pose in full precision: the PID holds constant commands to within a mm.
     let fresh = run(&circle_physics(0.8, |t| {
-        format!("{t}\n[dynamics]\nodometry_age = false\n")
+        format!("{t}\n[dynamics]\nodometry_age = false\nsip_resolution = false\n")
     }));
     assert!(fresh.report.max_error_m.unwrap() < 1e-3);
+    // A fresh pose on the SIP's grid: within about a unit more.
+    let on_grid = run(&circle_physics(0.8, |t| {
+        format!("{t}\n[dynamics]\nodometry_age = false\n")
+    }));
+    let on_grid = on_grid.report.max_error_m.unwrap();
+    eprintln!(
+        "fresh pose on the SIP grid at 0.8 m/s: {:.2} mm",
+        on_grid * 1e3
+    );
+    assert!(on_grid < fresh.report.max_error_m.unwrap() + 2e-3);
 }
 
 /// The stale pose alone (every other effect off) gives an error proportional to Vref:

@@ -32,8 +32,8 @@
 //! With these the rotational loop (RotKi = 0) has poles at −15 ± 26j rad/s and the
 //! translational loop −64, −3.5 ± 3.5j rad/s. A P term on position makes both loops reach
 //! the commanded *velocity* exactly in steady state, integral term or not. The
-//! calibration (`study/calibrate.rs`) can fit κ and RotKv to Table 1; the defaults stay,
-//! because the soft servo it finds hits walls in the lab.
+//! calibration (`study/calibrate.rs`) can fit κ and RotKv to Table 1 too; from the
+//! defaults it finds nothing better (README, "Calibration").
 //!
 //! As servo firmware does, the position error is held within a following-error limit
 //! (here: the error at which the P term alone saturates the motor, twice over), so a robot

@@ -12,6 +12,10 @@
 //! jittering along-track error of up to Vref × one cycle, and reacts to. Of the effects
 //! modelled, it is the one that gives the error by odometry Table 1's size (the README's
 //! budget): with it off, the PID holds constant commands exactly and the error is < 1 mm.
+//!
+//! The SIP also carries the pose in the firmware's integer units ([`in_sip_units`]), so the
+//! host sees it on a grid: the one effect on the pose the tracker reads that does not grow
+//! with Vref.
 
 use crate::pose::Pose;
 use rand_chacha::rand_core::SeedableRng;
@@ -21,6 +25,36 @@ use std::collections::VecDeque;
 
 /// The RNG stream of the SIP ages (the laser's noise is stream 1).
 const SIP_STREAM: u64 = 2;
+
+/// The unit of the SIP's XPOS and YPOS on a P2DX, m: ARIA's DistConvFactor for the
+/// P2DX (`ArRobotP2DX`, robotParams.cpp) is 0.84 mm per unit.
+pub const SIP_DISTANCE_UNIT_M: f64 = 0.84e-3;
+/// The unit of the SIP's THPOS, rad: 4096 to the turn (ARIA's AngleConvFactor, 0.001534).
+pub const SIP_ANGLE_UNIT_RAD: f64 = std::f64::consts::TAU / 4096.0;
+
+/// The pose as the SIP carries it: position and heading rounded to whole SIP units in the
+/// robot's own odometry frame, whose origin is where the firmware started counting (the
+/// start pose), then put back into the odometry frame. The heading stays unwrapped, as
+/// the host keeps it.
+pub fn in_sip_units(pose_in_odom: Pose, start_in_odom: Pose) -> Pose {
+    let round = |x: f64, unit: f64| (x / unit).round() * unit;
+    let (s, c) = start_in_odom.theta.sin_cos();
+    let (dx, dy) = (
+        pose_in_odom.x - start_in_odom.x,
+        pose_in_odom.y - start_in_odom.y,
+    );
+    // The position in the firmware's frame (start_from_odom), on its grid.
+    let (fx, fy) = (
+        round(c * dx + s * dy, SIP_DISTANCE_UNIT_M),
+        round(-s * dx + c * dy, SIP_DISTANCE_UNIT_M),
+    );
+    let heading = round(pose_in_odom.theta - start_in_odom.theta, SIP_ANGLE_UNIT_RAD);
+    Pose::new(
+        start_in_odom.x + c * fx - s * fy,
+        start_in_odom.y + s * fx + c * fy,
+        start_in_odom.theta + heading,
+    )
+}
 
 #[derive(Debug, Clone)]
 pub struct SipLink {
@@ -65,6 +99,37 @@ impl SipLink {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_sip_pose_lies_on_the_firmware_grid_within_half_a_unit() {
+        let start = Pose::new(-2.0, -5.0, 0.885);
+        let (s, c) = start.theta.sin_cos();
+        for i in 0..500 {
+            let f = i as f64;
+            let pose = Pose::new(-2.0 + 0.0137 * f, -5.0 + 0.0071 * f, 0.885 + 0.0123 * f);
+            let sip = in_sip_units(pose, start);
+            // In the firmware's frame: whole units, and within half a unit of the truth.
+            let (dx, dy) = (sip.x - start.x, sip.y - start.y);
+            let (fx, fy) = (c * dx + s * dy, -s * dx + c * dy);
+            let th = sip.theta - start.theta;
+            for (v, unit) in [
+                (fx, SIP_DISTANCE_UNIT_M),
+                (fy, SIP_DISTANCE_UNIT_M),
+                (th, SIP_ANGLE_UNIT_RAD),
+            ] {
+                assert!(
+                    ((v / unit) - (v / unit).round()).abs() < 1e-6,
+                    "{v} not on the {unit} grid"
+                );
+            }
+            assert!(
+                (sip.position() - pose.position()).norm()
+                    <= SIP_DISTANCE_UNIT_M / 2f64.sqrt() + 1e-12
+            );
+            assert!((sip.theta - pose.theta).abs() <= SIP_ANGLE_UNIT_RAD / 2.0 + 1e-12);
+        }
+        assert_eq!(in_sip_units(start, start), start);
+    }
 
     #[test]
     fn the_pose_read_is_never_older_than_a_cycle_and_the_ages_cover_it() {

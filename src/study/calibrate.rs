@@ -76,10 +76,9 @@ pub const PARAMETERS: [Parameter; 4] = [
     },
 ];
 
-/// The parameters fitted when none are named.
-/// The parameters fitted when none are named: the two timings of the serial link. κ and
-/// RotKv are left out by default: the fit softens the servo to κ ≈ 3e-5, which then hits
-/// walls in the lab (2 of seeds 0–7), and buys no better shape (see the README's study).
+/// The parameters fitted when none are named: the two timings of the serial link, which
+/// set the error's size. κ and RotKv are left out by default: from the fitted timings a
+/// fit of all four finds nothing better (README, "Calibration").
 pub const DEFAULT_FIT: [&str; 2] = ["latency_s", "sip_cycle_s"];
 
 #[derive(Debug, thiserror::Error)]
