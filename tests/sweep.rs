@@ -243,41 +243,15 @@ fn the_budget_tells_which_effect_makes_the_true_error() {
 
 #[test]
 fn a_sweep_with_many_settings_still_writes_its_points() {
-    // Every switch but one off: spelled out, the point id would pass 255 bytes.
+    // Every switch off: spelled out, the point id would pass a file name's 255 bytes.
     let out = scratch("many_sets");
-    let switches = [
-        "torque_limit",
-        "slip",
-        "wheel_inertia",
-        "pid",
-        "latency",
-        "command_resolution",
-        "encoder_quantisation",
-        "caster_drag",
-    ];
-    let sets: Vec<String> = switches
+    let sets: Vec<String> = tracksim::robot::DynamicsSpec::pioneer_2dx()
+        .switches()
         .iter()
-        .flat_map(|s| ["--set".to_string(), format!("dynamics.{s}=false")])
+        .flat_map(|(s, _)| ["--set".to_string(), format!("dynamics.{s}=false")])
         .collect();
-    let mut args = vec![
-        "sweep",
-        "circle",
-        "--out",
-        out.to_str().unwrap(),
-        "--vref",
-        "0.2",
-        "--to",
-        "0.1",
-        "--plant",
-        "physics",
-    ];
-    args.extend(sets.iter().map(String::as_str));
-    let o = tracksim(&args);
-    assert_exit(&o, 0);
-    let results = std::fs::read_dir(out.join("points"))
-        .unwrap()
-        .filter_map(Result::ok)
-        .filter(|e| e.file_name().to_string_lossy().ends_with(".json"))
-        .count();
-    assert!(results >= 1, "no result file in {}", out.display());
+    let sets: Vec<&str> = sets.iter().map(String::as_str).collect();
+    assert_exit(&sweep(&out, &sets), 0);
+    let results = std::fs::read_dir(out.join("points")).unwrap().count();
+    assert_eq!(results, 8, "one result per point in {}", out.display());
 }
