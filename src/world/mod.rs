@@ -223,12 +223,10 @@ impl World {
         let robot = robot(&file.robot)?;
         let dynamics = dynamics(&file.dynamics)?;
         let pid_ticks = ticks_of("dynamics.pid_period_s", dynamics.pid_period_s, dt)?;
-        let latency_ticks = if dynamics.latency_s == 0.0 {
-            0
-        } else {
-            ticks_of("dynamics.latency_s", dynamics.latency_s, dt)?
-        };
-        let sip_ticks = ticks_of("dynamics.sip_cycle_s", dynamics.sip_cycle_s, dt)?;
+        // Delays of the link, not loop periods: to the nearest tick (a fitted 38 ms is
+        // 40 ms at a 5 ms tick).
+        let latency_ticks = nearest_ticks("dynamics.latency_s", dynamics.latency_s, dt)?;
+        let sip_ticks = nearest_ticks("dynamics.sip_cycle_s", dynamics.sip_cycle_s, dt)?.max(1);
         let obstacles = obstacles(&file)?;
         let laser = file.laser.map(|l| laser(&l)).transpose()?;
         let laser_ticks = match &laser {
@@ -407,6 +405,21 @@ fn ticks_of(field: &str, period: f64, dt: f64) -> Result<u64, Invalid> {
     })
 }
 
+/// Longest delay of the link a world may ask for, s: far beyond any robot's, and short
+/// enough that its history of poses fits in memory.
+const MAX_LINK_DELAY_S: f64 = 10.0;
+
+/// A delay of the link (0 to 10 s), in the nearest whole number of ticks.
+fn nearest_ticks(field: &str, delay: f64, dt: f64) -> Result<u64, Invalid> {
+    if non_negative(field, delay)? > MAX_LINK_DELAY_S {
+        return Err(invalid(
+            field,
+            format!("must be at most {MAX_LINK_DELAY_S} s, got {delay}"),
+        ));
+    }
+    Ok((delay / dt).round() as u64)
+}
+
 fn robot(r: &RobotSpec) -> Result<RobotSpec, Invalid> {
     positive("robot.mass_kg", r.mass_kg)?;
     if let Some(i) = r.inertia_kg_m2 {
@@ -462,7 +475,6 @@ fn dynamics(d: &DynamicsSpec) -> Result<DynamicsSpec, Invalid> {
         non_negative(field, gain)?;
     }
     positive("dynamics.pid_torque_per_unit_nm", d.pid_torque_per_unit_nm)?;
-    non_negative("dynamics.latency_s", d.latency_s)?;
     non_negative("dynamics.caster_rolling_coeff", d.caster_rolling_coeff)?;
     Ok(*d)
 }
@@ -609,6 +621,21 @@ mod tests {
         assert_eq!(whole_ticks(0.05, 0.001), Some(50));
         assert_eq!(whole_ticks(0.1005, 0.001), None);
         assert_eq!(whole_ticks(0.0004, 0.001), None);
+    }
+
+    #[test]
+    fn link_delays_go_to_the_nearest_tick_at_any_tick() {
+        let circle = |extra: &str| {
+            let text = std::fs::read_to_string("worlds/circle.toml").unwrap();
+            parse("circle", "<test>", &format!("{text}\n{extra}"))
+        };
+        // The fitted 38 ms and 98 ms at a 5 ms tick: 40 and 100 ms.
+        let coarse = circle("[sim]\ndt = 0.005\nrigid_body_dt = 0.005\n").unwrap();
+        assert_eq!((coarse.latency_ticks, coarse.sip_ticks), (8, 20));
+        let fine = circle("").unwrap();
+        assert_eq!((fine.latency_ticks, fine.sip_ticks), (38, 98));
+        let err = circle("[dynamics]\nlatency_s = 11.0\n").unwrap_err().to_string();
+        assert!(err.contains("dynamics.latency_s") && err.contains("at most"), "{err}");
     }
 
     #[test]
