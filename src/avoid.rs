@@ -29,7 +29,8 @@
 //!
 //! g is the distance to the reference's end (a line's end or a pose target; a circle has
 //! none) and b = `brake_m_s2`: the robot is asked to slow at a rate its firmware can give,
-//! so it stops at the goal instead of past it.
+//! so it stops at the goal instead of past it. (Without `[avoid]`, as on the circle and the
+//! positioning world, the paper's controller drives alone, uncapped.)
 //!
 //! d is the free path ahead of the chassis' front, in the corridor it sweeps going
 //! straight; with nothing ahead within `stop_m` the robot turns in place towards s. The
@@ -256,7 +257,7 @@ impl Avoider {
             status(speed(v.abs()), steer, self.side)
         } else {
             // A small reverse close to the aim is the tracker's to make.
-            status(v, w, self.side)
+            status(v.min(top), w, self.side)
         }
     }
 }
@@ -295,5 +296,26 @@ mod tests {
         // The cap is on V only; a slower command passes.
         let slow = avoider.adjust(&robot, &laser, &scan, 0.1, 0.2, 0.1, aim, Some(0.5), false);
         assert_eq!((slow.v, slow.w), (0.2, 0.1));
+    }
+
+    #[test]
+    fn near_an_obstacle_and_its_goal_the_lower_cap_holds() {
+        let (robot, laser) = (RobotSpec::default(), LaserSpec::default());
+        // A wall across the way 0.8 m ahead of the laser: the avoider is active.
+        let mut scan = empty_scan(&laser);
+        for (i, r) in scan.ranges.iter_mut().enumerate() {
+            let a = scan.angle_min + i as f64 * scan.angle_increment;
+            if a.cos() > 0.3 {
+                *r = 0.8 / a.cos();
+            }
+        }
+        let mut avoider = Avoider::new(AvoidSpec::default());
+        let aim = Vec2::new(0.12, 0.0);
+        let near = avoider.adjust(&robot, &laser, &scan, 0.1, 1.2, 0.0, aim, Some(0.02), false);
+        assert!(near.activation > 0.0);
+        // √(2 · 0.25 · 0.02) = 0.1 m/s, below near_speed_m_s: the brake's cap rules.
+        assert!(near.v > 0.0 && near.v <= 0.1 + 1e-12, "{near:?}");
+        let far = avoider.adjust(&robot, &laser, &scan, 0.1, 1.2, 0.0, aim, None, false);
+        assert!(far.v > near.v, "{far:?} vs {near:?}");
     }
 }

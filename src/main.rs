@@ -362,7 +362,7 @@ fn sweep(args: SweepArgs) -> Result<Outcome> {
         .map(|s| grid::parse_set(s))
         .collect::<Result<Vec<_>, _>>()
         .map_err(bad)?;
-    let variant = grid::variant_id(&world_text, &sets);
+    let variant = grid::variant_id(&world.to_toml(), &sets);
     let points = grid::grid(
         &world.name,
         &grid::parse_vref(&args.vref).map_err(bad)?,

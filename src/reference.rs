@@ -172,8 +172,9 @@ impl Reference {
     }
 
     /// Where the reference ends by design: the end of a line or a pose target, which
-    /// the host may plan its stop for. None for a circle: its freeze comes at a random
-    /// instant, unknown to the robot.
+    /// the host may plan its stop for (a line frozen early still names its end). None for
+    /// a circle: the paper freezes it at an instant the robot is not told of (the world's
+    /// `freeze_at`). [`Reference::end_point`] is where it does stop, freeze included.
     pub fn destination(&self) -> Option<Vec2> {
         match self.path {
             Path::Line { b, .. } => Some(b),

@@ -168,9 +168,9 @@ pub struct DynamicsSpec {
     /// The host reads the pose in the SIP's integer units (0.84 mm, 2π/4096 rad on a P2DX:
     /// `sensors/sip.rs`); off: in full precision.
     pub sip_resolution: bool,
-    /// The range of the odometry's age, s (a whole number of ticks): fitted by `tracksim
-    /// calibrate` to 98 ms, from ARCOS's 100 ms SIP cycle (the firmware default, the
-    /// search's upper bound); the 2 ms are within the seeds' spread.
+    /// The SIP cycle as the host sees it: the range of the odometry's age, s (to the
+    /// nearest tick). Fitted by `tracksim calibrate` to 98 ms from ARCOS's 100 ms (the
+    /// firmware default, the search's upper bound); the 2 ms are within the seeds' spread.
     pub sip_cycle_s: f64,
 
     /// Rolling resistance of the rear caster.
@@ -256,5 +256,19 @@ impl DynamicsSpec {
             ("sip_resolution", self.sip_resolution),
             ("caster_drag", self.caster_drag),
         ]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_pioneer_has_every_effect_on_and_the_ideal_none() {
+        assert!(DynamicsSpec::pioneer_2dx()
+            .switches()
+            .iter()
+            .all(|(_, on)| *on));
+        assert!(DynamicsSpec::ideal().switches().iter().all(|(_, on)| !on));
     }
 }

@@ -162,7 +162,8 @@ fn with_every_effect_on_the_true_error_rises_with_vref() {
 /// The error the paper measured (by odometry) has Table 1's size and trend with the
 /// default Pioneer: within ×1.6 of every entry (mean of 3 seeds), and larger at 0.8 m/s
 /// than at 0.1 m/s by more than ×4 (Table 1: ×6). The stale odometry makes it
-/// (`sensors/sip.rs`); without it the same runs give under a millimetre.
+/// (`sensors/sip.rs`); without it the same runs give about 2 mm (the SIP's grid and the
+/// PID), under a millimetre with the grid off too.
 #[test]
 fn by_odometry_the_error_has_the_size_of_table_1() {
     let mut ours = Vec::new();
@@ -202,7 +203,11 @@ fn by_odometry_the_error_has_the_size_of_table_1() {
         "fresh pose on the SIP grid at 0.8 m/s: {:.2} mm",
         on_grid * 1e3
     );
-    assert!(on_grid < fresh.report.max_error_m.unwrap() + 2e-3);
+    let fresh = fresh.report.max_error_m.unwrap();
+    assert!(
+        on_grid > fresh && on_grid < fresh + 2e-3,
+        "{on_grid} vs {fresh}"
+    );
 }
 
 /// The stale pose alone (every other effect off) gives an error proportional to Vref:
@@ -235,7 +240,9 @@ fn the_stale_pose_alone_makes_an_error_proportional_to_vref() {
             (lo.min(x), hi.max(x))
         });
     assert!(hi / lo < 1.1, "{per_speed:?}");
-    // And it has the size of half a SIP cycle's travel: the mean age is compensated.
+    // About 0.6 of a SIP cycle's travel: the tracker compensates the mean age, and the
+    // max over a run of the age's spread about it, with the motion it excites, is a bit
+    // more than half a cycle.
     assert!((0.04..0.08).contains(&lo), "{per_speed:?}");
 }
 

@@ -110,17 +110,62 @@ fn a_resumed_sweep_skips_what_is_done() {
 }
 
 #[test]
+fn a_point_is_named_by_the_resolved_world_not_its_text() {
+    // The circle with one of its defaults written out is the same world: its points are
+    // already done. With another value it is not.
+    let dir = scratch("resolved");
+    assert_exit(&sweep(&dir, &[]), 0);
+    let text = std::fs::read_to_string("worlds/circle.toml").unwrap();
+    let world = |latency: &str| {
+        // Named circle too: the world's name is its file's stem.
+        let sub = dir.join(format!("latency-{latency}"));
+        std::fs::create_dir_all(&sub).unwrap();
+        let path = sub.join("circle.toml");
+        std::fs::write(
+            &path,
+            format!("{text}\n[dynamics]\nlatency_s = {latency}\n"),
+        )
+        .unwrap();
+        path
+    };
+    let run = |path: &Path| {
+        let mut args = vec![
+            "sweep",
+            path.to_str().unwrap(),
+            "--out",
+            dir.to_str().unwrap(),
+        ];
+        args.extend_from_slice(GRID);
+        let o = tracksim(&args);
+        assert_exit(&o, 0);
+        String::from_utf8_lossy(&o.stderr).into_owned()
+    };
+    let default = tracksim::robot::DynamicsSpec::pioneer_2dx()
+        .latency_s
+        .to_string();
+    let same = run(&world(&default));
+    assert!(same.contains("0 done, 0 failed, 8 already done"), "{same}");
+    let other = run(&world("0.02"));
+    assert!(
+        other.contains("8 done, 0 failed, 0 already done"),
+        "{other}"
+    );
+}
+
+#[test]
 fn a_sweep_tabulates_only_its_own_points() {
     // Into a directory that holds an earlier sweep of the same grid with another setting:
     // the table is that of a fresh directory, the earlier results left on disk.
     let fresh = scratch("own_fresh");
     let shared = scratch("own_shared");
-    assert_exit(&sweep(&shared, &["--set", "dynamics.latency_s=0.01"]), 0);
+    let earlier = sweep(&shared, &["--set", "dynamics.latency_s=0.01"]);
+    assert_exit(&earlier, 0);
     let before = std::fs::read_dir(shared.join("points")).unwrap().count();
     let a = sweep(&fresh, &[]);
     let b = sweep(&shared, &[]);
     assert_exit(&b, 0);
     assert_eq!(a.stdout, b.stdout, "the same table");
+    assert_ne!(earlier.stdout, a.stdout, "the setting changes the table");
     let after = std::fs::read_dir(shared.join("points")).unwrap().count();
     assert_eq!(after, 2 * before, "both sweeps' results kept");
 }

@@ -109,24 +109,30 @@ pub fn shard_of(id: &str, shards: u32) -> u32 {
     crc32fast::hash(id.as_bytes()) % shards
 }
 
-/// Longest `--set` list spelled out in a point id; a longer one is named by its CRC-32,
-/// so that ids stay well inside a file name's 255 bytes.
+/// Longest `--set` list spelled out in a point id; a longer one, or one with a character
+/// a file name should not have, is named by its CRC-32, so that ids stay well inside a
+/// file name's 255 bytes and in one directory.
 const MAX_SETTINGS_IN_ID: usize = 96;
 
-/// The part of a point id that names what was run: the world's contents (their CRC-32, so
-/// that a sweep resumed after the world file changed does not keep results of the old
-/// one) and the `--set` replacements.
-pub fn variant_id(world_text: &str, sets: &[(String, String, String)]) -> String {
+/// The part of a point id that names what was run: the resolved world (the CRC-32 of its
+/// TOML with every default filled in, so that a sweep resumed after the world file or the
+/// built-in defaults changed does not keep results of the old one) and the `--set`
+/// replacements.
+pub fn variant_id(resolved_world: &str, sets: &[(String, String, String)]) -> String {
     let settings: String = sets
         .iter()
         .map(|(t, n, v)| format!("-{t}.{n}={v}"))
         .collect();
-    let settings = if settings.len() > MAX_SETTINGS_IN_ID {
+    let safe = |c: char| c.is_ascii_alphanumeric() || "._=+-".contains(c);
+    let settings = if settings.len() > MAX_SETTINGS_IN_ID || !settings.chars().all(safe) {
         format!("-sets{:08x}", crc32fast::hash(settings.as_bytes()))
     } else {
         settings
     };
-    format!("-{:08x}{settings}", crc32fast::hash(world_text.as_bytes()))
+    format!(
+        "-{:08x}{settings}",
+        crc32fast::hash(resolved_world.as_bytes())
+    )
 }
 
 /// Every point, in a fixed order: plant, To, Vref, seed.
@@ -205,5 +211,7 @@ mod tests {
         assert!(long.len() < 40, "{long}");
         assert_ne!(long, variant_id("w", &many[1..]));
         assert_eq!(long, variant_id("w", &many));
+        let odd = ("laser".to_string(), "x".to_string(), "\"a/b\"".to_string());
+        assert!(!variant_id("w", &[odd]).contains('/'));
     }
 }

@@ -634,8 +634,13 @@ mod tests {
         assert_eq!((coarse.latency_ticks, coarse.sip_ticks), (8, 20));
         let fine = circle("").unwrap();
         assert_eq!((fine.latency_ticks, fine.sip_ticks), (38, 98));
-        let err = circle("[dynamics]\nlatency_s = 11.0\n").unwrap_err().to_string();
-        assert!(err.contains("dynamics.latency_s") && err.contains("at most"), "{err}");
+        let err = circle("[dynamics]\nlatency_s = 11.0\n")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("dynamics.latency_s") && err.contains("at most"),
+            "{err}"
+        );
     }
 
     #[test]
