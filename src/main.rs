@@ -51,9 +51,14 @@ struct CalibrateArgs {
     /// Replace a world value for every run: TABLE.NAME=VALUE; repeatable.
     #[arg(long = "set", value_name = "TABLE.NAME=VALUE")]
     sets: Vec<String>,
-    /// Seeds per Vref (the cost uses their mean).
-    #[arg(long, default_value_t = 5)]
+    /// Seeds per Vref (the cost uses their mean; with fewer, one seed's outlier moves
+    /// the cost more than the parameters do).
+    #[arg(long, default_value_t = 10)]
     seeds: u64,
+    /// Levels per parameter of the coarse grid tried before Nelder–Mead (N^k points for k
+    /// parameters; 0: start from the world's values only).
+    #[arg(long, default_value_t = 4)]
+    grid: u32,
     /// Nelder–Mead iterations at most.
     #[arg(long, default_value_t = 40)]
     iters: u64,
@@ -497,6 +502,7 @@ fn calibrate(args: CalibrateArgs) -> Result<Outcome> {
         fit,
         seeds: args.seeds,
         max_iters: args.iters,
+        grid: args.grid,
         pool: &pool,
         progress: &|n, best| bar.tell(&format!("evaluation {n}, best cost {best:.4}")),
     };

@@ -154,9 +154,10 @@ pub struct DynamicsSpec {
 
     /// Commands reach the firmware this late (the serial link and the host's cycle).
     pub latency: bool,
-    /// s, a whole number of physics ticks. Fitted by `tracksim calibrate` to Table 1
-    /// (README, "Calibration"): 38 ms, from a start of 30 ms, a 9600-baud packet (~10 ms)
-    /// plus the firmware's command handling (an estimate).
+    /// s, to the nearest tick. Fitted by `tracksim calibrate` to Table 1 (README,
+    /// "Calibration"): 40 ms, from a start of 30 ms, a 9600-baud packet (~10 ms) plus the
+    /// firmware's command handling (an estimate). The firmware takes a command at its
+    /// next servo cycle, so the latency acts in steps of `pid_period_s` (36–40 ms alike).
     pub latency_s: f64,
 
     /// Encoders count whole ticks; off: exact wheel angles.
@@ -170,7 +171,7 @@ pub struct DynamicsSpec {
     pub sip_resolution: bool,
     /// The SIP cycle as the host sees it: the range of the odometry's age, s (to the
     /// nearest tick). Fitted by `tracksim calibrate` to 98 ms from ARCOS's 100 ms (the
-    /// firmware default, the search's upper bound); the 2 ms are within the seeds' spread.
+    /// firmware default, the search's upper bound).
     pub sip_cycle_s: f64,
 
     /// Rolling resistance of the rear caster.
@@ -213,7 +214,7 @@ impl DynamicsSpec {
             pid_torque_per_unit_nm: 2.5e-4,
             command_resolution: true,
             latency: true,
-            latency_s: 0.038,
+            latency_s: 0.04,
             encoder_quantisation: true,
             odometry_age: true,
             sip_resolution: true,

@@ -36,6 +36,8 @@ fn calibrate_never_ends_worse_than_it_starts_and_writes_a_fragment_that_loads() 
     let fitted: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     let cost = fitted["cost"].as_f64().unwrap();
     assert!(cost <= fitted["start_cost"].as_f64().unwrap() + 1e-12);
+    // The default 4-level grid over one parameter: 4 points before the simplex.
+    assert_eq!(fitted["grid_points"].as_u64(), Some(4));
     let latency = fitted["values"][0][1].as_f64().unwrap();
     assert!((0.01..=0.1).contains(&latency), "{latency}");
     // A whole number of 1 ms ticks, so a world file takes it.

@@ -10,6 +10,11 @@
 //! its bounds, linearly or on a log scale, and a point outside the cube costs its distance
 //! to it, so the bounds hold. Times are rounded to whole physics ticks, so the cost is flat
 //! between ticks; the simplex's first steps are a fifth of each range, well above a tick.
+//!
+//! The cost is rugged as well as flat (a max over a run, over a few seeds), and a simplex
+//! settles in the first dip it meets. So the search starts from the best of the world's
+//! own values and a coarse grid over the bounds (`grid` levels per parameter, cell
+//! centres), with a first simplex a grid cell wide.
 
 use super::grid::GridPoint;
 use super::paper::TABLE_1;
@@ -137,6 +142,9 @@ pub struct Calibration<'a> {
     pub fit: Vec<Parameter>,
     pub seeds: u64,
     pub max_iters: u64,
+    /// Levels per parameter of the coarse grid searched before Nelder–Mead (`grid`^k
+    /// points for k parameters); 0: start from the world's values alone.
+    pub grid: u32,
     pub pool: &'a rayon::ThreadPool,
     /// Told every evaluation of the cost: (evaluations so far, best cost so far).
     pub progress: &'a (dyn Fn(usize, f64) + Sync),
@@ -165,6 +173,9 @@ pub struct Fitted {
     pub values: Vec<(String, f64)>,
     pub start: Vec<(String, f64)>,
     pub start_cost: f64,
+    /// Where Nelder–Mead began: the best of the start and the grid.
+    pub search_start: Vec<(String, f64)>,
+    pub grid_points: usize,
     pub cost: f64,
     pub iterations: u64,
     pub evaluations: usize,
@@ -286,19 +297,39 @@ impl Calibration<'_> {
             .zip(&start)
             .map(|(p, (_, v))| p.unit(*v))
             .collect();
-        // The first simplex: the start and a fifth of each range along each axis, inward.
-        let mut simplex = vec![u0.clone()];
-        for i in 0..u0.len() {
-            let mut u = u0.clone();
-            u[i] += if u[i] > 0.5 { -0.2 } else { 0.2 };
-            simplex.push(u);
-        }
         let objective = Objective {
             calibration: self,
             evaluations: AtomicUsize::new(0),
             best: std::sync::Mutex::new(f64::INFINITY),
             seen: std::sync::Mutex::new(Vec::new()),
         };
+        // The start, then the grid: the first of the lowest cost wins.
+        let grid = grid_points(u0.len(), self.grid);
+        let mut u_start = u0.clone();
+        let mut best = objective
+            .cost(&u0)
+            .map_err(|e| CalibrateError::Optimiser(e.to_string()))?;
+        for u in &grid {
+            let c = objective
+                .cost(u)
+                .map_err(|e| CalibrateError::Optimiser(e.to_string()))?;
+            if c < best {
+                (best, u_start) = (c, u.clone());
+            }
+        }
+        // The first simplex: the search's start and a step along each axis, inward: a grid
+        // cell, or without a grid a fifth of each range.
+        let step = if self.grid > 0 {
+            1.0 / f64::from(self.grid)
+        } else {
+            0.2
+        };
+        let mut simplex = vec![u_start.clone()];
+        for i in 0..u_start.len() {
+            let mut u = u_start.clone();
+            u[i] += if u[i] > 0.5 { -step } else { step };
+            simplex.push(u);
+        }
         let solver = NelderMead::new(simplex)
             .with_sd_tolerance(1e-4)
             .map_err(|e| CalibrateError::Optimiser(e.to_string()))?;
@@ -321,6 +352,8 @@ impl Calibration<'_> {
         let table_1 = objective.table_1(&values);
         Ok(Fitted {
             start_cost: cost(&objective.table_1(&start)),
+            search_start: self.values_at(&u_start),
+            grid_points: grid.len(),
             evaluations: objective.evaluations.load(Ordering::Relaxed),
             cost: cost(&table_1),
             iterations: state.get_iter(),
@@ -351,6 +384,29 @@ fn residual(vref: f64, to: f64, paper: Option<f64>, runs: &[PointErrors]) -> Res
         residual_mm: mean_mm.zip(paper_mm).map(|(o, p)| o - p),
         ratio: mean_mm.zip(paper_mm).map(|(o, p)| o / p),
     }
+}
+
+/// The centres of a grid of `levels` cells per axis over the unit cube of `dims` axes, in
+/// a fixed order.
+fn grid_points(dims: usize, levels: u32) -> Vec<Vec<f64>> {
+    let centre = |k: u32| (f64::from(k) + 0.5) / f64::from(levels);
+    let mut points = vec![Vec::new()];
+    for _ in 0..dims {
+        points = points
+            .into_iter()
+            .flat_map(|p: Vec<f64>| {
+                (0..levels).map(move |k| {
+                    let mut q = p.clone();
+                    q.push(centre(k));
+                    q
+                })
+            })
+            .collect();
+    }
+    if levels == 0 {
+        points.clear();
+    }
+    points
 }
 
 /// Σ ln(ratio)², a missing or non-positive ratio (a failed run) counting as ln = 5.
@@ -423,13 +479,19 @@ impl CostFunction for Objective<'_, '_> {
 /// The calibration's tables: Table 1 with residuals, then the To = 0.05 s prediction.
 pub fn markdown(f: &Fitted) -> String {
     let cell = |v: Option<f64>, d: usize| v.map_or_else(|| "—".into(), |x| format!("{x:.d$}"));
-    let mut s = String::from("| parameter | start | fitted |\n|---|---|---|\n");
-    for ((name, start), (_, fitted)) in f.start.iter().zip(&f.values) {
-        s.push_str(&format!("| {name} | {start:e} | {fitted:e} |\n"));
+    let mut s = String::from(
+        "| parameter | world's value | search began at | fitted |\n|---|---|---|---|\n",
+    );
+    for (((name, start), (_, began)), (_, fitted)) in
+        f.start.iter().zip(&f.search_start).zip(&f.values)
+    {
+        s.push_str(&format!(
+            "| {name} | {start:e} | {began:e} | {fitted:e} |\n"
+        ));
     }
     s.push_str(&format!(
-        "\ncost Σ ln(ours/paper)²: {:.4} → {:.4} ({} iterations, {} evaluations, {} seeds)\n\n",
-        f.start_cost, f.cost, f.iterations, f.evaluations, f.seeds
+        "\ncost Σ ln(ours/paper)²: {:.4} at the world's values → {:.4} ({} grid points, {} iterations, {} evaluations, {} seeds)\n\n",
+        f.start_cost, f.cost, f.grid_points, f.iterations, f.evaluations, f.seeds
     ));
     s.push_str("| Vref (m/s) | paper To 0.1 (mm) | by odometry (mm) | min | max | residual (mm) | ours / paper | by truth (mm) | predicted To 0.05, by odometry (mm) | min | max | by truth | failed |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
     for (a, b) in f.table_1.iter().zip(&f.prediction) {
@@ -456,6 +518,24 @@ pub fn markdown(f: &Fitted) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_grid_is_every_cell_centre_once() {
+        let g = grid_points(2, 3);
+        assert_eq!(g.len(), 9);
+        let levels = [1.0 / 6.0, 0.5, 5.0 / 6.0];
+        for a in levels {
+            for b in levels {
+                let n = g
+                    .iter()
+                    .filter(|p| (p[0] - a).abs() < 1e-12 && (p[1] - b).abs() < 1e-12)
+                    .count();
+                assert_eq!(n, 1, "({a}, {b})");
+            }
+        }
+        assert!(grid_points(4, 0).is_empty());
+        assert_eq!(grid_points(4, 4).len(), 256);
+    }
 
     #[test]
     fn parameters_map_the_unit_interval_onto_their_bounds() {

@@ -223,8 +223,8 @@ impl World {
         let robot = robot(&file.robot)?;
         let dynamics = dynamics(&file.dynamics)?;
         let pid_ticks = ticks_of("dynamics.pid_period_s", dynamics.pid_period_s, dt)?;
-        // Delays of the link, not loop periods: to the nearest tick (a fitted 38 ms is
-        // 40 ms at a 5 ms tick).
+        // Delays of the link, not loop periods: to the nearest tick (98 ms is 100 ms at a
+        // 5 ms tick).
         let latency_ticks = nearest_ticks("dynamics.latency_s", dynamics.latency_s, dt)?;
         let sip_ticks = nearest_ticks("dynamics.sip_cycle_s", dynamics.sip_cycle_s, dt)?.max(1);
         let obstacles = obstacles(&file)?;
@@ -629,11 +629,13 @@ mod tests {
             let text = std::fs::read_to_string("worlds/circle.toml").unwrap();
             parse("circle", "<test>", &format!("{text}\n{extra}"))
         };
-        // The fitted 38 ms and 98 ms at a 5 ms tick: 40 and 100 ms.
+        // The fitted 40 ms and 98 ms at a 5 ms tick: 40 and 100 ms.
         let coarse = circle("[sim]\ndt = 0.005\nrigid_body_dt = 0.005\n").unwrap();
         assert_eq!((coarse.latency_ticks, coarse.sip_ticks), (8, 20));
         let fine = circle("").unwrap();
-        assert_eq!((fine.latency_ticks, fine.sip_ticks), (38, 98));
+        assert_eq!((fine.latency_ticks, fine.sip_ticks), (40, 98));
+        let odd = circle("[dynamics]\nlatency_s = 0.0374\n").unwrap();
+        assert_eq!(odd.latency_ticks, 37);
         let err = circle("[dynamics]\nlatency_s = 11.0\n")
             .unwrap_err()
             .to_string();
