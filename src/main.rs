@@ -368,14 +368,13 @@ fn sweep(args: SweepArgs) -> Result<Outcome> {
         .collect::<Result<Vec<_>, _>>()
         .map_err(bad)?;
     let variant = grid::variant_id(&world.to_toml(), &sets);
-    let points = grid::grid(
-        &world.name,
-        &grid::parse_vref(&args.vref).map_err(bad)?,
-        &grid::parse_to(&args.to).map_err(bad)?,
-        &grid::parse_plants(&args.plant).map_err(bad)?,
-        args.seeds,
-        &variant,
+    let (vrefs, tos, plants) = (
+        grid::parse_vref(&args.vref).map_err(bad)?,
+        grid::parse_to(&args.to).map_err(bad)?,
+        grid::parse_plants(&args.plant).map_err(bad)?,
     );
+    grid::check_size(vrefs.len(), tos.len(), plants.len(), args.seeds).map_err(bad)?;
+    let points = grid::grid(&world.name, &vrefs, &tos, &plants, args.seeds, &variant);
     let shard = match (args.shard, args.shards) {
         (Some(s), _) => Some(grid::parse_shard(&s).map_err(bad)?),
         (None, Some(n)) => {
@@ -508,6 +507,10 @@ fn calibrate(args: CalibrateArgs) -> Result<Outcome> {
     };
     let fitted = calibration.run().map_err(|e| match e {
         calibrate::CalibrateError::World(w) => anyhow::Error::new(BadInput(w)),
+        e @ (calibrate::CalibrateError::GridTooLarge { .. }
+        | calibrate::CalibrateError::TooManySeeds(_)) => {
+            anyhow::Error::new(BadInput(e.to_string()))
+        }
         other => other.into(),
     })?;
     bar.finish();

@@ -66,6 +66,36 @@ fn calibrate_never_ends_worse_than_it_starts_and_writes_a_fragment_that_loads() 
 }
 
 #[test]
+fn a_grid_too_large_to_run_is_bad_input() {
+    let dir = scratch("big_grid");
+    let out = dir.join("dynamics.toml");
+    let o = tracksim(&[
+        "calibrate",
+        "--grid",
+        "1000",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("--grid 1000") && err.contains("1000000 points"),
+        "{err}"
+    );
+    assert!(!out.exists(), "nothing written");
+    let o = tracksim(&[
+        "calibrate",
+        "--seeds",
+        "100000000",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--seeds 100000000"));
+    assert!(!out.exists(), "nothing written");
+}
+
+#[test]
 fn calibrate_names_an_unknown_parameter_and_exits_2() {
     let o = tracksim(&[
         "calibrate",

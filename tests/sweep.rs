@@ -300,3 +300,20 @@ fn a_sweep_with_many_settings_still_writes_its_points() {
     let results = std::fs::read_dir(out.join("points")).unwrap().count();
     assert_eq!(results, 8, "one result per point in {}", out.display());
 }
+
+#[test]
+fn a_grid_too_large_to_hold_is_bad_input() {
+    let dir = scratch("too_large");
+    let o = tracksim(&[
+        "sweep",
+        "circle",
+        "--seeds",
+        "100000000000",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert_exit(&o, 2);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("points") && err.contains("at most"), "{err}");
+    assert!(!dir.join("points").exists(), "nothing run");
+}

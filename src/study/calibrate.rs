@@ -81,6 +81,11 @@ pub const PARAMETERS: [Parameter; 4] = [
     },
 ];
 
+/// Most points a coarse grid may have (each costs 8 × seeds runs).
+pub const MAX_GRID_POINTS: u64 = 10_000;
+/// Most seeds per Vref.
+pub const MAX_SEEDS: u64 = 10_000;
+
 /// The parameters fitted when none are named: the two timings of the serial link, which
 /// set the error's size. κ and RotKv are left out by default: from the fitted timings a
 /// fit of all four finds nothing better (README, "Calibration").
@@ -94,6 +99,16 @@ pub enum CalibrateError {
     World(String),
     #[error("the optimiser failed: {0}")]
     Optimiser(String),
+    #[error("--seeds {0}: at most {MAX_SEEDS} (each point of the search runs 8 × seeds)")]
+    TooManySeeds(u64),
+    #[error(
+        "--grid {levels} over {dims} parameters is {points} points; at most {MAX_GRID_POINTS}"
+    )]
+    GridTooLarge {
+        levels: u32,
+        dims: usize,
+        points: String,
+    },
 }
 
 impl Parameter {
@@ -303,7 +318,20 @@ impl Calibration<'_> {
             best: std::sync::Mutex::new(f64::INFINITY),
             seen: std::sync::Mutex::new(Vec::new()),
         };
+        if self.seeds > MAX_SEEDS {
+            return Err(CalibrateError::TooManySeeds(self.seeds));
+        }
         // The start, then the grid: the first of the lowest cost wins.
+        let size = u32::try_from(u0.len())
+            .ok()
+            .and_then(|d| u64::from(self.grid).checked_pow(d));
+        if size.is_none_or(|n| n > MAX_GRID_POINTS) {
+            return Err(CalibrateError::GridTooLarge {
+                levels: self.grid,
+                dims: u0.len(),
+                points: size.map_or_else(|| "too many".into(), |n| n.to_string()),
+            });
+        }
         let grid = grid_points(u0.len(), self.grid);
         let mut u_start = u0.clone();
         let mut best = objective
@@ -320,7 +348,7 @@ impl Calibration<'_> {
         // The first simplex: the search's start and a step along each axis, inward: a grid
         // cell, or without a grid a fifth of each range.
         let step = if self.grid > 0 {
-            1.0 / f64::from(self.grid)
+            (1.0 / f64::from(self.grid)).min(0.5)
         } else {
             0.2
         };

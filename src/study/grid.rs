@@ -18,6 +18,23 @@ pub enum GridError {
     Set(String),
     #[error("--shard: `{0}` is not I/N with 0 <= I < N")]
     Shard(String),
+    #[error("the grid has {0} points (Vref × To × plant × seed); at most {MAX_POINTS}")]
+    TooLarge(String),
+}
+
+/// The most points a sweep may have.
+pub const MAX_POINTS: u64 = 1_000_000;
+
+/// Checks that a grid of these sizes is one a sweep can hold.
+pub fn check_size(vrefs: usize, tos: usize, plants: usize, seeds: u64) -> Result<(), GridError> {
+    let n = [vrefs, tos, plants]
+        .iter()
+        .try_fold(seeds.max(1), |n, &k| n.checked_mul(k as u64));
+    match n {
+        Some(n) if n <= MAX_POINTS => Ok(()),
+        Some(n) => Err(GridError::TooLarge(n.to_string())),
+        None => Err(GridError::TooLarge("more than 2^64".into())),
+    }
 }
 
 /// The most values a range may expand to: a sweep is a study, not a denial of service.
