@@ -33,7 +33,8 @@ pub struct Parameter {
     pub hi: f64,
     /// Searched on a log scale (a scale factor) or linearly.
     pub log: bool,
-    /// A time that must be a whole number of 1 ms physics ticks.
+    /// A time: searched in whole ms (the default tick; the latency acts only in steps of
+    /// the 5 ms servo cycle, so its cost is flat over each step).
     pub ticks: bool,
 }
 
