@@ -270,10 +270,10 @@ mod tests {
     fn empty_scan(laser: &LaserSpec) -> Scan {
         Scan {
             t: 0.0,
-            angle_min: -std::f64::consts::FRAC_PI_2,
-            angle_increment: std::f64::consts::PI / 180.0,
+            angle_min: laser.angle_min(),
+            angle_increment: laser.angle_increment(),
             range_max: laser.range_m,
-            ranges: vec![laser.range_m; 181],
+            ranges: vec![laser.range_m; laser.beams as usize],
         }
     }
 

@@ -165,9 +165,8 @@ impl Reference {
     /// frozen circle's last point.
     pub fn end_point(&self) -> Option<Vec2> {
         match self.path {
-            Path::Line { b, .. } => Some(b),
-            Path::PoseTarget { target, .. } => Some(target),
             Path::Circle { .. } => self.freeze_at.map(|f| self.position(f)),
+            _ => self.destination(),
         }
     }
 

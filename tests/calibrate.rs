@@ -2,7 +2,7 @@
 
 mod common;
 
-use common::tracksim;
+use common::{assert_exit, tracksim};
 use std::path::PathBuf;
 use tracksim::study::paper::TABLE_1;
 
@@ -76,7 +76,7 @@ fn a_grid_too_large_to_run_is_bad_input() {
         "--out",
         out.to_str().unwrap(),
     ]);
-    assert_eq!(o.status.code(), Some(2));
+    assert_exit(&o, 2);
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(
         err.contains("--grid 1000") && err.contains("1000000 points"),
@@ -90,7 +90,7 @@ fn a_grid_too_large_to_run_is_bad_input() {
         "--out",
         out.to_str().unwrap(),
     ]);
-    assert_eq!(o.status.code(), Some(2));
+    assert_exit(&o, 2);
     assert!(String::from_utf8_lossy(&o.stderr).contains("--seeds 100000000"));
     assert!(!out.exists(), "nothing written");
 }

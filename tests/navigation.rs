@@ -76,15 +76,20 @@ fn same_seed_same_scans_other_seed_other_scans() {
     assert_ne!(scan(5).ranges, scan(6).ranges);
 }
 
-/// The built-in `name` run on `plant`.
-fn run_on(name: &str, plant: &str) -> tracksim::run::RunOutcome {
-    run(&world::load(name)
+/// The built-in `name` on `plant`.
+fn world_on(name: &str, plant: &str) -> World {
+    world::load(name)
         .unwrap()
         .with_overrides(&Overrides {
             plant: Some(plant.into()),
             ..Overrides::default()
         })
-        .unwrap())
+        .unwrap()
+}
+
+/// The built-in `name` run on `plant`.
+fn run_on(name: &str, plant: &str) -> tracksim::run::RunOutcome {
+    run(&world_on(name, plant))
 }
 
 fn lab(plant: &str) -> tracksim::run::RunOutcome {
@@ -200,13 +205,7 @@ fn laser_pose_adds_the_mount() {
 
 /// The lab on the physics plant with `brake_m_s2` = `brake`.
 fn lab_physics_braking(brake: f64) -> tracksim::report::RunReport {
-    let mut world = world::load("lab")
-        .unwrap()
-        .with_overrides(&Overrides {
-            plant: Some("physics".into()),
-            ..Overrides::default()
-        })
-        .unwrap();
+    let mut world = world_on("lab", "physics");
     world.avoid.as_mut().unwrap().brake_m_s2 = brake;
     run(&world).report
 }
@@ -235,13 +234,7 @@ fn the_dynamic_robot_brakes_in_time_to_stop_at_its_goal() {
 fn lab_and_corridor_pass_on_the_physics_plant_for_seeds_0_to_15() {
     for name in ["lab", "corridor"] {
         for seed in 0..16 {
-            let mut world = world::load(name)
-                .unwrap()
-                .with_overrides(&Overrides {
-                    plant: Some("physics".into()),
-                    ..Overrides::default()
-                })
-                .unwrap();
+            let mut world = world_on(name, "physics");
             world.seed = seed;
             let r = run(&world).report;
             assert_eq!(

@@ -19,18 +19,20 @@ const GRID: &[&str] = &[
     "kinematic,physics",
 ];
 
+/// `tracksim sweep WORLD --out OUT ARGS...`.
+fn sweep_args<'a>(world: &'a str, out: &'a Path, args: &[&'a str]) -> Vec<&'a str> {
+    let mut all = vec!["sweep", world, "--out", out.to_str().unwrap()];
+    all.extend_from_slice(args);
+    all
+}
+
+fn sweep_of(world: &str, out: &Path, args: &[&str]) -> Output {
+    tracksim(&sweep_args(world, out, args))
+}
+
+/// The circle over `GRID`, two jobs, and `extra`.
 fn sweep(out: &Path, extra: &[&str]) -> Output {
-    let mut args = vec![
-        "sweep",
-        "circle",
-        "--out",
-        out.to_str().unwrap(),
-        "--jobs",
-        "2",
-    ];
-    args.extend_from_slice(GRID);
-    args.extend_from_slice(extra);
-    tracksim(&args)
+    sweep_of("circle", out, &[&["--jobs", "2"], GRID, extra].concat())
 }
 
 #[test]
@@ -44,15 +46,7 @@ fn three_shards_merged_equal_the_unsharded_sweep() {
         .enumerate()
         .map(|(i, dir)| {
             let shard = format!("{i}/3");
-            let mut args = vec![
-                "sweep",
-                "circle",
-                "--out",
-                dir.to_str().unwrap(),
-                "--shard",
-                &shard,
-            ];
-            args.extend_from_slice(GRID);
+            let args = sweep_args("circle", dir, &[&["--shard", &shard], GRID].concat());
             Command::new(env!("CARGO_BIN_EXE_tracksim"))
                 .args(&args)
                 .output_async()
@@ -129,14 +123,7 @@ fn a_point_is_named_by_the_resolved_world_not_its_text() {
         path
     };
     let run = |path: &Path| {
-        let mut args = vec![
-            "sweep",
-            path.to_str().unwrap(),
-            "--out",
-            dir.to_str().unwrap(),
-        ];
-        args.extend_from_slice(GRID);
-        let o = tracksim(&args);
+        let o = sweep_of(path.to_str().unwrap(), &dir, GRID);
         assert_exit(&o, 0);
         String::from_utf8_lossy(&o.stderr).into_owned()
     };
@@ -174,18 +161,18 @@ fn a_sweep_tabulates_only_its_own_points() {
 fn a_broken_point_is_failed_and_the_others_finish() {
     let dir = scratch("broken");
     // 0.0015 s is not a whole number of 1 ms ticks: those points fail to load.
-    let o = tracksim(&[
-        "sweep",
+    let o = sweep_of(
         "circle",
-        "--out",
-        dir.to_str().unwrap(),
-        "--vref",
-        "0.2,0.5",
-        "--to",
-        "0.1,0.0015",
-        "--plant",
-        "kinematic",
-    ]);
+        &dir,
+        &[
+            "--vref",
+            "0.2,0.5",
+            "--to",
+            "0.1,0.0015",
+            "--plant",
+            "kinematic",
+        ],
+    );
     assert_eq!(o.status.code(), Some(1));
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("2 done, 2 failed"), "{err}");
@@ -205,19 +192,13 @@ fn a_broken_point_is_failed_and_the_others_finish() {
 #[test]
 fn a_sweep_point_is_the_same_number_as_a_run() {
     let dir = scratch("same");
-    let o = tracksim(&[
-        "sweep",
+    let o = sweep_of(
         "circle",
-        "--out",
-        dir.to_str().unwrap(),
-        "--vref",
-        "0.5",
-        "--to",
-        "0.1",
-        "--plant",
-        "physics",
-        "--json",
-    ]);
+        &dir,
+        &[
+            "--vref", "0.5", "--to", "0.1", "--plant", "physics", "--json",
+        ],
+    );
     assert_eq!(o.status.code(), Some(0));
     let rows: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     let run = tracksim(&[
@@ -236,19 +217,13 @@ fn a_sweep_point_is_the_same_number_as_a_run() {
 #[test]
 fn the_budget_tells_which_effect_makes_the_true_error() {
     let dir = scratch("budget");
-    let o = tracksim(&[
-        "sweep",
+    let o = sweep_of(
         "circle",
-        "--budget",
-        "--vref",
-        "0.8",
-        "--to",
-        "0.1",
-        "--plant",
-        "physics",
-        "--out",
-        dir.to_str().unwrap(),
-    ]);
+        &dir,
+        &[
+            "--budget", "--vref", "0.8", "--to", "0.1", "--plant", "physics",
+        ],
+    );
     assert_exit(&o, 0);
     let text = String::from_utf8_lossy(&o.stdout).to_string();
     assert_eq!(
@@ -304,14 +279,7 @@ fn a_sweep_with_many_settings_still_writes_its_points() {
 #[test]
 fn a_grid_too_large_to_hold_is_bad_input() {
     let dir = scratch("too_large");
-    let o = tracksim(&[
-        "sweep",
-        "circle",
-        "--seeds",
-        "100000000000",
-        "--out",
-        dir.to_str().unwrap(),
-    ]);
+    let o = sweep_of("circle", &dir, &["--seeds", "100000000000"]);
     assert_exit(&o, 2);
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("points") && err.contains("at most"), "{err}");

@@ -286,8 +286,22 @@ impl Calibration<'_> {
             .collect()
     }
 
-    /// Runs Nelder–Mead from the world's current values of the fitted parameters.
+    /// Runs Nelder–Mead from the best of the world's current values of the fitted
+    /// parameters and the coarse grid.
     pub fn run(&self) -> Result<Fitted, CalibrateError> {
+        if self.seeds > MAX_SEEDS {
+            return Err(CalibrateError::TooManySeeds(self.seeds));
+        }
+        let size = u32::try_from(self.fit.len())
+            .ok()
+            .and_then(|d| u64::from(self.grid).checked_pow(d));
+        if size.is_none_or(|n| n > MAX_GRID_POINTS) {
+            return Err(CalibrateError::GridTooLarge {
+                levels: self.grid,
+                dims: self.fit.len(),
+                points: size.map_or_else(|| "too many".into(), |n| n.to_string()),
+            });
+        }
         let base = self
             .study(&[])
             .world(&GridPoint {
@@ -319,29 +333,12 @@ impl Calibration<'_> {
             best: std::sync::Mutex::new(f64::INFINITY),
             seen: std::sync::Mutex::new(Vec::new()),
         };
-        if self.seeds > MAX_SEEDS {
-            return Err(CalibrateError::TooManySeeds(self.seeds));
-        }
         // The start, then the grid: the first of the lowest cost wins.
-        let size = u32::try_from(u0.len())
-            .ok()
-            .and_then(|d| u64::from(self.grid).checked_pow(d));
-        if size.is_none_or(|n| n > MAX_GRID_POINTS) {
-            return Err(CalibrateError::GridTooLarge {
-                levels: self.grid,
-                dims: u0.len(),
-                points: size.map_or_else(|| "too many".into(), |n| n.to_string()),
-            });
-        }
         let grid = grid_points(u0.len(), self.grid);
         let mut u_start = u0.clone();
-        let mut best = objective
-            .cost(&u0)
-            .map_err(|e| CalibrateError::Optimiser(e.to_string()))?;
+        let mut best = objective.cost(&u0).map_err(optimiser)?;
         for u in &grid {
-            let c = objective
-                .cost(u)
-                .map_err(|e| CalibrateError::Optimiser(e.to_string()))?;
+            let c = objective.cost(u).map_err(optimiser)?;
             if c < best {
                 (best, u_start) = (c, u.clone());
             }
@@ -361,11 +358,11 @@ impl Calibration<'_> {
         }
         let solver = NelderMead::new(simplex)
             .with_sd_tolerance(1e-4)
-            .map_err(|e| CalibrateError::Optimiser(e.to_string()))?;
+            .map_err(optimiser)?;
         let result = Executor::new(objective, solver)
             .configure(|s| s.max_iters(self.max_iters))
             .run()
-            .map_err(|e| CalibrateError::Optimiser(e.to_string()))?;
+            .map_err(optimiser)?;
         let state = result.state();
         let u_best = state
             .get_best_param()
@@ -395,6 +392,10 @@ impl Calibration<'_> {
     }
 }
 
+fn optimiser(e: argmin::core::Error) -> CalibrateError {
+    CalibrateError::Optimiser(e.to_string())
+}
+
 fn residual(vref: f64, to: f64, paper: Option<f64>, runs: &[PointErrors]) -> Residual {
     let done: Vec<(f64, f64)> = runs.iter().flatten().copied().collect();
     let mm = |v: Vec<f64>| (!v.is_empty()).then(|| 1e3 * v.iter().sum::<f64>() / v.len() as f64);
@@ -418,6 +419,9 @@ fn residual(vref: f64, to: f64, paper: Option<f64>, runs: &[PointErrors]) -> Res
 /// The centres of a grid of `levels` cells per axis over the unit cube of `dims` axes, in
 /// a fixed order.
 fn grid_points(dims: usize, levels: u32) -> Vec<Vec<f64>> {
+    if levels == 0 {
+        return Vec::new();
+    }
     let centre = |k: u32| (f64::from(k) + 0.5) / f64::from(levels);
     let mut points = vec![Vec::new()];
     for _ in 0..dims {
@@ -431,9 +435,6 @@ fn grid_points(dims: usize, levels: u32) -> Vec<Vec<f64>> {
                 })
             })
             .collect();
-    }
-    if levels == 0 {
-        points.clear();
     }
     points
 }
