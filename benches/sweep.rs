@@ -13,14 +13,14 @@ fn bench(c: &mut Criterion) {
         world_text: tracksim::world::builtin_text("circle").unwrap().into(),
         sets: Vec::new(),
     };
-    let points = grid::grid(
-        "circle",
-        &grid::parse_vref("0.1:0.8:0.1").unwrap(),
-        &[0.1, 0.05],
-        &tracksim::world::PlantKind::ALL,
-        1,
-        "",
-    );
+    let axes = grid::Axes {
+        trackers: vec![tracksim::control::TrackerKind::Scaglia2010],
+        plants: tracksim::world::PlantKind::ALL.to_vec(),
+        tos: vec![0.1, 0.05],
+        vrefs: grid::parse_vref("0.1:0.8:0.1").unwrap(),
+        seeds: 1,
+    };
+    let points = grid::grid("circle", &axes, "");
     let out = std::env::temp_dir().join(format!("tracksim-bench-sweep-{}", std::process::id()));
     let options = sweep::RunOptions {
         jobs: std::thread::available_parallelism().map_or(1, |n| n.get()),

@@ -107,13 +107,15 @@ impl Default for AvoidSpec {
 }
 
 /// The adjusted command and why.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Avoidance {
     pub v: f64,
     pub w: f64,
     /// a, in [0, 1]: 0 when nothing is within reach.
     pub activation: f64,
-    /// Free path ahead of the chassis' front, m (infinite if none seen).
+    /// Free path ahead of the chassis' front, m (infinite if none seen; null in JSON,
+    /// which has no infinity).
+    #[serde(with = "infinite_as_null")]
     pub path_ahead_m: f64,
     /// The side taken round what is in the way: +1 left, −1 right, 0 none.
     pub side: f64,
@@ -317,5 +319,22 @@ mod tests {
         assert!(near.v > 0.0 && near.v <= 0.1 + 1e-12, "{near:?}");
         let far = avoider.adjust(&robot, &laser, &scan, 0.1, 1.2, 0.0, aim, None, false);
         assert!(far.v > near.v, "{far:?} vs {near:?}");
+    }
+}
+
+/// An f64 that may be +∞, as JSON's null (serde_json would write null and refuse to read it).
+mod infinite_as_null {
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    pub fn serialize<S: Serializer>(value: &f64, s: S) -> Result<S::Ok, S::Error> {
+        if value.is_finite() {
+            s.serialize_some(value)
+        } else {
+            s.serialize_none()
+        }
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+        Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::INFINITY))
     }
 }

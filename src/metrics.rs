@@ -124,7 +124,7 @@ pub fn evaluate(world: &World, trace: &Trace) -> Metrics {
         None => samples.len(),
     };
     let tracking = &samples[..tracking_len];
-    let hold = (world.settle.hold_s / world.gains.to).round() as usize;
+    let hold = (world.settle.hold_s / world.to).round() as usize;
     let settled_from = settle_index(tracking, &world.settle, hold);
     let settled = settled_from.map_or(&[][..], |i| &tracking[i..]);
 
@@ -183,7 +183,7 @@ pub fn evaluate(world: &World, trace: &Trace) -> Metrics {
         tracking_end_s,
         final_error_m: last.error_m,
         final_error_truth_m: last.error_truth_m,
-        final_heading_error_rad: wrap_to_pi(last.pose.theta - last.ref_heading),
+        final_heading_error_rad: wrap_to_pi(last.pose.theta - last.reference.heading),
         freeze,
     }
 }

@@ -125,7 +125,10 @@ fn rectangle(o: &Obstacle) -> Vec<(f64, f64)> {
 /// The xy figure: path against reference, walls and boxes, the obstacle map.
 fn xy(path: &Path, replay: &Replay, map: &[(f64, f64)]) -> Result<(), PlotError> {
     let samples = &replay.outcome.trace.samples;
-    let reference: Vec<_> = samples.iter().map(|s| (s.ref_now.x, s.ref_now.y)).collect();
+    let reference: Vec<_> = samples
+        .iter()
+        .map(|s| (s.reference.position.x, s.reference.position.y))
+        .collect();
     let driven: Vec<_> = samples
         .iter()
         .map(|s| (s.pose_in_world.x, s.pose_in_world.y))
@@ -211,21 +214,43 @@ pub fn write_figures(replay: &Replay, dir: &Path) -> Result<Vec<String>, PlotErr
         "m",
         &[
             ("x", RED, series(|x| x.pose.x)),
-            ("xref", MAGENTA, series(|x| x.ref_now.x)),
+            ("xref", MAGENTA, series(|x| x.reference.position.x)),
             ("y", BLUE, series(|x| x.pose.y)),
-            ("yref", CYAN, series(|x| x.ref_now.y)),
+            ("yref", CYAN, series(|x| x.reference.position.y)),
         ],
     )?;
+    // The tracker's own angles where it has them (θez and θd of the paper, θe of
+    // Kanayama's): every diagnostic whose name starts with "theta".
+    let tracker_angles: Vec<(String, Vec<(f64, f64)>)> = s
+        .first()
+        .map(|first| {
+            let d = &first.out.diagnostics;
+            d.values
+                .iter()
+                .filter(|(n, _)| n.starts_with("theta"))
+                .map(|(n, _)| {
+                    let points = s
+                        .iter()
+                        .filter_map(|x| x.out.diagnostics.get(n).map(|v| (x.t, v)))
+                        .collect();
+                    (format!("{} {n}", d.tracker), points)
+                })
+                .collect()
+        })
+        .unwrap_or_default();
+    let mut headings: Vec<Series<'_>> = vec![
+        ("θ", RED, series(|x| x.pose.theta)),
+        ("θref", GREEN, series(|x| x.reference.heading)),
+    ];
+    for ((name, points), colour) in tracker_angles.iter().zip([BLUE, MAGENTA, CYAN]) {
+        headings.push((name.as_str(), colour, points.clone()));
+    }
     chart(
         &emit("headings.svg"),
-        "θ, θref and θez",
+        "θ, θref and the tracker's angles",
         "t (s)",
         "rad",
-        &[
-            ("θ", RED, series(|x| x.pose.theta)),
-            ("θref", GREEN, series(|x| x.ref_heading)),
-            ("θez", BLUE, series(|x| x.out.theta_ez)),
-        ],
+        &headings,
     )?;
     chart(
         &emit("v_w.svg"),

@@ -57,6 +57,23 @@ pub struct FinalHeading {
     pub epsilon: f64,
 }
 
+/// The reference at one instant: where it is, which way it points, how it moves.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct RefState {
+    /// (xref, yref), m.
+    pub position: Vec2,
+    /// θref, rad (unwrapped).
+    pub heading: f64,
+    /// vref, m/s; zero once the reference has stopped.
+    pub v: f64,
+    /// ωref, rad/s.
+    pub w: f64,
+    /// dvref/dt, m/s².
+    pub accel: f64,
+    /// dωref/dt, rad/s².
+    pub alpha: f64,
+}
+
 #[derive(Debug, Clone, PartialEq)]
 pub struct Reference {
     pub path: Path,
@@ -179,6 +196,33 @@ impl Reference {
             Path::Line { b, .. } => Some(b),
             Path::PoseTarget { target, .. } => Some(target),
             Path::Circle { .. } => None,
+        }
+    }
+
+    /// The reference at time `t` as a tracker sees it: pose, (vref, ωref) and their rates.
+    ///
+    /// Every path here moves at constant speed and curvature until it stops, so the
+    /// accelerations are zero wherever they are defined; at the stop (an impulse) the
+    /// velocities drop to zero and the accelerations are reported as zero too.
+    pub fn state(&self, t: f64) -> RefState {
+        let moving = self.stops_at().is_none_or(|stop| t < stop);
+        let (v, w) = match self.path {
+            Path::Line { vref, .. } if moving => (vref, 0.0),
+            Path::Circle {
+                vref,
+                radius,
+                direction,
+                ..
+            } if moving => (vref, direction.sign() * vref / radius),
+            _ => (0.0, 0.0),
+        };
+        RefState {
+            position: self.position(t),
+            heading: self.heading(t),
+            v,
+            w,
+            accel: 0.0,
+            alpha: 0.0,
         }
     }
 

@@ -6,11 +6,11 @@
 //! `wall_time_s`, which is 0: the wall clock is kept out of logs so that the same world
 //! and seed give byte-identical files.
 
-use crate::record::control::{ControlMessage, SummaryMessage, WheelsMessage};
+use crate::record::control::{SummaryMessage, WheelsMessage};
 use crate::record::read::{read_from, Damage, LogContents};
 use crate::record::Recorder;
 use crate::run::{judge, RunOutcome};
-use crate::sim::Trace;
+use crate::sim::{Sample, Trace};
 use crate::world::{self, World, WorldError};
 use std::collections::BTreeMap;
 use std::io::Cursor;
@@ -90,14 +90,14 @@ fn from_contents(p: &str, contents: LogContents) -> Result<Replay, ReplayError> 
     })?;
     let mut samples = Vec::new();
     for m in contents.on("/control") {
-        let c: ControlMessage =
+        let sample: Sample =
             serde_json::from_slice(&m.data).map_err(|e| ReplayError::BadMessage {
                 path: p.into(),
                 topic: "/control",
                 t_s: secs(m.log_time),
                 reason: e.to_string(),
             })?;
-        samples.push(c.to_sample());
+        samples.push(sample);
     }
     let summary: Option<SummaryMessage> = match contents.on("/run/summary").next() {
         Some(m) => Some(
@@ -110,7 +110,7 @@ fn from_contents(p: &str, contents: LogContents) -> Result<Replay, ReplayError> 
         ),
         None => None,
     };
-    let to_ticks = world::whole_ticks(world.gains.to, world.dt).expect("validated world");
+    let to_ticks = world::whole_ticks(world.to, world.dt).expect("validated world");
     // A log cut short has no summary: judge what it has, as an interrupted run.
     let summary = summary.unwrap_or_else(|| SummaryMessage {
         stats: Default::default(),
@@ -198,7 +198,14 @@ impl Replay {
             if rows.is_empty() {
                 continue;
             }
-            let columns: Vec<String> = rows[0].keys().cloned().collect();
+            // Every column any message has (the avoider's appear only once it acts).
+            let columns: Vec<String> = rows
+                .iter()
+                .flat_map(|r| r.keys())
+                .collect::<std::collections::BTreeSet<_>>()
+                .into_iter()
+                .cloned()
+                .collect();
             let mut text = columns.join(",");
             text.push('\n');
             for r in &rows {
@@ -267,10 +274,16 @@ impl Replay {
     }
 }
 
-/// `{"a": 1, "b": {"c": 2}}` → `a = 1, b.c = 2`, as CSV cells.
+/// `{"a": 1, "b": {"c": 2}, "p": [3, 4]}` → `a = 1, b.c = 2, p.0 = 3, p.1 = 4`, as CSV
+/// cells.
 fn flatten(v: &serde_json::Value) -> BTreeMap<String, String> {
     fn walk(prefix: &str, v: &serde_json::Value, out: &mut BTreeMap<String, String>) {
         match v {
+            serde_json::Value::Array(items) => {
+                for (i, v) in items.iter().enumerate() {
+                    walk(&format!("{prefix}.{i}"), v, out);
+                }
+            }
             serde_json::Value::Object(o) => {
                 for (k, v) in o {
                     let key = if prefix.is_empty() {

@@ -40,6 +40,8 @@ pub struct RunReport {
     pub status: Status,
     pub world: String,
     pub plant: crate::world::PlantKind,
+    /// The tracker that drove the robot.
+    pub tracker: crate::control::TrackerKind,
     /// The pose the tracker was given: "odometry" or "truth".
     pub pose_source: crate::world::PoseSource,
     pub seed: u64,
@@ -206,8 +208,14 @@ impl RunReport {
         let mut s = String::new();
         let _ = writeln!(
             s,
-            "tracksim run: world `{}`, plant {}, pose from {}, Vref {} m/s, To {} s, seed {}",
-            self.world, self.plant, self.pose_source, self.vref_m_per_s, self.to_s, self.seed
+            "tracksim run: world `{}`, tracker {}, plant {}, pose from {}, Vref {} m/s, To {} s, seed {}",
+            self.world,
+            self.tracker,
+            self.plant,
+            self.pose_source,
+            self.vref_m_per_s,
+            self.to_s,
+            self.seed
         );
         let _ = writeln!(
             s,

@@ -13,11 +13,12 @@
 //! ```
 
 use crate::avoid::{Avoidance, Avoider};
-use crate::control::{LinearInterpolationTracker, Tracker, TrackerInput, TrackerOutput};
+use crate::control::{TrackerInput, TrackerOutput};
 use crate::map::ObstacleMap;
 use crate::plant::link::LinkState;
 use crate::plant::{IdentifiedPlant, KinematicPlant, PhysicsPlant, Plant, PlantStats};
 use crate::pose::{Pose, Vec2};
+use crate::reference::RefState;
 use crate::sensors::laser::{Laser, Scan};
 use crate::sensors::sip::in_sip_units;
 use crate::world::{whole_ticks, PlantKind, PoseSource, World};
@@ -25,8 +26,8 @@ use crate::world::{whole_ticks, PlantKind, PoseSource, World};
 /// Cell size of the obstacle map, m.
 pub const MAP_CELL_M: f64 = 0.05;
 
-/// What the loop saw at sampling instant n.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// What the loop saw at sampling instant n; in a log, one `/control` message.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Sample {
     pub tick: u64,
     /// nTo, s.
@@ -37,12 +38,12 @@ pub struct Sample {
     pub pose_in_world: Pose,
     /// The pose by odometry.
     pub pose_in_odom: Pose,
-    /// (xref, yref)[n] and [n+1].
-    pub ref_now: Vec2,
+    /// The reference at nTo: (xref, yref, θref)[n], its velocity and acceleration.
+    pub reference: RefState,
+    /// (xref, yref)[n+1].
     pub ref_next: Vec2,
-    /// θref[n].
-    pub ref_heading: f64,
-    /// The tracker's output.
+    /// The tracker's output: its command (v, w), aim, and its diagnostics under its name.
+    #[serde(flatten)]
     pub out: TrackerOutput,
     /// What was sent to the robot, after the avoider (= the tracker's without one).
     pub v_out: f64,
@@ -126,11 +127,11 @@ pub fn simulate(world: &World) -> Trace {
 pub fn simulate_with(world: &World, observer: &mut dyn Observer) -> Trace {
     let dt = world.dt;
     // Checked at load time; a world always has a whole number of ticks per To.
-    let to_ticks = whole_ticks(world.gains.to, dt).expect("validated world");
+    let to_ticks = whole_ticks(world.to, dt).expect("validated world");
     let ticks = (world.duration / dt).round() as u64;
     let reference = &world.reference;
     let mut plant = build_plant(world);
-    let mut tracker = LinearInterpolationTracker::new(world.gains);
+    let mut tracker = world.tracker.build(&world.gains, reference);
     let mut laser = world.laser.map(|spec| Laser::new(spec, world.seed));
     let mut avoider = world.avoid.map(Avoider::new);
     let mut scan: Option<Scan> = None;
@@ -186,17 +187,20 @@ pub fn simulate_with(world: &World, observer: &mut dyn Observer) -> Trace {
                 PoseSource::Truth => truth,
             };
             let ref_next = reference.position((tick + to_ticks) as f64 * dt);
+            let ref_state = reference.state(t);
             let out = tracker.step(&TrackerInput {
+                t,
                 pose,
-                ref_now: ref_at_t,
+                reference: ref_state,
                 ref_next,
                 final_heading: reference.final_heading(t),
+                to: world.to,
             });
             let avoidance = match (&mut avoider, &world.laser, &scan) {
                 (Some(avoider), Some(laser), Some(scan)) => {
-                    let aim_in_base = pose.inverse_transform_point(Vec2::new(out.xd, out.yd));
-                    let (v, w, to) = (out.v, out.w, world.gains.to);
-                    let finishing = out.final_heading_active;
+                    let aim_in_base = pose.inverse_transform_point(out.aim);
+                    let (v, w, to) = (out.v, out.w, world.to);
+                    let finishing = out.finishing;
                     let to_goal_m = reference
                         .destination()
                         .map(|goal| (goal - pose.position()).norm());
@@ -222,9 +226,8 @@ pub fn simulate_with(world: &World, observer: &mut dyn Observer) -> Trace {
                 pose,
                 pose_in_world: truth,
                 pose_in_odom,
-                ref_now: ref_at_t,
+                reference: ref_state,
                 ref_next,
-                ref_heading: reference.heading(t),
                 out,
                 v_out,
                 w_out,

@@ -3,13 +3,24 @@
 
 use proptest::prelude::*;
 use std::f64::consts::{FRAC_PI_2, PI};
-use tracksim::control::{LicGains, LinearInterpolationTracker, Tracker, TrackerInput};
+use tracksim::control::{
+    LicGains, LinearInterpolationTracker, Tracker, TrackerInput, TrackerKind, TrackerOutput,
+};
 use tracksim::pose::arc_step;
 use tracksim::pose::{Pose, Vec2};
-use tracksim::reference::FinalHeading;
+use tracksim::reference::{FinalHeading, RefState};
 
-fn gains(k: f64, to: f64) -> LicGains {
-    LicGains {
+/// The paper's gains with the sample time they run at.
+#[derive(Debug, Clone, Copy)]
+struct G {
+    kx: f64,
+    ky: f64,
+    ktheta: f64,
+    to: f64,
+}
+
+fn gains(k: f64, to: f64) -> G {
+    G {
         kx: k,
         ky: k,
         ktheta: k,
@@ -17,21 +28,97 @@ fn gains(k: f64, to: f64) -> LicGains {
     }
 }
 
+/// The tracker's input, with the reference moving from `ref_now` towards `ref_next` (the
+/// paper's controller reads only the two positions).
 fn input(pose: Pose, ref_now: Vec2, ref_next: Vec2) -> TrackerInput {
     TrackerInput {
+        t: 0.0,
         pose,
-        ref_now,
+        reference: RefState {
+            position: ref_now,
+            heading: 0.0,
+            v: 0.0,
+            w: 0.0,
+            accel: 0.0,
+            alpha: 0.0,
+        },
         ref_next,
         final_heading: None,
+        to: f64::NAN,
+    }
+}
+
+/// What the paper's step gives, read from the output and its diagnostics.
+#[derive(Debug, Clone, Copy)]
+struct Out {
+    v: f64,
+    w: f64,
+    xd: f64,
+    yd: f64,
+    theta_ez: f64,
+    theta_d: f64,
+    final_heading_active: bool,
+}
+
+impl From<TrackerOutput> for Out {
+    fn from(o: TrackerOutput) -> Self {
+        assert_eq!(o.diagnostics.tracker, TrackerKind::Scaglia2010);
+        let d = |n: &str| {
+            o.diagnostics
+                .get(n)
+                .expect("the paper's quantities are logged")
+        };
+        assert_eq!(
+            (d("xd"), d("yd")),
+            (o.aim.x, o.aim.y),
+            "the aim is (xd, yd)"
+        );
+        Out {
+            v: o.v,
+            w: o.w,
+            xd: d("xd"),
+            yd: d("yd"),
+            theta_ez: d("theta_ez"),
+            theta_d: d("theta_d"),
+            final_heading_active: o.finishing,
+        }
+    }
+}
+
+/// The paper's tracker at the gains' To.
+struct Lic {
+    tracker: LinearInterpolationTracker,
+    to: f64,
+}
+
+impl Lic {
+    fn new(g: G) -> Self {
+        Self {
+            tracker: LinearInterpolationTracker::new(LicGains {
+                kx: g.kx,
+                ky: g.ky,
+                ktheta: g.ktheta,
+            }),
+            to: g.to,
+        }
+    }
+
+    fn step(&mut self, input: &TrackerInput) -> Out {
+        self.tracker
+            .step(&TrackerInput {
+                to: self.to,
+                ..*input
+            })
+            .into()
     }
 }
 
 /// PAPER.md steps 1–4 written literally, quotients and all (valid away from the
 /// singular points).
-fn paper_step(g: LicGains, theta_ez_prev: f64, inp: &TrackerInput) -> (f64, f64, f64) {
+fn paper_step(g: G, theta_ez_prev: f64, inp: &TrackerInput) -> (f64, f64, f64) {
     let (x, y, th) = (inp.pose.x, inp.pose.y, inp.pose.theta);
-    let xd = inp.ref_next.x - g.kx * (inp.ref_now.x - x);
-    let yd = inp.ref_next.y - g.ky * (inp.ref_now.y - y);
+    let xd = inp.ref_next.x - g.kx * (inp.reference.position.x - x);
+    let yd = inp.ref_next.y - g.ky * (inp.reference.position.y - y);
     let (dx, dy) = (xd - x, yd - y);
     let w_over_v = 2.0 * (dy * th.cos() - dx * th.sin()) / (dx * dx + dy * dy);
     let raw = (w_over_v * dx + th.sin()).atan2(-w_over_v * dy + th.cos());
@@ -55,7 +142,7 @@ fn quarter_turn_by_hand() {
     // From (0, 0) heading 0 to xd = (0.1, 0.1): W/V = 2(0.1)/0.02 = 10,
     // θez = atan2(10·0.1, −10·0.1 + 1) = π/2, W = (π/2)/0.1, a = b = 1,
     // V = (π/2)/2 · (0.1 + 0.1)/0.1 = π/2 (a quarter circle of radius 0.1 m in 0.1 s).
-    let mut t = LinearInterpolationTracker::new(gains(0.5, 0.1));
+    let mut t = Lic::new(gains(0.5, 0.1));
     let out = t.step(&input(
         Pose::new(0.0, 0.0, 0.0),
         Vec2::new(0.0, 0.0),
@@ -71,13 +158,13 @@ fn quarter_turn_by_hand() {
 fn gains_shape_the_desired_point_by_hand() {
     // xd = xref[n+1] − kx(xref[n] − x) = 1.2 − 0.3·(1.0 − 0.4) = 1.02,
     // yd = 0.5 − 0.6·(0.45 − 0.2) = 0.35.
-    let g = LicGains {
+    let g = G {
         kx: 0.3,
         ky: 0.6,
         ktheta: 0.5,
         to: 0.1,
     };
-    let mut t = LinearInterpolationTracker::new(g);
+    let mut t = Lic::new(g);
     let out = t.step(&input(
         Pose::new(0.4, 0.2, 0.1),
         Vec2::new(1.0, 0.45),
@@ -89,13 +176,13 @@ fn gains_shape_the_desired_point_by_hand() {
 
 #[test]
 fn matches_the_papers_quotient_form_over_two_steps() {
-    let g = LicGains {
+    let g = G {
         kx: 0.4,
         ky: 0.7,
         ktheta: 0.3,
         to: 0.05,
     };
-    let mut t = LinearInterpolationTracker::new(g);
+    let mut t = Lic::new(g);
     let first = input(
         Pose::new(0.1, -0.3, 0.4),
         Vec2::new(0.5, 0.2),
@@ -128,7 +215,7 @@ fn straight_ahead_takes_the_papers_limit() {
     let th = 0.3f64;
     let pose = Pose::new(1.0, 2.0, th);
     let ahead = pose.position() + 0.05 * Vec2::new(th.cos(), th.sin());
-    let mut t = LinearInterpolationTracker::new(gains(0.5, 0.1));
+    let mut t = Lic::new(gains(0.5, 0.1));
     let out = t.step(&input(pose, pose.position(), ahead));
     assert!((out.theta_ez - th).abs() < 1e-12);
     assert!(out.w.abs() < 1e-10);
@@ -140,7 +227,7 @@ fn straight_behind_reverses() {
     let th = -1.2f64;
     let pose = Pose::new(0.0, 0.0, th);
     let behind = -0.02 * Vec2::new(th.cos(), th.sin());
-    let mut t = LinearInterpolationTracker::new(gains(0.5, 0.1));
+    let mut t = Lic::new(gains(0.5, 0.1));
     let out = t.step(&input(pose, pose.position(), behind));
     assert!((out.theta_ez - th).abs() < 1e-12, "θez = {}", out.theta_ez);
     assert!((out.v + 0.2).abs() < 1e-12);
@@ -150,7 +237,7 @@ fn straight_behind_reverses() {
 fn zero_displacement_gives_rest() {
     // Δx = Δy = 0: θez = θ, V = 0.
     let pose = Pose::new(3.0, -4.0, 2.0);
-    let mut t = LinearInterpolationTracker::new(gains(0.5, 0.1));
+    let mut t = Lic::new(gains(0.5, 0.1));
     let out = t.step(&input(pose, pose.position(), pose.position()));
     assert_eq!(out.theta_ez, 2.0);
     assert_eq!(out.v, 0.0);
@@ -163,28 +250,24 @@ fn final_heading_replaces_theta_ez_near_the_target() {
     let target = Vec2::new(1.8, 2.5);
     let pose = Pose::new(1.8 - 0.004, 2.5, 0.0);
     let theta_f = 170f64.to_radians();
-    let mut t = LinearInterpolationTracker::new(gains(0.5, 0.1));
+    let mut t = Lic::new(gains(0.5, 0.1));
     let out = t.step(&TrackerInput {
-        pose,
-        ref_now: target,
-        ref_next: target,
         final_heading: Some(FinalHeading {
             theta_f,
             epsilon: 0.01,
         }),
+        ..input(pose, target, target)
     });
     assert!(out.final_heading_active);
     assert!((out.theta_ez - theta_f).abs() < 1e-12);
     // Far away the ordinary θez is kept.
     let far = Pose::new(0.0, 0.0, 0.0);
-    let out = LinearInterpolationTracker::new(gains(0.5, 0.1)).step(&TrackerInput {
-        pose: far,
-        ref_now: target,
-        ref_next: target,
+    let out = Lic::new(gains(0.5, 0.1)).step(&TrackerInput {
         final_heading: Some(FinalHeading {
             theta_f,
             epsilon: 0.01,
         }),
+        ..input(far, target, target)
     });
     assert!(!out.final_heading_active);
 }
@@ -236,10 +319,10 @@ proptest! {
 
     #[test]
     fn every_output_is_finite((pose, ref_now, ref_next, k, kth, to, fh) in case(1e6)) {
-        let g = LicGains { kx: k, ky: 1.0 - k, ktheta: kth, to };
-        let mut t = LinearInterpolationTracker::new(g);
+        let g = G { kx: k, ky: 1.0 - k, ktheta: kth, to };
+        let mut t = Lic::new(g);
         let final_heading = fh.then_some(FinalHeading { theta_f: 2.9, epsilon: 0.01 });
-        let inp = TrackerInput { pose, ref_now, ref_next, final_heading };
+        let inp = TrackerInput { final_heading, ..input(pose, ref_now, ref_next) };
         // Twice: the second step has a θez[n] of its own (and θez = θ when Δ = 0).
         for _ in 0..2 {
             let out = t.step(&inp);
@@ -256,8 +339,8 @@ proptest! {
     ) {
         // θez[n] = θ[n] (a fresh tracker): the kθ term is zero, so θd = θez and the
         // exact arc must end on (xd, yd).
-        let g = LicGains { kx: k, ky: k, ktheta: 0.5, to };
-        let out = LinearInterpolationTracker::new(g).step(&input(pose, ref_now, ref_next));
+        let g = G { kx: k, ky: k, ktheta: 0.5, to };
+        let out = Lic::new(g).step(&input(pose, ref_now, ref_next));
         let landed = arc_step(pose, out.v, out.w, to);
         let miss = (landed.position() - Vec2::new(out.xd, out.yd)).norm();
         prop_assert!(miss < 1e-9, "missed by {miss} m: {out:?}");
@@ -272,7 +355,7 @@ proptest! {
         // θ[n] = θez[n+1]: the target lies on the robot's heading line.
         let pose = Pose::new(x, y, th);
         let target = pose.position() + dist * Vec2::new(th.cos(), th.sin());
-        let out = LinearInterpolationTracker::new(gains(0.5, to))
+        let out = Lic::new(gains(0.5, to))
             .step(&input(pose, pose.position(), target));
         let landed = arc_step(pose, out.v, out.w, to);
         prop_assert!((landed.position() - Vec2::new(out.xd, out.yd)).norm() < 1e-9);

@@ -106,7 +106,7 @@ fn positioning_reaches_the_point_then_the_heading() {
         heading.abs() <= 0.5f64.to_radians(),
         "heading off by {heading} rad"
     );
-    assert!(out.trace.samples.iter().any(|s| s.out.final_heading_active));
+    assert!(out.trace.samples.iter().any(|s| s.out.finishing));
     assert_eq!(out.report.status, tracksim::report::Status::Pass);
 }
 

@@ -339,7 +339,19 @@ fn figures_are_svg_with_data() {
     let mut lines = control.lines();
     let header = lines.next().unwrap();
     for column in [
-        "t", "x", "y", "theta", "xref", "yref", "theta_ez", "v_cmd", "w_cmd", "v_out", "w_out", "e",
+        "t",
+        "pose.x",
+        "pose.y",
+        "pose.theta",
+        "reference.position.0",
+        "reference.position.1",
+        "tracker",
+        "scaglia2010.theta_ez",
+        "v",
+        "w",
+        "v_out",
+        "w_out",
+        "error_m",
     ] {
         assert!(
             header.split(',').any(|c| c == column),

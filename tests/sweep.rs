@@ -180,11 +180,11 @@ fn a_broken_point_is_failed_and_the_others_finish() {
     let table = std::fs::read_to_string(dir.join("table.csv")).unwrap();
     let failed: Vec<&str> = table
         .lines()
-        .filter(|l| l.starts_with("kinematic,0.0015,"))
+        .filter(|l| l.starts_with("scaglia2010,kinematic,0.0015,"))
         .collect();
     assert_eq!(failed.len(), 2);
     assert!(
-        failed.iter().all(|l| l.split(',').nth(4) == Some("1")),
+        failed.iter().all(|l| l.split(',').nth(5) == Some("1")),
         "{table}"
     );
 }

@@ -18,6 +18,9 @@ pub(crate) struct RunArgs {
     /// Plant to simulate: kinematic, physics or identified.
     #[arg(long)]
     plant: Option<world::PlantKind>,
+    /// Tracker: scaglia2010 (the paper's), kanayama1990, pointahead or pure_pursuit.
+    #[arg(long)]
+    tracker: Option<tracksim::control::TrackerKind>,
     /// The pose the tracker is given: odometry (as on the robot) or truth.
     #[arg(long, value_name = "odometry|truth")]
     pose_source: Option<world::PoseSource>,
@@ -75,6 +78,7 @@ pub(crate) fn run(args: RunArgs) -> Result<Outcome> {
         plant: args.plant,
         seed: args.seed,
         pose_source: args.pose_source,
+        tracker: args.tracker,
     })?;
     let stop = Arc::new(AtomicBool::new(false));
     {

@@ -25,6 +25,10 @@ pub(crate) struct SweepArgs {
     /// Plants: a comma list of kinematic, physics, identified.
     #[arg(long, default_value = "kinematic,physics,identified")]
     plant: String,
+    /// Trackers: a comma list of scaglia2010, kanayama1990, pointahead, pure_pursuit
+    /// (default: the world's own).
+    #[arg(long)]
+    tracker: Option<String>,
     /// Replace a world value for the whole sweep: TABLE.NAME=VALUE (dynamics, robot,
     /// avoid, laser); repeatable.
     #[arg(long = "set", value_name = "TABLE.NAME=VALUE")]
@@ -103,13 +107,25 @@ pub(crate) fn sweep(args: SweepArgs) -> Result<Outcome> {
         .collect::<Result<Vec<_>, _>>()
         .map_err(bad)?;
     let variant = grid::variant_id(&world.to_toml(), &sets);
-    let (vrefs, tos, plants) = (
-        grid::parse_vref(&args.vref).map_err(bad)?,
-        grid::parse_to(&args.to).map_err(bad)?,
-        grid::parse_plants(&args.plant).map_err(bad)?,
-    );
-    grid::check_size(vrefs.len(), tos.len(), plants.len(), args.seeds).map_err(bad)?;
-    let points = grid::grid(&world.name, &vrefs, &tos, &plants, args.seeds, &variant);
+    let axes = grid::Axes {
+        trackers: match &args.tracker {
+            Some(list) => grid::parse_trackers(list).map_err(bad)?,
+            None => vec![world.tracker],
+        },
+        plants: grid::parse_plants(&args.plant).map_err(bad)?,
+        tos: grid::parse_to(&args.to).map_err(bad)?,
+        vrefs: grid::parse_vref(&args.vref).map_err(bad)?,
+        seeds: args.seeds,
+    };
+    grid::check_size(
+        axes.vrefs.len(),
+        axes.tos.len(),
+        axes.plants.len(),
+        axes.trackers.len(),
+        args.seeds,
+    )
+    .map_err(bad)?;
+    let points = grid::grid(&world.name, &axes, &variant);
     let shard = match (args.shard, args.shards) {
         (Some(s), _) => Some(grid::parse_shard(&s).map_err(bad)?),
         (None, Some(n)) => {

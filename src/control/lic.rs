@@ -12,17 +12,16 @@
 //! the positions at the samples stay exact, and the arcs between samples bulge in and out.
 //! That is why the inter-sample error depends on the start, not on Vref·To alone.
 
-use super::{Tracker, TrackerInput, TrackerOutput};
-use crate::pose::{nearest_branch, wrap_to_pi};
+use super::{Diagnostics, Tracker, TrackerInput, TrackerKind, TrackerOutput};
+use crate::pose::{nearest_branch, wrap_to_pi, Vec2};
 
-/// Gains 0 < kx, ky, kθ < 1 and the sample time To.
+/// Gains 0 < kx, ky, kθ < 1: the fraction of each error left after one step (the paper's
+/// experiments use 0.9 for all three). They sit at the top of `[tracker]`.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct LicGains {
     pub kx: f64,
     pub ky: f64,
     pub ktheta: f64,
-    /// To, s.
-    pub to: f64,
 }
 
 /// The paper's controller, with its one piece of state: θez[n] from the previous step.
@@ -83,13 +82,15 @@ pub fn least_squares_speed(theta: f64, theta_ez: f64, dx: f64, dy: f64, to: f64)
 
 impl Tracker for LinearInterpolationTracker {
     fn step(&mut self, input: &TrackerInput) -> TrackerOutput {
-        let LicGains { kx, ky, ktheta, to } = self.gains;
+        let LicGains { kx, ky, ktheta } = self.gains;
+        let to = input.to;
         let pose = input.pose;
         let theta = pose.theta;
 
         // Step 1: desired next position, errors decaying by kx, ky per step.
-        let xd = input.ref_next.x - kx * (input.ref_now.x - pose.x);
-        let yd = input.ref_next.y - ky * (input.ref_now.y - pose.y);
+        let ref_now = input.reference.position;
+        let xd = input.ref_next.x - kx * (ref_now.x - pose.x);
+        let yd = input.ref_next.y - ky * (ref_now.y - pose.y);
         let (dx, dy) = (xd - pose.x, yd - pose.y);
 
         // Step 2: the heading that makes the arc pass through (xd, yd).
@@ -99,7 +100,7 @@ impl Tracker for LinearInterpolationTracker {
         // Step 5: near a fixed target, turn to θf instead.
         let mut final_heading_active = false;
         if let Some(fh) = input.final_heading {
-            let error = (input.ref_now - pose.position()).norm();
+            let error = (ref_now - pose.position()).norm();
             if error + to * v.abs() <= fh.epsilon {
                 theta_ez = nearest_branch(fh.theta_f, theta);
                 v = least_squares_speed(theta, theta_ez, dx, dy, to);
@@ -119,11 +120,17 @@ impl Tracker for LinearInterpolationTracker {
         TrackerOutput {
             v,
             w,
-            xd,
-            yd,
-            theta_ez,
-            theta_d,
-            final_heading_active,
+            aim: Vec2::new(xd, yd),
+            finishing: final_heading_active,
+            diagnostics: Diagnostics::new(
+                TrackerKind::Scaglia2010,
+                [
+                    ("xd", xd),
+                    ("yd", yd),
+                    ("theta_ez", theta_ez),
+                    ("theta_d", theta_d),
+                ],
+            ),
         }
     }
 }

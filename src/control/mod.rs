@@ -1,51 +1,270 @@
-//! Trajectory-tracking controllers.
+//! Trajectory-tracking controllers, side by side.
 //!
-//! A [`Tracker`] sees only poses, reference points and its own state, all in f64; it
-//! never sees the plant or the physics engine, so the same controller drives the ideal
-//! unicycle and the simulated Pioneer alike.
+//! A [`Tracker`] sees only poses, the reference and its own state, all in f64; it never
+//! sees the plant or the physics engine, so the same controller drives the ideal unicycle
+//! and the simulated Pioneer alike. Each tracker is one file here, written from its paper;
+//! [`TrackerKind`] is the registry that names them and builds one for a world.
+//!
+//! Adding a tracker: write `control/mine.rs` with its gains (serde, with defaults and a
+//! `check`) and a `Tracker` impl, then add a variant to [`TrackerKind`] and its gains to
+//! [`TrackerGains`]. Nothing else in the crate names a tracker.
 
+pub mod finish;
+pub mod kanayama;
 pub mod lic;
+pub mod pointahead;
+pub mod pure_pursuit;
 
+pub use kanayama::{KanayamaGains, KanayamaTracker};
 pub use lic::{LicGains, LinearInterpolationTracker};
+pub use pointahead::{PointAheadGains, PointAheadTracker};
+pub use pure_pursuit::{PurePursuitGains, PurePursuitTracker};
 
 use crate::pose::{Pose, Vec2};
-use crate::reference::FinalHeading;
-use serde::Serialize;
+use crate::reference::{FinalHeading, RefState, Reference};
+use serde::{Deserialize, Serialize};
+use std::borrow::Cow;
 
 /// What a tracker is given at sampling instant n.
 #[derive(Debug, Clone, Copy)]
 pub struct TrackerInput {
+    /// nTo, s.
+    pub t: f64,
     /// (x, y, θ)[n], the pose the tracker believes (odometry or truth).
     pub pose: Pose,
-    /// (xref, yref)[n].
-    pub ref_now: Vec2,
+    /// The reference at nTo: (xref, yref, θref)[n], its velocity and acceleration.
+    pub reference: RefState,
     /// (xref, yref)[n+1].
     pub ref_next: Vec2,
     /// A final orientation to take near a fixed target, if the reference asks for one.
     pub final_heading: Option<FinalHeading>,
+    /// To, s.
+    pub to: f64,
 }
 
-/// The tracker's output for one step: the command held over [nTo, (n+1)To), and the
-/// intermediate quantities worth logging.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+/// A tracker's own quantities at one step, named as in its paper, with the tracker's name.
+///
+/// In `/control` they are logged under that name: `"tracker": "scaglia2010",
+/// "scaglia2010": {"xd": …, "theta_ez": …}`, so a plot path names whose quantity it is.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Diagnostics {
+    pub tracker: TrackerKind,
+    pub values: Vec<(Cow<'static, str>, f64)>,
+}
+
+impl Diagnostics {
+    pub fn new<const N: usize>(tracker: TrackerKind, values: [(&'static str, f64); N]) -> Self {
+        Self {
+            tracker,
+            values: values
+                .into_iter()
+                .map(|(n, v)| (Cow::Borrowed(n), v))
+                .collect(),
+        }
+    }
+
+    /// A quantity by name, if this tracker has it.
+    pub fn get(&self, name: &str) -> Option<f64> {
+        self.values.iter().find(|(n, _)| n == name).map(|&(_, v)| v)
+    }
+}
+
+impl Serialize for Diagnostics {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeMap;
+        struct Values<'a>(&'a [(Cow<'static, str>, f64)]);
+        impl Serialize for Values<'_> {
+            fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+                s.collect_map(self.0.iter().map(|(n, v)| (n.as_ref(), v)))
+            }
+        }
+        let mut map = serializer.serialize_map(Some(2))?;
+        map.serialize_entry("tracker", &self.tracker)?;
+        map.serialize_entry(self.tracker.name(), &Values(&self.values))?;
+        map.end()
+    }
+}
+
+impl<'de> Deserialize<'de> for Diagnostics {
+    /// Reads what [`Serialize`] wrote, also when flattened into a larger message: the
+    /// `tracker` entry, then the entry under its name; any other entry is not ours.
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        #[derive(Deserialize)]
+        #[serde(untagged)]
+        enum Entry {
+            Name(TrackerKind),
+            Values(Ordered<f64>),
+            Other(serde::de::IgnoredAny),
+        }
+        let Ordered(mut entries) = Ordered::<Entry>::deserialize(deserializer)?;
+        let tracker = entries
+            .iter()
+            .find_map(|(k, e)| match e {
+                Entry::Name(kind) if k == "tracker" => Some(*kind),
+                _ => None,
+            })
+            .ok_or_else(|| serde::de::Error::missing_field("tracker"))?;
+        let values = match entries.iter().position(|(k, _)| k == tracker.name()) {
+            Some(i) => match entries.swap_remove(i).1 {
+                Entry::Values(Ordered(v)) => v,
+                _ => {
+                    return Err(serde::de::Error::custom(
+                        "a tracker's diagnostics are numbers",
+                    ))
+                }
+            },
+            None => Vec::new(),
+        };
+        Ok(Self {
+            tracker,
+            values: values
+                .into_iter()
+                .map(|(n, v)| (Cow::Owned(n), v))
+                .collect(),
+        })
+    }
+}
+
+/// A map read in its own order (serde's maps sort or hash).
+struct Ordered<T>(Vec<(String, T)>);
+
+impl<'de, T: Deserialize<'de>> Deserialize<'de> for Ordered<T> {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        struct Visit<T>(std::marker::PhantomData<T>);
+        impl<'de, T: Deserialize<'de>> serde::de::Visitor<'de> for Visit<T> {
+            type Value = Ordered<T>;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a map")
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(
+                self,
+                mut map: A,
+            ) -> Result<Ordered<T>, A::Error> {
+                let mut out = Vec::new();
+                while let Some(entry) = map.next_entry()? {
+                    out.push(entry);
+                }
+                Ok(Ordered(out))
+            }
+        }
+        deserializer.deserialize_map(Visit(std::marker::PhantomData))
+    }
+}
+
+/// The tracker's output for one step: the command held over [nTo, (n+1)To), where it
+/// aims, and its own intermediate quantities.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TrackerOutput {
     /// V[n], m/s.
     pub v: f64,
     /// W[n], rad/s.
     pub w: f64,
-    /// xd[n+1], yd[n+1]: where the step aims, m.
-    pub xd: f64,
-    pub yd: f64,
-    /// θez[n+1], rad.
-    pub theta_ez: f64,
-    /// θd[n+1], rad.
-    pub theta_d: f64,
-    /// Whether step 5 (final orientation) replaced θez.
-    pub final_heading_active: bool,
+    /// The point this step steers for, world frame (the avoider bends the field towards
+    /// it): the paper's (xd, yd)[n+1], Kanayama's reference point, pure pursuit's goal.
+    pub aim: Vec2,
+    /// Whether the tracker is turning to a final heading at a stopped reference.
+    pub finishing: bool,
+    /// The tracker's own quantities, logged under its name in `/control`.
+    #[serde(flatten)]
+    pub diagnostics: Diagnostics,
 }
 
 /// A discrete-time tracking controller, stepped every To.
 pub trait Tracker {
     /// Computes the command for the step that starts now.
     fn step(&mut self, input: &TrackerInput) -> TrackerOutput;
+}
+
+/// The registry: every tracker by name.
+#[derive(
+    Debug, Clone, Copy, Default, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize,
+)]
+#[serde(rename_all = "snake_case")]
+pub enum TrackerKind {
+    /// Scaglia et al. 2010, linear interpolation: the paper's controller.
+    #[default]
+    Scaglia2010,
+    /// Kanayama, Kimura, Miyazaki & Noguchi 1990.
+    Kanayama1990,
+    /// Input–output linearisation of a point ahead of the axle (Martins et al. 2008).
+    Pointahead,
+    /// Pure pursuit (Coulter 1992) with a speed law on the along-track error.
+    PurePursuit,
+}
+
+impl TrackerKind {
+    /// Every tracker, in a fixed order (tables, plots, ids).
+    pub const ALL: [TrackerKind; 4] = [
+        TrackerKind::Scaglia2010,
+        TrackerKind::Kanayama1990,
+        TrackerKind::Pointahead,
+        TrackerKind::PurePursuit,
+    ];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            TrackerKind::Scaglia2010 => "scaglia2010",
+            TrackerKind::Kanayama1990 => "kanayama1990",
+            TrackerKind::Pointahead => "pointahead",
+            TrackerKind::PurePursuit => "pure_pursuit",
+        }
+    }
+
+    /// A tracker of this kind with the world's gains, for the world's reference.
+    pub fn build(self, gains: &TrackerGains, reference: &Reference) -> Box<dyn Tracker> {
+        match self {
+            TrackerKind::Scaglia2010 => {
+                Box::new(LinearInterpolationTracker::new(gains.scaglia2010))
+            }
+            TrackerKind::Kanayama1990 => Box::new(KanayamaTracker::new(gains.kanayama1990)),
+            TrackerKind::Pointahead => Box::new(PointAheadTracker::new(gains.pointahead)),
+            TrackerKind::PurePursuit => Box::new(PurePursuitTracker::new(
+                gains.pure_pursuit,
+                reference.clone(),
+            )),
+        }
+    }
+}
+
+impl std::fmt::Display for TrackerKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// The command line's and the sweep's way in: one place that reads a tracker's name.
+impl std::str::FromStr for TrackerKind {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        TrackerKind::ALL
+            .into_iter()
+            .find(|k| k.name() == s)
+            .ok_or_else(|| {
+                let known: Vec<_> = TrackerKind::ALL.iter().map(|k| k.name()).collect();
+                format!("unknown tracker `{s}` (known: {})", known.join(", "))
+            })
+    }
+}
+
+/// Every tracker's gains, checked; a world carries all of them so that a sweep can switch
+/// the tracker without touching the file.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct TrackerGains {
+    /// kx, ky, kθ (To is the world's, shared by every tracker).
+    pub scaglia2010: LicGains,
+    pub kanayama1990: KanayamaGains,
+    pub pointahead: PointAheadGains,
+    pub pure_pursuit: PurePursuitGains,
+}
+
+/// A gain that failed its check: the field under the tracker's table and why.
+pub type GainError = (&'static str, String);
+
+/// Checks that a gain is finite and > 0.
+pub(crate) fn positive_gain(field: &'static str, value: f64) -> Result<f64, GainError> {
+    if value.is_finite() && value > 0.0 {
+        Ok(value)
+    } else {
+        Err((field, format!("must be a finite number > 0, got {value}")))
+    }
 }

@@ -5,7 +5,7 @@
 //! simulated time (tick · dt in ns), never the wall clock, so the same world and seed give
 //! the same bytes. The run's wall time is therefore not in the log at all.
 
-use super::control::{json_schema, ControlMessage, SummaryMessage, WheelsMessage};
+use super::control::{json_schema, SummaryMessage, WheelsMessage};
 use super::topics;
 use crate::plant::Plant;
 use crate::pose::Vec2;
@@ -108,8 +108,7 @@ impl<W: Write + Seek> Recorder<W> {
         }
         add_foxglove(&mut writer, &mut ids, "/scan", LaserScan::get_schema())?;
         add_foxglove(&mut writer, &mut ids, "/scene", SceneUpdate::get_schema())?;
-        let control =
-            serde_json::to_value(ControlMessage::from(&topics::example_sample())).expect("json");
+        let control = serde_json::to_value(topics::example_sample()).expect("json");
         let wheels = serde_json::json!({"t": 0.0, "right": {}, "left": {}});
         let summary = serde_json::json!({"stats": {}, "odometry_drift_m": 0.0});
         for (topic, title, example) in [
@@ -227,7 +226,7 @@ impl<W: Write + Seek> Recorder<W> {
 
     fn write_sample(&mut self, s: &Sample) -> Result<(), RecordError> {
         let t = log_time(s.tick, self.dt_ns);
-        self.write_json("/control", t, &ControlMessage::from(s))
+        self.write_json("/control", t, s)
     }
 
     fn on_sample_inner(&mut self, sample: &Sample) -> Result<(), RecordError> {
@@ -244,8 +243,11 @@ impl<W: Write + Seek> Recorder<W> {
             t,
             &topics::pose_in_frame(t, "odom", sample.pose_in_odom),
         )?;
-        let reference =
-            crate::pose::Pose::new(sample.ref_now.x, sample.ref_now.y, sample.ref_heading);
+        let reference = crate::pose::Pose::new(
+            sample.reference.position.x,
+            sample.reference.position.y,
+            sample.reference.heading,
+        );
         self.write_proto(
             "/pose/reference",
             t,

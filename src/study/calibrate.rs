@@ -251,6 +251,8 @@ impl Calibration<'_> {
                     vref,
                     to,
                     plant: crate::world::PlantKind::Physics,
+                    // Table 1 was measured with the paper's controller.
+                    tracker: crate::control::TrackerKind::Scaglia2010,
                     seed,
                 })
             })
@@ -310,6 +312,7 @@ impl Calibration<'_> {
                 vref: 0.1,
                 to: 0.1,
                 plant: crate::world::PlantKind::Physics,
+                tracker: crate::control::TrackerKind::Scaglia2010,
                 seed: 0,
             })
             .map_err(CalibrateError::World)?;

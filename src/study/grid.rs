@@ -1,9 +1,10 @@
-//! A sweep's grid: Vref × To × plant × seed, each point with a stable id.
+//! A sweep's grid: tracker × plant × To × Vref × seed, each point with a stable id.
 //!
 //! Ids are made from the point's values alone, so the same grid gives the same ids on
 //! every machine; shards are the ids' CRC-32 modulo the shard count, so a point's shard
 //! never depends on the order or size of the grid.
 
+use crate::control::TrackerKind;
 use crate::world::PlantKind;
 use serde::{Deserialize, Serialize};
 
@@ -15,11 +16,13 @@ pub enum GridError {
     To(String),
     #[error("--plant: `{0}` is not a comma list of kinematic, physics, identified")]
     Plant(String),
+    #[error("--tracker: {0}")]
+    Tracker(String),
     #[error("--set: `{0}` is not TABLE.NAME=VALUE, TABLE one of dynamics, robot, avoid, laser, link, identified")]
     Set(String),
     #[error("--shard: `{0}` is not I/N with 0 <= I < N")]
     Shard(String),
-    #[error("the grid has {0} points (Vref × To × plant × seed); at most {MAX_POINTS}")]
+    #[error("the grid has {0} points (tracker × plant × To × Vref × seed); at most {MAX_POINTS}")]
     TooLarge(String),
 }
 
@@ -27,8 +30,14 @@ pub enum GridError {
 pub const MAX_POINTS: u64 = 1_000_000;
 
 /// Checks that a grid of these sizes is one a sweep can hold.
-pub fn check_size(vrefs: usize, tos: usize, plants: usize, seeds: u64) -> Result<(), GridError> {
-    let n = [vrefs, tos, plants]
+pub fn check_size(
+    vrefs: usize,
+    tos: usize,
+    plants: usize,
+    trackers: usize,
+    seeds: u64,
+) -> Result<(), GridError> {
+    let n = [vrefs, tos, plants, trackers]
         .iter()
         .try_fold(seeds.max(1), |n, &k| n.checked_mul(k as u64));
     match n {
@@ -48,6 +57,9 @@ pub struct GridPoint {
     pub vref: f64,
     pub to: f64,
     pub plant: PlantKind,
+    /// Absent in the results of sweeps from before trackers were an axis: the paper's.
+    #[serde(default)]
+    pub tracker: TrackerKind,
     pub seed: u64,
 }
 
@@ -94,6 +106,12 @@ pub fn parse_to(text: &str) -> Result<Vec<f64>, GridError> {
 pub fn parse_plants(text: &str) -> Result<Vec<PlantKind>, GridError> {
     text.split(',')
         .map(|s| s.trim().parse().map_err(|_| GridError::Plant(text.into())))
+        .collect()
+}
+
+pub fn parse_trackers(text: &str) -> Result<Vec<TrackerKind>, GridError> {
+    text.split(',')
+        .map(|s| s.trim().parse().map_err(GridError::Tracker))
         .collect()
 }
 
@@ -150,28 +168,36 @@ pub fn variant_id(resolved_world: &str, sets: &[(String, String, String)]) -> St
     )
 }
 
-/// Every point, in a fixed order: plant, To, Vref, seed.
-pub fn grid(
-    world: &str,
-    vrefs: &[f64],
-    tos: &[f64],
-    plants: &[PlantKind],
-    seeds: u64,
-    variant: &str,
-) -> Vec<GridPoint> {
+/// The axes of a sweep's grid.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Axes {
+    pub trackers: Vec<TrackerKind>,
+    pub plants: Vec<PlantKind>,
+    pub tos: Vec<f64>,
+    pub vrefs: Vec<f64>,
+    /// Seeds 0 … seeds−1 (at least one).
+    pub seeds: u64,
+}
+
+/// Every point, in a fixed order: tracker, plant, To, Vref, seed.
+pub fn grid(world: &str, axes: &Axes, variant: &str) -> Vec<GridPoint> {
     let mut out = Vec::new();
-    for plant in plants {
-        for &to in tos {
-            for &vref in vrefs {
-                for seed in 0..seeds.max(1) {
-                    let id = format!("{world}{variant}-{plant}-to{to}-v{vref}-s{seed}");
-                    out.push(GridPoint {
-                        id,
-                        vref,
-                        to,
-                        plant: *plant,
-                        seed,
-                    });
+    for &tracker in &axes.trackers {
+        for &plant in &axes.plants {
+            for &to in &axes.tos {
+                for &vref in &axes.vrefs {
+                    for seed in 0..axes.seeds.max(1) {
+                        let id =
+                            format!("{world}{variant}-{tracker}-{plant}-to{to}-v{vref}-s{seed}");
+                        out.push(GridPoint {
+                            id,
+                            vref,
+                            to,
+                            plant,
+                            tracker,
+                            seed,
+                        });
+                    }
                 }
             }
         }
@@ -195,14 +221,17 @@ mod tests {
 
     #[test]
     fn shards_split_the_grid_without_overlap() {
-        let g = grid(
-            "circle",
-            &[0.1, 0.2, 0.3],
-            &[0.1, 0.05],
-            &[PlantKind::Kinematic, PlantKind::Physics],
-            2,
-            "",
-        );
+        let axes = Axes {
+            trackers: vec![TrackerKind::Scaglia2010, TrackerKind::PurePursuit],
+            plants: vec![PlantKind::Kinematic, PlantKind::Physics],
+            tos: vec![0.1, 0.05],
+            vrefs: vec![0.1, 0.2, 0.3],
+            seeds: 2,
+        };
+        let g = grid("circle", &axes, "");
+        assert_eq!(g.len(), 2 * 2 * 2 * 3 * 2);
+        let ids: std::collections::BTreeSet<_> = g.iter().map(|p| p.id.as_str()).collect();
+        assert_eq!(ids.len(), g.len(), "ids are unique");
         let mut seen = 0;
         for i in 0..3 {
             seen += g.iter().filter(|p| shard_of(&p.id, 3) == i).count();

@@ -63,6 +63,7 @@ impl Study {
                     plant: Some(point.plant),
                     seed: Some(point.seed),
                     pose_source: None,
+                    tracker: Some(point.tracker),
                 })
             })
             .map_err(|e| e.to_string())
@@ -219,9 +220,10 @@ pub fn collect(dirs: &[PathBuf]) -> std::io::Result<Vec<PointResult>> {
     Ok(all.into_values().collect())
 }
 
-/// One row of the table: a (plant, To, Vref) cell over its seeds.
+/// One row of the table: a (tracker, plant, To, Vref) cell over its seeds.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Row {
+    pub tracker: crate::control::TrackerKind,
     pub plant: crate::world::PlantKind,
     pub to: f64,
     pub vref: f64,
@@ -245,12 +247,18 @@ fn field(r: &PointResult, name: &str) -> Option<f64> {
     r.report.as_ref()?.get(name)?.as_f64()
 }
 
-/// The table of `results`, in plant, To, Vref order.
+/// The table of `results`, in tracker, plant, To, Vref order.
 pub fn table(results: &[PointResult]) -> Vec<Row> {
-    let mut cells: BTreeMap<(crate::world::PlantKind, i64, i64), Vec<&PointResult>> =
-        BTreeMap::new();
+    type Key = (
+        crate::control::TrackerKind,
+        crate::world::PlantKind,
+        i64,
+        i64,
+    );
+    let mut cells: BTreeMap<Key, Vec<&PointResult>> = BTreeMap::new();
     for r in results {
         let key = (
+            r.point.tracker,
             r.point.plant,
             -(r.point.to * 1e9).round() as i64,
             (r.point.vref * 1e9).round() as i64,
@@ -284,6 +292,7 @@ pub fn table(results: &[PointResult]) -> Vec<Row> {
                 )
             };
             Row {
+                tracker: p.tracker,
                 plant: p.plant,
                 to: p.to,
                 vref: p.vref,
@@ -307,12 +316,13 @@ fn cell(v: Option<f64>) -> String {
 
 pub fn markdown(rows: &[Row]) -> String {
     let mut s = String::from(
-        "| plant | To (s) | Vref (m/s) | seeds | failed | max error (mm) | min | max | by truth (mm) | inter-sample (mm) | paper (mm) | ours / paper |\n\
-         |---|---|---|---|---|---|---|---|---|---|---|---|\n",
+        "| tracker | plant | To (s) | Vref (m/s) | seeds | failed | max error (mm) | min | max | by truth (mm) | inter-sample (mm) | paper (mm) | ours / paper |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for r in rows {
         s.push_str(&format!(
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
+            r.tracker,
             r.plant,
             r.to,
             r.vref,
@@ -331,11 +341,12 @@ pub fn markdown(rows: &[Row]) -> String {
 }
 
 pub fn csv(rows: &[Row]) -> String {
-    let mut s = String::from("plant,to_s,vref_m_per_s,seeds,failed,max_error_mm,min_mm,max_mm,truth_mm,inter_sample_mm,paper_mm,ratio\n");
+    let mut s = String::from("tracker,plant,to_s,vref_m_per_s,seeds,failed,max_error_mm,min_mm,max_mm,truth_mm,inter_sample_mm,paper_mm,ratio\n");
     let c = |v: Option<f64>| v.map_or(String::new(), |x| format!("{x}"));
     for r in rows {
         s.push_str(&format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{}\n",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+            r.tracker,
             r.plant,
             r.to,
             r.vref,

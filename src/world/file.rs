@@ -6,6 +6,7 @@
 
 use super::geometry::{BoxSpec, WallSpec};
 use crate::avoid::AvoidSpec;
+use crate::control::{KanayamaGains, PointAheadGains, PurePursuitGains, TrackerKind};
 use crate::reference::Direction;
 use crate::robot::{DynamicsSpec, RobotSpec};
 use crate::sensors::laser::LaserSpec;
@@ -115,18 +116,30 @@ fn ccw() -> Direction {
     Direction::Ccw
 }
 
-/// Gains of the paper's controller, each in (0, 1), and its sample time To (s).
+/// Which tracker runs, at what sample time, on which pose; the paper's gains at the top
+/// (each in (0, 1)), every other tracker's gains in its own sub-table, defaulted.
 #[derive(Debug, Clone, Copy, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct TrackerFile {
+    /// The tracker that drives the robot (`control::TrackerKind`); the paper's by default.
+    #[serde(default)]
+    pub kind: TrackerKind,
+    /// The paper's kx, ky, kθ.
     pub kx: f64,
     pub ky: f64,
     pub ktheta: f64,
+    /// To, s: the sample time of every tracker.
     pub to: f64,
     /// Which pose the tracker is given: the robot's odometry (as on the real robot) or
     /// the truth.
     #[serde(default)]
     pub pose_source: PoseSource,
+    #[serde(default)]
+    pub kanayama1990: KanayamaGains,
+    #[serde(default)]
+    pub pointahead: PointAheadGains,
+    #[serde(default)]
+    pub pure_pursuit: PurePursuitGains,
 }
 
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize)]

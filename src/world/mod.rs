@@ -13,7 +13,7 @@ pub use builtin::{builtin_names, builtin_text, BUILTINS, DEFAULT_WORLD};
 pub use error::{BadInput, WorldError};
 pub use file::{Criteria, PlantKind, PoseSource, SettleRule, WorldFile};
 
-use crate::control::LicGains;
+use crate::control::{GainError, LicGains, TrackerGains, TrackerKind};
 use crate::pose::{Pose, Vec2};
 use crate::reference::{Path as RefPath, Reference};
 use crate::robot::{DynamicsSpec, RobotSpec, PWM_FULL_SCALE};
@@ -32,7 +32,12 @@ pub struct World {
     pub description: String,
     pub start: Pose,
     pub reference: Reference,
-    pub gains: LicGains,
+    /// The tracker that drives the robot.
+    pub tracker: TrackerKind,
+    /// Every tracker's gains, checked.
+    pub gains: TrackerGains,
+    /// The sample time To of the tracker, s.
+    pub to: f64,
     pub plant: PlantKind,
     pub pose_source: PoseSource,
     pub robot: RobotSpec,
@@ -68,6 +73,7 @@ pub struct Overrides {
     pub plant: Option<PlantKind>,
     pub seed: Option<u64>,
     pub pose_source: Option<PoseSource>,
+    pub tracker: Option<TrackerKind>,
 }
 
 /// Loads a world from a file path or a built-in name.
@@ -218,7 +224,9 @@ impl World {
         );
         let reference = reference(&file.reference)?;
         let dt = positive("sim.dt", file.sim.dt)?;
-        let gains = gains(&file.tracker, dt)?;
+        let to = positive("tracker.to", file.tracker.to)?;
+        ticks_of("tracker.to", to, dt)?;
+        let gains = gains(&file.tracker)?;
         let criteria = criteria(&file.criteria)?;
         let settle = settle_rule(&file.metrics)?;
         let rigid_body_dt = positive("sim.rigid_body_dt", file.sim.rigid_body_dt)?;
@@ -227,7 +235,7 @@ impl World {
         let dynamics = dynamics(&file.dynamics)?;
         let pid_ticks = ticks_of("dynamics.pid_period_s", dynamics.pid_period_s, dt)?;
         // Checked on every plant, so a world's [link] is good whichever plant runs it.
-        let resolved_link = link(&file.link, gains.to, dt)?;
+        let resolved_link = link(&file.link, to, dt)?;
         let link = if file.plant.kind.has_firmware() {
             resolved_link
         } else {
@@ -263,7 +271,9 @@ impl World {
             description: file.description.clone(),
             start,
             reference,
+            tracker: file.tracker.kind,
             gains,
+            to,
             plant: file.plant.kind,
             pose_source: file.tracker.pose_source,
             robot,
@@ -309,6 +319,9 @@ impl World {
         }
         if let Some(seed) = o.seed {
             file.seed = seed;
+        }
+        if let Some(tracker) = o.tracker {
+            file.tracker.kind = tracker;
         }
         if let Some(source) = o.pose_source {
             file.tracker.pose_source = source;
@@ -723,14 +736,23 @@ fn obstacles(file: &WorldFile) -> Result<Vec<Obstacle>, Invalid> {
     Ok(out)
 }
 
-fn gains(t: &TrackerFile, dt: f64) -> Result<LicGains, Invalid> {
-    let to = positive("tracker.to", t.to)?;
-    ticks_of("tracker.to", to, dt)?;
-    Ok(LicGains {
+fn gains(t: &TrackerFile) -> Result<TrackerGains, Invalid> {
+    let scaglia2010 = LicGains {
         kx: open_unit("tracker.kx", t.kx)?,
         ky: open_unit("tracker.ky", t.ky)?,
         ktheta: open_unit("tracker.ktheta", t.ktheta)?,
-        to,
+    };
+    let under = |table: &'static str| {
+        move |(field, message): GainError| invalid(format!("tracker.{table}.{field}"), message)
+    };
+    t.kanayama1990.check().map_err(under("kanayama1990"))?;
+    t.pointahead.check().map_err(under("pointahead"))?;
+    t.pure_pursuit.check().map_err(under("pure_pursuit"))?;
+    Ok(TrackerGains {
+        scaglia2010,
+        kanayama1990: t.kanayama1990,
+        pointahead: t.pointahead,
+        pure_pursuit: t.pure_pursuit,
     })
 }
 

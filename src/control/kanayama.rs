@@ -1,0 +1,147 @@
+//! Kanayama, Kimura, Miyazaki & Noguchi 1990, "A stable tracking control method for an
+//! autonomous mobile robot" (ICRA 1990): the baseline the paper compares itself with.
+//!
+//! With the error posture in the robot's frame,
+//!
+//! ```text
+//! (xe, ye) = R(−θ)·(pref − p),   θe = θref − θ,
+//! v = vref·cos θe + Kx·xe
+//! ω = ωref + vref·(Ky·ye + Kθ·sin θe)
+//! ```
+//!
+//! Linearised on a straight reference (ωref = 0) the error decouples: xe has the pole −Kx,
+//! and (ye, θe) obey s² + vref·Kθ·s + vref²·Ky = 0, critically damped when Kθ = 2√Ky.
+//!
+//! The paper's gains, Kx = 10 s⁻¹, Ky = 64 m⁻², Kθ = 16 m⁻¹, are that critical case for a
+//! robot that executes its command at once. Here the law is sampled (computed at nTo,
+//! held over To, as every tracker in tracksim is) and the Pioneer's servo lags the command
+//! by τ ≈ 0.15–0.25 s (tests/physics.rs). A loop pole faster than about 1/(τ + To/2) ≈
+//! 3 s⁻¹ then rings: with the paper's gains the physics robot loses the circle at every
+//! Vref (measured, 0.4–3.3 m), with Kx = 10 alone from 0.1 m/s. The defaults keep the
+//! paper's critical damping and put every pole below 2.4 s⁻¹ up to Vref = 0.8 m/s:
+//! Kx = 2 s⁻¹, Ky = 9 m⁻², Kθ = 2√Ky = 6 m⁻¹ (double pole −3·vref). The paper's own gains
+//! are one table away: `[tracker.kanayama1990] kx = 10.0, ky = 64.0, ktheta = 16.0`.
+//!
+//! Once the reference stops, the approach is [`super::finish`]'s: the law above at a
+//! virtual reference posture on the end point facing it from the robot, moving at
+//! vref* = Kx·d (d its distance, at most `finish::APPROACH_SPEED_M_S`), so that ω is not
+//! zero.
+//!
+//! The paper leaves saturation to the vehicle; the command is clipped at `v_max`, `w_max`
+//! (the Pioneer's TransVelMax and RotVelMax) so that the ideal plant is not asked for
+//! speeds the real robot would clip.
+
+use super::{
+    finish, positive_gain, Diagnostics, GainError, Tracker, TrackerInput, TrackerKind,
+    TrackerOutput,
+};
+use crate::pose::{rotate, wrap_to_pi};
+use serde::{Deserialize, Serialize};
+
+/// `[tracker.kanayama1990]`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct KanayamaGains {
+    /// Kx, s⁻¹.
+    pub kx: f64,
+    /// Ky, m⁻².
+    pub ky: f64,
+    /// Kθ, m⁻¹.
+    pub ktheta: f64,
+    /// |v| bound, m/s.
+    pub v_max: f64,
+    /// |ω| bound, rad/s.
+    pub w_max: f64,
+}
+
+impl Default for KanayamaGains {
+    fn default() -> Self {
+        Self {
+            kx: 2.0,
+            ky: 9.0,
+            ktheta: 6.0,
+            v_max: 1.5,
+            w_max: 100f64.to_radians(),
+        }
+    }
+}
+
+impl KanayamaGains {
+    pub fn check(&self) -> Result<(), GainError> {
+        positive_gain("kx", self.kx)?;
+        positive_gain("ky", self.ky)?;
+        positive_gain("ktheta", self.ktheta)?;
+        positive_gain("v_max", self.v_max)?;
+        positive_gain("w_max", self.w_max)?;
+        Ok(())
+    }
+}
+
+#[derive(Debug, Clone)]
+pub struct KanayamaTracker {
+    gains: KanayamaGains,
+}
+
+impl KanayamaTracker {
+    pub fn new(gains: KanayamaGains) -> Self {
+        Self { gains }
+    }
+}
+
+impl Tracker for KanayamaTracker {
+    fn step(&mut self, input: &TrackerInput) -> TrackerOutput {
+        let KanayamaGains {
+            kx,
+            ky,
+            ktheta,
+            w_max,
+            ..
+        } = self.gains;
+        let pose = input.pose;
+        let stop = finish::stopped(input);
+        if let Some(turn) = stop.and_then(|s| finish::settle(&s, pose.theta, w_max)) {
+            return self.output(input, turn.v, turn.w, [0.0; 3], turn.at_goal);
+        }
+        // The reference posture and its (v, ω): the reference's own, or while stopped the
+        // virtual one facing the end point.
+        let (position, heading, vr, wr) = match stop {
+            Some(s) => {
+                let vr = (kx * s.distance).min(finish::APPROACH_SPEED_M_S);
+                (s.goal, s.bearing, vr, 0.0)
+            }
+            None => {
+                let r = input.reference;
+                (r.position, r.heading, r.v, r.w)
+            }
+        };
+        let error_in_base = rotate(-pose.theta, position - pose.position());
+        let (xe, ye) = (error_in_base.x, error_in_base.y);
+        let theta_e = wrap_to_pi(heading - pose.theta);
+        let v = vr * theta_e.cos() + kx * xe;
+        let w = wr + vr * (ky * ye + ktheta * theta_e.sin());
+        self.output(input, v, w, [xe, ye, theta_e], false)
+    }
+}
+
+impl KanayamaTracker {
+    fn output(
+        &self,
+        input: &TrackerInput,
+        v: f64,
+        w: f64,
+        [xe, ye, theta_e]: [f64; 3],
+        at_goal: bool,
+    ) -> TrackerOutput {
+        let KanayamaGains { v_max, w_max, .. } = self.gains;
+        TrackerOutput {
+            v: v.clamp(-v_max, v_max),
+            w: w.clamp(-w_max, w_max),
+            aim: input.ref_next,
+            finishing: at_goal,
+            diagnostics: Diagnostics::new(
+                TrackerKind::Kanayama1990,
+                [("xe", xe), ("ye", ye), ("theta_e", theta_e)],
+            ),
+        }
+    }
+}
