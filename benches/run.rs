@@ -9,8 +9,6 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use std::hint::black_box;
-use tracksim::plant::PhysicsPlant;
-use tracksim::plant::Plant;
 use tracksim::sensors::laser::Laser;
 use tracksim::world::{self, Overrides, World};
 
@@ -96,10 +94,10 @@ fn bench(c: &mut Criterion) {
     group.finish();
 
     let world = world::load("lab").unwrap();
-    let plant = PhysicsPlant::new(&world);
+    let scene = tracksim::sim::build_scene(&world);
     let mut laser = Laser::new(world.laser.unwrap(), 0);
     c.bench_function("lab_scan_181_beams", |b| {
-        b.iter(|| black_box(laser.scan(plant.scene(), world.start, 0.0)))
+        b.iter(|| black_box(laser.scan(scene.as_ref(), world.start, 0.0)))
     });
 }
 

@@ -305,7 +305,7 @@ fn map_points(replay: &Replay) -> Vec<(f64, f64)> {
     out
 }
 
-/// A sweep's figures: max error against Vref per To, one chart per plant, with the
+/// A sweep's figures: max error against Vref per tracker and To, one chart per plant, with the
 /// paper's tables beside (Table 1 for the physics plant; Table 2, inter-sample, for the
 /// kinematic one, whose sample-instant error is round-off).
 pub fn write_sweep_figures(
@@ -313,7 +313,16 @@ pub fn write_sweep_figures(
     dir: &Path,
 ) -> Result<Vec<String>, PlotError> {
     use crate::study::paper;
-    let palette = [RED, BLUE, GREEN, MAGENTA, CYAN];
+    let palette = [
+        RED,
+        BLUE,
+        GREEN,
+        MAGENTA,
+        CYAN,
+        RGBColor(230, 159, 0),
+        RGBColor(86, 180, 233),
+        RGBColor(128, 128, 128),
+    ];
     let mut files = Vec::new();
     for plant in crate::world::PlantKind::ALL {
         let dynamic = plant.has_firmware();
@@ -321,23 +330,31 @@ pub fn write_sweep_figures(
         if mine.is_empty() {
             continue;
         }
-        let mut tos: Vec<f64> = mine.iter().map(|r| r.to).collect();
-        tos.dedup();
-        let names: Vec<String> = tos
+        // One line per tracker and To, the tracker named when there are several.
+        let mut lines: Vec<(crate::control::TrackerKind, f64)> =
+            mine.iter().map(|r| (r.tracker, r.to)).collect();
+        lines.dedup();
+        let several_trackers = lines.iter().any(|(t, _)| *t != lines[0].0);
+        let names: Vec<String> = lines
             .iter()
-            .map(|to| {
-                if dynamic {
-                    format!("tracksim, To = {to} s")
+            .map(|(tracker, to)| {
+                let who = if several_trackers {
+                    format!("{tracker}")
                 } else {
-                    format!("tracksim between samples, To = {to} s")
+                    "tracksim".to_string()
+                };
+                if dynamic {
+                    format!("{who}, To = {to} s")
+                } else {
+                    format!("{who} between samples, To = {to} s")
                 }
             })
             .collect();
         let mut series: Vec<Series<'_>> = Vec::new();
-        for (k, to) in tos.iter().enumerate() {
+        for (k, (tracker, to)) in lines.iter().enumerate() {
             let points = mine
                 .iter()
-                .filter(|r| r.to == *to)
+                .filter(|r| r.tracker == *tracker && r.to == *to)
                 .filter_map(|r| {
                     let v = if dynamic {
                         r.mean_mm

@@ -1,26 +1,34 @@
-//! The multi-rate simulation loop on an integer tick clock.
+//! The multi-rate simulation loop on an integer tick clock, as model plus state.
+//!
+//! The [`World`] is the model: checked, never changed by a run. A [`SimState`] holds
+//! everything that changes: the plant, the scene of walls and boxes (owned here and lent
+//! to the plant and the sensors), the tracker, the link, the sensors, the avoider, the map
+//! and the samples so far. [`step`]`(&world, &mut state, observer)` advances one tick, as
+//! rapier's pipeline steps its sets; [`simulate`] is that in a loop.
 //!
 //! Time is `tick · dt`, never an accumulated float. Every other rate is a whole number of
 //! ticks. One tick:
 //!
 //! ```text
 //! at tick k (plant state at t = k·dt)
-//!   if k % laser_ticks == 0:  scan = laser.scan(scene, pose_in_world); map.add(scan, odometry)
-//!   if k % to_ticks == 0:     link pose → tracker.step(ref[n], ref[n+1]) → avoider(scan) → link
-//!   link delivers a command:  plant.command
-//!   plant.step(dt)            → state at (k+1)·dt, inter-sample error checked there
-//!   observer.on_tick          (the recorder)
+//!   laser due?               scan = laser.read(scene, pose_in_world); map.add(scan, odometry)
+//!   k % to_ticks == 0:       link pose → tracker.step(ref[n], ref[n+1]) → avoider(scan) → link
+//!   link delivers a command: plant.command
+//!   plant.step(dt, scene)    → state at (k+1)·dt, inter-sample error checked there
+//!   observer.on_tick         (the recorder)
 //! ```
 
 use crate::avoid::{Avoidance, Avoider};
-use crate::control::{TrackerInput, TrackerOutput};
+use crate::control::{Tracker, TrackerInput, TrackerOutput};
 use crate::map::ObstacleMap;
 use crate::plant::link::LinkState;
 use crate::plant::{IdentifiedPlant, KinematicPlant, PhysicsPlant, Plant, PlantStats};
 use crate::pose::{Pose, Vec2};
 use crate::reference::RefState;
+use crate::scene::{ChassisBody, Scene};
 use crate::sensors::laser::{Laser, Scan};
 use crate::sensors::sip::in_sip_units;
+use crate::sensors::Sensor;
 use crate::world::{whole_ticks, PlantKind, PoseSource, World};
 
 /// Cell size of the obstacle map, m.
@@ -89,17 +97,17 @@ impl Trace {
 }
 
 /// Watches a run as it goes (the recorder is one). Every method has a default that does
-/// nothing.
+/// nothing; each is given the state to read.
 pub trait Observer {
     /// A control step was taken.
-    fn on_sample(&mut self, _sample: &Sample, _plant: &dyn Plant) {}
+    fn on_sample(&mut self, _sample: &Sample, _state: &SimState) {}
     /// A sample is complete: its interval to the next one is done (or the run ended), so
     /// its inter-sample error is known.
     fn on_sample_complete(&mut self, _sample: &Sample) {}
     /// A scan was taken; `new_cells` are the map cells it added (odometry frame).
-    fn on_scan(&mut self, _scan: &Scan, _plant: &dyn Plant, _new_cells: &[Vec2]) {}
+    fn on_scan(&mut self, _scan: &Scan, _state: &SimState, _new_cells: &[Vec2]) {}
     /// A tick has ended; the plant is at `(tick + 1)·dt`.
-    fn on_tick(&mut self, _tick: u64, _plant: &dyn Plant) {}
+    fn on_tick(&mut self, _tick: u64, _state: &SimState) {}
     /// Asked after every tick: stop the run now (Ctrl-C, say).
     fn should_stop(&self) -> bool {
         false
@@ -110,11 +118,128 @@ pub trait Observer {
 pub struct NoObserver;
 impl Observer for NoObserver {}
 
+/// The registry of plants: the one place that turns a plant kind into a plant.
 pub fn build_plant(world: &World) -> Box<dyn Plant> {
     match world.plant {
         PlantKind::Kinematic => Box::new(KinematicPlant::new(world)),
         PlantKind::Physics => Box::new(PhysicsPlant::new(world)),
         PlantKind::Identified => Box::new(IdentifiedPlant::new(world)),
+    }
+}
+
+/// The walls, boxes and chassis body of `world`: for every plant with wheels on the floor
+/// (they move a dynamic chassis), and for the ideal unicycle only in a world with
+/// something to see or hit (a kinematic body that counts its contacts).
+pub fn build_scene(world: &World) -> Option<Scene> {
+    let chassis = if world.plant.has_firmware() {
+        ChassisBody::Dynamic
+    } else if !world.obstacles.is_empty() {
+        ChassisBody::Kinematic
+    } else {
+        return None;
+    };
+    let step_s = world.dt * world.rigid_body_ticks as f64;
+    Some(Scene::new(
+        &world.robot,
+        world.start,
+        &world.obstacles,
+        chassis,
+        step_s,
+    ))
+}
+
+/// Everything a run changes, tick by tick; the world is the model it runs.
+pub struct SimState {
+    /// The next tick to take: the plant is at `tick · dt`.
+    pub tick: u64,
+    pub plant: Box<dyn Plant>,
+    pub scene: Option<Scene>,
+    pub tracker: Box<dyn Tracker>,
+    /// The host–robot link (ideal on the kinematic plant, the paper's ideal robot).
+    pub link: LinkState,
+    pub laser: Option<Laser>,
+    pub avoider: Option<Avoider>,
+    /// The last scan, for the avoider.
+    pub scan: Option<Scan>,
+    pub map: ObstacleMap,
+    pub scans: u64,
+    pub samples: Vec<Sample>,
+    /// Largest true error since the last sample.
+    interval_max: f64,
+    pub distance_driven_m: f64,
+    /// Set when an observer stopped the run.
+    pub interrupted: bool,
+    /// Ticks in the run, and per control step.
+    ticks: u64,
+    to_ticks: u64,
+}
+
+impl SimState {
+    /// The state at t = 0 of a run of `world`.
+    pub fn new(world: &World) -> Self {
+        // Checked at load time; a world always has a whole number of ticks per To.
+        let to_ticks = whole_ticks(world.to, world.dt).expect("validated world");
+        let ticks = (world.duration / world.dt).round() as u64;
+        Self {
+            tick: 0,
+            plant: build_plant(world),
+            scene: build_scene(world),
+            tracker: world.tracker.build(&world.gains, &world.reference),
+            link: LinkState::new(world.link, world.seed),
+            laser: world
+                .laser
+                .map(|spec| Laser::new(spec, world.seed).every(world.laser_ticks)),
+            avoider: world.avoid.map(Avoider::new),
+            scan: None,
+            map: ObstacleMap::new(MAP_CELL_M),
+            scans: 0,
+            // Reserve for the run, but not beyond a million samples: a very long run grows
+            // as it goes.
+            samples: Vec::with_capacity((ticks / to_ticks + 1).min(1 << 20) as usize),
+            interval_max: 0.0,
+            distance_driven_m: 0.0,
+            interrupted: false,
+            ticks,
+            to_ticks,
+        }
+    }
+
+    /// Whether the run is over: every tick taken, or an observer stopped it.
+    pub fn done(&self) -> bool {
+        self.interrupted || self.tick > self.ticks
+    }
+
+    pub fn scene(&self) -> Option<&Scene> {
+        self.scene.as_ref()
+    }
+
+    /// The plant's and the scene's counters so far.
+    pub fn stats(&self) -> PlantStats {
+        PlantStats::of(self.plant.as_ref(), self.scene())
+    }
+
+    /// Collisions so far (cheaper than `stats`, for watching every tick).
+    pub fn collision_count(&self) -> u32 {
+        self.scene().map_or(0, |s| s.collision_count())
+    }
+
+    /// The finished run.
+    pub fn into_trace(self, world: &World) -> Trace {
+        let plant = &self.plant;
+        let odometry_drift_m =
+            (plant.pose_in_odom().position() - plant.pose_in_world().position()).norm();
+        Trace {
+            stats: self.stats(),
+            samples: self.samples,
+            odometry_drift_m,
+            distance_driven_m: self.distance_driven_m,
+            map_cells: self.map.len(),
+            scans: self.scans,
+            ticks: self.tick.min(self.ticks),
+            dt: world.dt,
+            to_ticks: self.to_ticks,
+            interrupted: self.interrupted,
+        }
     }
 }
 
@@ -125,151 +250,138 @@ pub fn simulate(world: &World) -> Trace {
 
 /// Runs `world` to the end of its duration, or until `observer` asks to stop.
 pub fn simulate_with(world: &World, observer: &mut dyn Observer) -> Trace {
-    let dt = world.dt;
-    // Checked at load time; a world always has a whole number of ticks per To.
-    let to_ticks = whole_ticks(world.to, dt).expect("validated world");
-    let ticks = (world.duration / dt).round() as u64;
-    let reference = &world.reference;
-    let mut plant = build_plant(world);
-    let mut tracker = world.tracker.build(&world.gains, reference);
-    let mut laser = world.laser.map(|spec| Laser::new(spec, world.seed));
-    let mut avoider = world.avoid.map(Avoider::new);
-    let mut scan: Option<Scan> = None;
-    let mut map = ObstacleMap::new(MAP_CELL_M);
-    let mut scans = 0;
-    // The host–robot link (ideal on the kinematic plant, the paper's ideal robot).
-    let mut link = LinkState::new(world.link, world.seed);
-    let sip_units = world.plant.has_firmware() && world.dynamics.sip_resolution;
-
-    // Reserve for the run, but not beyond a million samples: a very long run grows as it goes.
-    let mut samples: Vec<Sample> = Vec::with_capacity((ticks / to_ticks + 1).min(1 << 20) as usize);
-    let mut interval_max = 0.0f64;
-    let mut distance_driven_m = 0.0;
-    let mut interrupted = false;
-    let mut last_tick = ticks;
-    for tick in 0..=ticks {
-        let t = tick as f64 * dt;
-        let truth = plant.pose_in_world();
-        let ref_at_t = reference.position(t);
-        let error_truth_m = (ref_at_t - truth.position()).norm();
-        link.push(plant.pose_in_odom());
-        if tick > 0 {
-            interval_max = interval_max.max(error_truth_m);
-        }
-        if let Some(laser) = &mut laser {
-            if tick.is_multiple_of(world.laser_ticks) {
-                let s = laser.scan(plant.scene(), truth, t);
-                // The odometry of the scan's own instant, not the link's delayed SIP pose: ARIA
-                // stamps each laser reading with its pose history interpolated to the
-                // reading's time.
-                let new_cells = map.add(&s, &laser.spec, plant.pose_in_odom());
-                scans += 1;
-                observer.on_scan(&s, plant.as_ref(), &new_cells);
-                scan = Some(s);
-            }
-        }
-        if tick.is_multiple_of(to_ticks) {
-            if let Some(last) = samples.last_mut() {
-                last.inter_sample_max_m = Some(interval_max);
-                observer.on_sample_complete(last);
-            }
-            interval_max = 0.0;
-            let pose_in_odom = plant.pose_in_odom();
-            let pose = match world.pose_source {
-                PoseSource::Odometry => {
-                    let read = link.read(tick).unwrap_or(pose_in_odom);
-                    if sip_units {
-                        in_sip_units(read, world.start)
-                    } else {
-                        read
-                    }
-                }
-                PoseSource::Truth => truth,
-            };
-            let ref_next = reference.position((tick + to_ticks) as f64 * dt);
-            let ref_state = reference.state(t);
-            let out = tracker.step(&TrackerInput {
-                t,
-                pose,
-                reference: ref_state,
-                ref_next,
-                final_heading: reference.final_heading(t),
-                to: world.to,
-            });
-            let avoidance = match (&mut avoider, &world.laser, &scan) {
-                (Some(avoider), Some(laser), Some(scan)) => {
-                    let aim_in_base = pose.inverse_transform_point(out.aim);
-                    let (v, w, to) = (out.v, out.w, world.to);
-                    let finishing = out.finishing;
-                    let to_goal_m = reference
-                        .destination()
-                        .map(|goal| (goal - pose.position()).norm());
-                    Some(avoider.adjust(
-                        &world.robot,
-                        laser,
-                        scan,
-                        to,
-                        v,
-                        w,
-                        aim_in_base,
-                        to_goal_m,
-                        finishing,
-                    ))
-                }
-                _ => None,
-            };
-            let (v_out, w_out) = avoidance.map_or((out.v, out.w), |a| (a.v, a.w));
-            link.send(tick, v_out, w_out);
-            let sample = Sample {
-                tick,
-                t,
-                pose,
-                pose_in_world: truth,
-                pose_in_odom,
-                reference: ref_state,
-                ref_next,
-                out,
-                v_out,
-                w_out,
-                avoidance,
-                clearance_m: plant.scene().map(|s| s.clearance()),
-                error_m: (ref_at_t - pose.position()).norm(),
-                error_truth_m,
-                inter_sample_max_m: None,
-            };
-            observer.on_sample(&sample, plant.as_ref());
-            samples.push(sample);
-        }
-        if tick == ticks {
-            break;
-        }
-        if let Some((v, w)) = link.deliver(tick) {
-            plant.command(v, w);
-        }
-        plant.step(dt);
-        distance_driven_m += (plant.pose_in_world().position() - truth.position()).norm();
-        observer.on_tick(tick, plant.as_ref());
-        if observer.should_stop() {
-            interrupted = true;
-            last_tick = tick + 1;
-            break;
-        }
+    let mut state = SimState::new(world);
+    while !state.done() {
+        step(world, &mut state, observer);
     }
-    if let Some(last) = samples.last() {
+    if let Some(last) = state.samples.last() {
         observer.on_sample_complete(last);
     }
-    let odometry_drift_m =
-        (plant.pose_in_odom().position() - plant.pose_in_world().position()).norm();
-    Trace {
-        samples,
-        stats: plant.stats(),
-        odometry_drift_m,
-        distance_driven_m,
-        map_cells: map.len(),
-        scans,
-        ticks: last_tick,
-        dt,
-        to_ticks,
-        interrupted,
+    state.into_trace(world)
+}
+
+/// Takes tick `state.tick`: senses and controls at its instant, then (unless it is the
+/// run's last instant) advances the plant to the next one.
+pub fn step(world: &World, state: &mut SimState, observer: &mut dyn Observer) {
+    let tick = state.tick;
+    let dt = world.dt;
+    let t = tick as f64 * dt;
+    let reference = &world.reference;
+    let truth = state.plant.pose_in_world();
+    let ref_at_t = reference.position(t);
+    let error_truth_m = (ref_at_t - truth.position()).norm();
+    state.link.push(state.plant.pose_in_odom());
+    if tick > 0 {
+        state.interval_max = state.interval_max.max(error_truth_m);
     }
+    if let Some(laser) = &mut state.laser {
+        if let Some(s) = laser.poll(tick, state.scene.as_ref(), truth, t) {
+            // The odometry of the scan's own instant, not the link's delayed SIP pose: ARIA
+            // stamps each laser reading with its pose history interpolated to the
+            // reading's time.
+            let new_cells = state.map.add(&s, &laser.spec, state.plant.pose_in_odom());
+            state.scans += 1;
+            observer.on_scan(&s, state, &new_cells);
+            state.scan = Some(s);
+        }
+    }
+    if tick.is_multiple_of(state.to_ticks) {
+        control(world, state, observer, t, truth, error_truth_m);
+    }
+    if tick == state.ticks {
+        state.tick += 1;
+        return;
+    }
+    if let Some((v, w)) = state.link.deliver(tick) {
+        state.plant.command(v, w);
+    }
+    state.plant.step(dt, state.scene.as_mut());
+    state.distance_driven_m += (state.plant.pose_in_world().position() - truth.position()).norm();
+    state.tick += 1;
+    observer.on_tick(tick, state);
+    if observer.should_stop() {
+        state.interrupted = true;
+    }
+}
+
+/// The control step at sampling instant t = nTo: the tracker, the avoider, the link.
+fn control(
+    world: &World,
+    state: &mut SimState,
+    observer: &mut dyn Observer,
+    t: f64,
+    truth: Pose,
+    error_truth_m: f64,
+) {
+    let tick = state.tick;
+    let reference = &world.reference;
+    if let Some(last) = state.samples.last_mut() {
+        last.inter_sample_max_m = Some(state.interval_max);
+        observer.on_sample_complete(last);
+    }
+    state.interval_max = 0.0;
+    let pose_in_odom = state.plant.pose_in_odom();
+    let sip_units = world.plant.has_firmware() && world.dynamics.sip_resolution;
+    let pose = match world.pose_source {
+        PoseSource::Odometry => {
+            let read = state.link.read(tick).unwrap_or(pose_in_odom);
+            if sip_units {
+                in_sip_units(read, world.start)
+            } else {
+                read
+            }
+        }
+        PoseSource::Truth => truth,
+    };
+    let ref_state = reference.state(t);
+    let ref_next = reference.position((tick + state.to_ticks) as f64 * world.dt);
+    let out = state.tracker.step(&TrackerInput {
+        t,
+        pose,
+        reference: ref_state,
+        ref_next,
+        final_heading: reference.final_heading(t),
+        to: world.to,
+    });
+    let avoidance = match (&mut state.avoider, &world.laser, &state.scan) {
+        (Some(avoider), Some(laser), Some(scan)) => {
+            let aim_in_base = pose.inverse_transform_point(out.aim);
+            let to_goal_m = reference
+                .destination()
+                .map(|goal| (goal - pose.position()).norm());
+            Some(avoider.adjust(
+                &world.robot,
+                laser,
+                scan,
+                world.to,
+                out.v,
+                out.w,
+                aim_in_base,
+                to_goal_m,
+                out.finishing,
+            ))
+        }
+        _ => None,
+    };
+    let (v_out, w_out) = avoidance.map_or((out.v, out.w), |a| (a.v, a.w));
+    state.link.send(tick, v_out, w_out);
+    let sample = Sample {
+        tick,
+        t,
+        pose,
+        pose_in_world: truth,
+        pose_in_odom,
+        reference: ref_state,
+        ref_next,
+        out,
+        v_out,
+        w_out,
+        avoidance,
+        clearance_m: state.scene().map(|s| s.clearance()),
+        error_m: (ref_state.position - pose.position()).norm(),
+        error_truth_m,
+        inter_sample_max_m: None,
+    };
+    observer.on_sample(&sample, state);
+    state.samples.push(sample);
 }

@@ -21,11 +21,12 @@ fn identified_world(extra: &str) -> World {
 /// Commands (v, w) from rest and returns (u, ω) after each tick.
 fn step_response(world: &World, v: f64, w: f64, seconds: f64) -> Vec<(f64, f64)> {
     let mut plant = IdentifiedPlant::new(world);
+    let mut scene = tracksim::sim::build_scene(world);
     plant.command(v, w);
     let ticks = (seconds / world.dt).round() as usize;
     (0..ticks)
         .map(|_| {
-            plant.step(world.dt);
+            plant.step(world.dt, scene.as_mut());
             plant.velocity()
         })
         .collect()

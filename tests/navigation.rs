@@ -1,6 +1,5 @@
 //! The laser against known geometry, and the paper's navigation experiment.
 
-use tracksim::plant::{KinematicPlant, Plant};
 use tracksim::pose::Pose;
 use tracksim::report::Status;
 use tracksim::run::run;
@@ -25,13 +24,13 @@ fn wall_world(d: f64) -> World {
 fn each_beam_reads_the_distance_to_a_wall_over_cos_alpha() {
     let d = 2.0;
     let world = wall_world(d);
-    let plant = KinematicPlant::new(&world);
+    let scene = tracksim::sim::build_scene(&world);
     for noise in [0.0, 0.005] {
         let spec = LaserSpec {
             noise_m: noise,
             ..LaserSpec::default()
         };
-        let scan = Laser::new(spec, 7).scan(plant.scene(), world.start, 0.0);
+        let scan = Laser::new(spec, 7).scan(scene.as_ref(), world.start, 0.0);
         assert_eq!(scan.ranges.len(), 181);
         let mut hits = 0;
         for (i, &r) in scan.ranges.iter().enumerate() {
@@ -61,17 +60,17 @@ fn the_robot_never_sees_itself() {
         world::builtin_text("positioning").unwrap()
     );
     let world = world::parse("empty", "<test>", &text).unwrap();
-    let plant = KinematicPlant::new(&world);
-    assert!(plant.scene().is_some());
-    let scan = Laser::new(LaserSpec::default(), 1).scan(plant.scene(), world.start, 0.0);
+    let scene = tracksim::sim::build_scene(&world);
+    assert!(scene.is_some());
+    let scan = Laser::new(LaserSpec::default(), 1).scan(scene.as_ref(), world.start, 0.0);
     assert!(scan.ranges.iter().all(|&r| r == 8.0), "{:?}", scan.ranges);
 }
 
 #[test]
 fn same_seed_same_scans_other_seed_other_scans() {
     let world = wall_world(3.0);
-    let plant = KinematicPlant::new(&world);
-    let scan = |seed| Laser::new(LaserSpec::default(), seed).scan(plant.scene(), world.start, 0.0);
+    let scene = tracksim::sim::build_scene(&world);
+    let scan = |seed| Laser::new(LaserSpec::default(), seed).scan(scene.as_ref(), world.start, 0.0);
     assert_eq!(scan(5).ranges, scan(5).ranges);
     assert_ne!(scan(5).ranges, scan(6).ranges);
 }

@@ -56,18 +56,20 @@ fn step_of(series: &[f64], command: f64, dt: f64) -> Step {
 /// forward speed and yaw rate with `velocity`, and measures the forward (`rotation`
 /// false) or turning response.
 fn step_on<P: Plant>(
+    world: &World,
     mut plant: P,
     velocity: impl Fn(&P) -> (f64, f64),
     (v, w): (f64, f64),
     rotation: bool,
     seconds: f64,
-    dt: f64,
 ) -> Step {
+    let dt = world.dt;
+    let mut scene = tracksim::sim::build_scene(world);
     plant.command(v, w);
     let ticks = (seconds / dt).round() as usize;
     let series: Vec<f64> = (0..ticks)
         .map(|_| {
-            plant.step(dt);
+            plant.step(dt, scene.as_mut());
             let (fwd, yaw) = velocity(&plant);
             if rotation {
                 yaw
@@ -83,12 +85,12 @@ fn step_on<P: Plant>(
 fn step_response(world: &World, v: f64, w: f64, rotation: bool, seconds: f64) -> Step {
     let plant = PhysicsPlant::new(world);
     step_on(
+        world,
         plant,
         PhysicsPlant::velocity_in_base,
         (v, w),
         rotation,
         seconds,
-        world.dt,
     )
 }
 
@@ -101,12 +103,12 @@ fn identified_step(set: &str, v: f64, w: f64, rotation: bool, seconds: f64) -> S
     let world = world::parse("circle", "<test>", &text).unwrap();
     let plant = IdentifiedPlant::new(&world);
     step_on(
+        &world,
         plant,
         IdentifiedPlant::velocity,
         (v, w),
         rotation,
         seconds,
-        world.dt,
     )
 }
 

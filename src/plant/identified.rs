@@ -41,10 +41,9 @@
 
 use super::firmware::{accelerate, as_received, wheel_speeds, within_top_speeds};
 use super::Plant;
-use crate::plant::PlantStats;
 use crate::pose::{arc_step, cross, rotate, Pose, Vec2};
 use crate::robot::{DynamicsSpec, RobotSpec};
-use crate::scene::{ChassisBody, Scene};
+use crate::scene::Scene;
 use crate::sensors::odometry::{Encoder, Odometry};
 use crate::world::World;
 
@@ -86,7 +85,6 @@ pub struct IdentifiedPlant {
     wheel_angles: [f64; 2],
     encoder: Encoder,
     odometry: Odometry,
-    scene: Scene,
     dt: f64,
     pid_ticks: u64,
     rigid_body_ticks: u64,
@@ -95,7 +93,6 @@ pub struct IdentifiedPlant {
 
 impl IdentifiedPlant {
     pub fn new(world: &World) -> Self {
-        let step_s = world.dt * world.rigid_body_ticks as f64;
         let robot = world.robot;
         let spec = world.dynamics;
         Self {
@@ -115,13 +112,6 @@ impl IdentifiedPlant {
                 quantised: spec.encoder_quantisation,
             },
             odometry: Odometry::new(world.start, robot.wheel_radius_m, robot.track_m),
-            scene: Scene::new(
-                &robot,
-                world.start,
-                &world.obstacles,
-                ChassisBody::Dynamic,
-                step_s,
-            ),
             dt: world.dt,
             pid_ticks: world.pid_ticks,
             rigid_body_ticks: world.rigid_body_ticks,
@@ -140,7 +130,8 @@ impl Plant for IdentifiedPlant {
         self.arrived = as_received(&self.spec, v, w);
     }
 
-    fn step(&mut self, _dt: f64) {
+    fn step(&mut self, _dt: f64, scene: Option<&mut Scene>) {
+        let scene = scene.expect("the loop lends a scene to every dynamic plant");
         let dt = self.dt;
         // The firmware takes a command at its next servo cycle, as on the physics plant.
         if self.tick.is_multiple_of(self.pid_ticks) {
@@ -169,9 +160,7 @@ impl Plant for IdentifiedPlant {
         self.tick += 1;
         if self.tick.is_multiple_of(self.rigid_body_ticks) {
             let t = self.tick as f64 * dt;
-            let contact =
-                self.scene
-                    .drive_chassis(self.pose_at_step, self.pose, self.robot.com_x_m, t);
+            let contact = scene.drive_chassis(self.pose_at_step, self.pose, self.robot.com_x_m, t);
             if let Some(c) = contact {
                 // What the contact left of the motion: forward speed of base_link and
                 // yaw rate, from the centre of mass' velocity change.
@@ -193,14 +182,6 @@ impl Plant for IdentifiedPlant {
 
     fn pose_in_odom(&self) -> Pose {
         self.odometry.pose()
-    }
-
-    fn stats(&self) -> PlantStats {
-        self.scene.stats().into()
-    }
-
-    fn scene(&self) -> Option<&Scene> {
-        Some(&self.scene)
     }
 }
 

@@ -7,17 +7,16 @@
 //! goes where the arc takes it, through walls if need be, but every contact is counted,
 //! the laser sees the room, and movable boxes get pushed.
 
-use super::{Plant, PlantStats};
+use super::Plant;
 use crate::pose::{arc_step, Pose};
-use crate::scene::{ChassisBody, Scene};
+use crate::scene::Scene;
 use crate::world::World;
 
 pub struct KinematicPlant {
     pose: Pose,
     v: f64,
     w: f64,
-    /// The room, if the world has one, stepped every `rigid_body_ticks`.
-    scene: Option<Scene>,
+    /// Ticks between rapier steps of the room, if the world has one.
     rigid_body_ticks: u64,
     dt: f64,
     tick: u64,
@@ -25,21 +24,10 @@ pub struct KinematicPlant {
 
 impl KinematicPlant {
     pub fn new(world: &World) -> Self {
-        let step_s = world.dt * world.rigid_body_ticks as f64;
         Self {
             pose: world.start,
             v: 0.0,
             w: 0.0,
-            scene: (!world.obstacles.is_empty()).then(|| {
-                let (robot, start) = (&world.robot, world.start);
-                Scene::new(
-                    robot,
-                    start,
-                    &world.obstacles,
-                    ChassisBody::Kinematic,
-                    step_s,
-                )
-            }),
             rigid_body_ticks: world.rigid_body_ticks,
             dt: world.dt,
             tick: 0,
@@ -53,10 +41,10 @@ impl Plant for KinematicPlant {
         self.w = w;
     }
 
-    fn step(&mut self, dt: f64) {
+    fn step(&mut self, dt: f64, scene: Option<&mut Scene>) {
         self.pose = arc_step(self.pose, self.v, self.w, dt);
         self.tick += 1;
-        if let Some(scene) = &mut self.scene {
+        if let Some(scene) = scene {
             if self.tick.is_multiple_of(self.rigid_body_ticks) {
                 scene.place_chassis(self.pose);
                 scene.step(self.tick as f64 * self.dt);
@@ -70,15 +58,5 @@ impl Plant for KinematicPlant {
 
     fn pose_in_odom(&self) -> Pose {
         self.pose
-    }
-
-    fn stats(&self) -> PlantStats {
-        self.scene
-            .as_ref()
-            .map_or_else(PlantStats::default, |s| s.stats().into())
-    }
-
-    fn scene(&self) -> Option<&Scene> {
-        self.scene.as_ref()
     }
 }

@@ -16,7 +16,7 @@ pub use kinematic::KinematicPlant;
 pub use physics::PhysicsPlant;
 
 use crate::pose::Pose;
-use crate::scene::{Collision, ContactStats};
+use crate::scene::{Collision, ContactStats, Scene};
 use serde::Serialize;
 
 /// What a plant counts over a run.
@@ -54,29 +54,34 @@ pub struct WheelTelemetry {
     pub slip: f64,
 }
 
+/// A plant: its own state only. The walls, boxes and its chassis body live in the loop's
+/// [`Scene`], lent to `step`; a plant that has wheels on the floor moves its chassis there.
 pub trait Plant {
     /// Sets the (V, W) command, m/s and rad/s, held until the next command.
     fn command(&mut self, v: f64, w: f64);
-    /// Advances the plant by one tick of `dt` seconds.
-    fn step(&mut self, dt: f64);
+    /// Advances the plant by one tick of `dt` seconds, in `scene` if the world has one (a
+    /// dynamic plant is always given one).
+    fn step(&mut self, dt: f64, scene: Option<&mut Scene>);
     /// The true pose in the world frame.
     fn pose_in_world(&self) -> Pose;
     /// The pose as the robot's own odometry has it.
     fn pose_in_odom(&self) -> Pose;
-    /// Collisions, slip and the like, so far.
-    fn stats(&self) -> PlantStats {
-        PlantStats::default()
-    }
-    /// Collisions so far (cheaper than `stats`, for watching every tick).
-    fn collision_count(&self) -> u32 {
-        self.scene().map_or(0, |s| s.collision_count())
+    /// The largest tyre slip speed so far, m/s (zero for plants without tyres).
+    fn max_slip_m_per_s(&self) -> f64 {
+        0.0
     }
     /// (right, left) wheel state, for plants that have wheels.
     fn wheels(&self) -> Option<[WheelTelemetry; 2]> {
         None
     }
-    /// The walls and boxes around the robot, if the world has any.
-    fn scene(&self) -> Option<&crate::scene::Scene> {
-        None
+}
+
+impl PlantStats {
+    /// The counters of a plant and the scene it drove in.
+    pub fn of(plant: &dyn Plant, scene: Option<&Scene>) -> Self {
+        Self {
+            max_slip_m_per_s: plant.max_slip_m_per_s(),
+            ..scene.map_or_else(PlantStats::default, |s| s.stats().into())
+        }
     }
 }

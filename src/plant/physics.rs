@@ -22,10 +22,10 @@
 
 use super::firmware::{drivetrain_friction, motor_torque, wheel_speeds, Firmware, WheelDemand};
 use super::tyre::Tyre;
-use super::{Plant, PlantStats, WheelTelemetry};
+use super::{Plant, WheelTelemetry};
 use crate::pose::{arc_step, cross, rotate, Pose, Vec2};
 use crate::robot::{DynamicsSpec, RobotSpec};
-use crate::scene::{ChassisBody, Scene};
+use crate::scene::Scene;
 use crate::sensors::odometry::{Encoder, Odometry};
 use crate::world::World;
 
@@ -65,7 +65,6 @@ pub struct PhysicsPlant {
     rigid_body_ticks: u64,
     pid_ticks: u64,
     tick: u64,
-    scene: Scene,
     chassis: Chassis,
     /// The chassis at the last rapier step, to form the step's displacement.
     chassis_at_step: Chassis,
@@ -84,13 +83,7 @@ impl PhysicsPlant {
         let robot = world.robot;
         let spec = world.dynamics;
         let start = world.start;
-        let scene = Scene::new(
-            &robot,
-            start,
-            &world.obstacles,
-            ChassisBody::Dynamic,
-            world.dt * world.rigid_body_ticks as f64,
-        );
+
         let (wheel_load, caster_load) = robot.normal_loads();
         let inertia = if spec.wheel_inertia {
             robot.wheel_inertia_kg_m2.max(NEGLIGIBLE_WHEEL_INERTIA)
@@ -115,7 +108,6 @@ impl PhysicsPlant {
             rigid_body_ticks: world.rigid_body_ticks,
             pid_ticks: world.pid_ticks,
             tick: 0,
-            scene,
             chassis,
             chassis_at_step: chassis,
             wheels: [Wheel::default(); 2],
@@ -284,13 +276,11 @@ impl PhysicsPlant {
 
     /// One rapier step: move the chassis along the path integrated since the last step,
     /// let rapier resolve contacts, and take their effect back into the integrated state.
-    fn rigid_body_step(&mut self) {
+    fn rigid_body_step(&mut self, scene: &mut Scene) {
         let before = self.chassis_at_step;
         let after = self.chassis;
         let t = self.tick as f64 * self.dt;
-        let contact = self
-            .scene
-            .drive_chassis(before.pose, after.pose, self.robot.com_x_m, t);
+        let contact = scene.drive_chassis(before.pose, after.pose, self.robot.com_x_m, t);
         let touched = contact.is_some();
         let (pose, contact_dv, contact_dw) = contact
             .map_or((after.pose, Vec2::zeros(), 0.0), |c| {
@@ -317,7 +307,8 @@ impl Plant for PhysicsPlant {
         self.firmware.set_command(v, w);
     }
 
-    fn step(&mut self, _dt: f64) {
+    fn step(&mut self, _dt: f64, scene: Option<&mut Scene>) {
+        let scene = scene.expect("the loop lends a scene to every dynamic plant");
         if self.tick.is_multiple_of(self.pid_ticks) {
             let measured = self.wheels.map(|w| self.encoder.read(w.angle));
             self.demand = self
@@ -332,7 +323,7 @@ impl Plant for PhysicsPlant {
         }
         self.tick += 1;
         if self.tick.is_multiple_of(self.rigid_body_ticks) {
-            self.rigid_body_step();
+            self.rigid_body_step(scene);
         }
         // Odometry follows the encoders every tick; how old the pose the host reads is,
         // is the link's business (`link.rs`).
@@ -348,15 +339,8 @@ impl Plant for PhysicsPlant {
         self.odometry.pose()
     }
 
-    fn stats(&self) -> PlantStats {
-        PlantStats {
-            max_slip_m_per_s: self.max_slip_m_per_s,
-            ..self.scene.stats().into()
-        }
-    }
-
-    fn scene(&self) -> Option<&Scene> {
-        Some(&self.scene)
+    fn max_slip_m_per_s(&self) -> f64 {
+        self.max_slip_m_per_s
     }
 
     fn wheels(&self) -> Option<[WheelTelemetry; 2]> {

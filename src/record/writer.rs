@@ -7,11 +7,10 @@
 
 use super::control::{json_schema, SummaryMessage, WheelsMessage};
 use super::topics;
-use crate::plant::Plant;
 use crate::pose::Vec2;
 use crate::report::RunReport;
 use crate::sensors::laser::Scan;
-use crate::sim::{Observer, Sample, Trace};
+use crate::sim::{Observer, Sample, SimState, Trace};
 use crate::world::World;
 use foxglove::Encode;
 use mcap::records::{MessageHeader, Metadata};
@@ -282,7 +281,8 @@ impl<W: Write + Seek> Recorder<W> {
         Ok(())
     }
 
-    fn on_tick_inner(&mut self, tick: u64, plant: &dyn Plant) -> Result<(), RecordError> {
+    fn on_tick_inner(&mut self, tick: u64, state: &SimState) -> Result<(), RecordError> {
+        let plant = state.plant.as_ref();
         let now = tick + 1;
         let t = log_time(now, self.dt_ns);
         if now.is_multiple_of(self.world.pid_ticks) {
@@ -299,9 +299,9 @@ impl<W: Write + Seek> Recorder<W> {
                 )?;
             }
         }
-        let collisions = plant.collision_count() as usize;
+        let collisions = state.collision_count() as usize;
         if collisions > self.collisions_logged {
-            let log = plant.stats().collision_log;
+            let log = state.stats().collision_log;
             for c in &log[self.collisions_logged..] {
                 self.event(
                     t,
@@ -312,7 +312,7 @@ impl<W: Write + Seek> Recorder<W> {
             self.collisions_logged = collisions;
         }
         if now.is_multiple_of(self.flush_ticks) {
-            let poses = plant.scene().map(|s| s.obstacle_poses());
+            let poses = state.scene().map(|s| s.obstacle_poses());
             self.write_proto(
                 "/scene",
                 t,
@@ -371,7 +371,7 @@ impl<W: Write + Seek> Recorder<W> {
 }
 
 impl<W: Write + Seek> Observer for Recorder<W> {
-    fn on_sample(&mut self, sample: &Sample, _plant: &dyn Plant) {
+    fn on_sample(&mut self, sample: &Sample, _state: &SimState) {
         let r = self.on_sample_inner(sample);
         self.keep(r);
     }
@@ -381,7 +381,7 @@ impl<W: Write + Seek> Observer for Recorder<W> {
         self.keep(r);
     }
 
-    fn on_scan(&mut self, scan: &Scan, _plant: &dyn Plant, new_cells: &[Vec2]) {
+    fn on_scan(&mut self, scan: &Scan, _state: &SimState, new_cells: &[Vec2]) {
         let t = (scan.t * 1e9).round() as u64;
         let r = self.write_proto("/scan", t, &topics::laser_scan(t, scan));
         self.keep(r);
@@ -395,8 +395,8 @@ impl<W: Write + Seek> Observer for Recorder<W> {
         }
     }
 
-    fn on_tick(&mut self, tick: u64, plant: &dyn Plant) {
-        let r = self.on_tick_inner(tick, plant);
+    fn on_tick(&mut self, tick: u64, state: &SimState) {
+        let r = self.on_tick_inner(tick, state);
         self.keep(r);
     }
 

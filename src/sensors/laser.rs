@@ -89,6 +89,8 @@ pub struct Laser {
     pub spec: LaserSpec,
     rng: ChaCha8Rng,
     noise: Option<Normal<f64>>,
+    /// Ticks between scans.
+    period_ticks: u64,
 }
 
 /// The RNG stream of the laser's noise (other noise sources take other streams).
@@ -100,7 +102,20 @@ impl Laser {
         rng.set_stream(LASER_STREAM);
         let noise =
             (spec.noise_m > 0.0).then(|| Normal::new(0.0, spec.noise_m).expect("validated σ"));
-        Self { spec, rng, noise }
+        Self {
+            spec,
+            rng,
+            noise,
+            period_ticks: 1,
+        }
+    }
+
+    /// This laser, scanning every `ticks` ticks of the physics clock (1/rate_hz).
+    pub fn every(self, ticks: u64) -> Self {
+        Self {
+            period_ticks: ticks.max(1),
+            ..self
+        }
     }
 
     /// Sweeps once from base_link at `base_in_world`. Without a scene there is nothing to
@@ -128,5 +143,17 @@ impl Laser {
             range_max: spec.range_m,
             ranges,
         }
+    }
+}
+
+impl crate::sensors::Sensor for Laser {
+    type Reading = Scan;
+
+    fn period_ticks(&self) -> u64 {
+        self.period_ticks
+    }
+
+    fn read(&mut self, scene: Option<&Scene>, base_in_world: Pose, t: f64) -> Scan {
+        self.scan(scene, base_in_world, t)
     }
 }
