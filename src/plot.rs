@@ -357,7 +357,7 @@ pub fn write_sweep_figures(
                 .filter(|r| r.tracker == *tracker && r.to == *to)
                 .filter_map(|r| {
                     let v = if dynamic {
-                        r.mean_mm
+                        r.ours.mean_mm
                     } else {
                         r.inter_sample_mm
                     };

@@ -48,18 +48,9 @@ pub struct RunReport {
     pub vref_m_per_s: f64,
     pub to_s: f64,
     pub dt_s: f64,
-    /// Max sample-instant error after settling, before the reference stops (the paper's
-    /// tables), m.
-    pub max_error_m: Option<f64>,
-    pub rms_error_m: Option<f64>,
-    pub final_error_m: f64,
-    pub settle_time_s: Option<f64>,
-    pub inter_sample_max_error_m: Option<f64>,
-    pub max_error_truth_m: Option<f64>,
-    pub final_error_truth_m: f64,
-    pub final_heading_error_rad: f64,
-    pub tracking_end_s: Option<f64>,
-    pub freeze: Option<crate::metrics::FreezeMetrics>,
+    /// The run's figures (`metrics.rs`), as top-level fields of the JSON.
+    #[serde(flatten)]
+    pub metrics: Metrics,
     /// Contacts started between the robot and walls or boxes.
     pub collisions: u32,
     pub peak_impulse_n_s: f64,
@@ -70,14 +61,6 @@ pub struct RunReport {
     /// Whether the robot came within `goal_tolerance_m` of the reference's end; `None`
     /// if the world sets no goal criterion.
     pub reached_goal: Option<bool>,
-    /// Closest approach to the reference's end point, by truth, m.
-    pub goal_distance_m: Option<f64>,
-    /// Smallest chassis–obstacle distance, by truth, m.
-    pub min_clearance_m: Option<f64>,
-    /// Path driven minus the reference's path, m.
-    pub detour_length_m: f64,
-    /// Max error at the settled samples where the avoider was idle, m.
-    pub max_error_clear_m: Option<f64>,
     pub scans: u64,
     /// Occupied cells of the obstacle map at the end.
     pub map_cells: usize,
@@ -223,27 +206,32 @@ impl RunReport {
             self.sim_time_s, self.wall_time_s, self.steps, self.ticks
         );
         let settle = self
+            .metrics
             .settle_time_s
             .map_or_else(|| "never".into(), |t| format!("{t:.2} s"));
         let _ = writeln!(s, "  settled at        {settle}");
         let _ = writeln!(
             s,
             "  max error         {}  (at samples, after settling)",
-            mm(self.max_error_m)
+            mm(self.metrics.max_error_m)
         );
-        let _ = writeln!(s, "  RMS error         {}", mm(self.rms_error_m));
+        let _ = writeln!(s, "  RMS error         {}", mm(self.metrics.rms_error_m));
         let _ = writeln!(
             s,
             "  inter-sample max  {}  (between samples)",
-            mm(self.inter_sample_max_error_m)
+            mm(self.metrics.inter_sample_max_error_m)
         );
-        let _ = writeln!(s, "  final error       {}", mm(Some(self.final_error_m)));
+        let _ = writeln!(
+            s,
+            "  final error       {}",
+            mm(Some(self.metrics.final_error_m))
+        );
         let _ = writeln!(
             s,
             "  final heading err {:.4} deg",
-            self.final_heading_error_rad.to_degrees()
+            self.metrics.final_heading_error_rad.to_degrees()
         );
-        if let Some(f) = &self.freeze {
+        if let Some(f) = &self.metrics.freeze {
             let _ = writeln!(
                 s,
                 "  freeze at {:.2} s: final error {}, V changed sign {} time(s)",
@@ -262,7 +250,11 @@ impl RunReport {
                 self.max_slip_m_per_s * 1e3,
                 mm(Some(self.odometry_drift_m))
             );
-            let _ = writeln!(s, "  max error (truth) {}", mm(self.max_error_truth_m));
+            let _ = writeln!(
+                s,
+                "  max error (truth) {}",
+                mm(self.metrics.max_error_truth_m)
+            );
         }
         if self.scans > 0 {
             let _ = writeln!(
@@ -270,9 +262,9 @@ impl RunReport {
                 "  laser: {} scans, {} map cells; min clearance {}, detour {:.3} m, max error away from obstacles {}",
                 self.scans,
                 self.map_cells,
-                mm(self.min_clearance_m),
-                self.detour_length_m,
-                mm(self.max_error_clear_m)
+                mm(self.metrics.min_clearance_m),
+                self.metrics.detour_length_m,
+                mm(self.metrics.max_error_clear_m)
             );
         }
         if let Some(reached) = self.reached_goal {
@@ -280,7 +272,7 @@ impl RunReport {
                 s,
                 "  goal {} (closest approach {})",
                 if reached { "reached" } else { "NOT reached" },
-                mm(self.goal_distance_m)
+                mm(self.metrics.goal_distance_m)
             );
         }
         for v in &self.criteria {

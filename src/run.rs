@@ -1,6 +1,6 @@
 //! One run, end to end: world → simulation → metrics → report.
 
-use crate::metrics::{self, Metrics};
+use crate::metrics;
 use crate::report::{verdicts, RunReport, Status};
 use crate::sim::{simulate_with, NoObserver, Observer, Trace};
 use crate::world::World;
@@ -10,7 +10,6 @@ use std::time::Instant;
 #[derive(Debug, Clone)]
 pub struct RunOutcome {
     pub report: RunReport,
-    pub metrics: Metrics,
     pub trace: Trace,
 }
 
@@ -63,16 +62,6 @@ pub fn judge(world: &World, trace: Trace, wall_time_s: f64) -> RunOutcome {
         vref_m_per_s: world.reference.vref(),
         to_s: world.to,
         dt_s: world.dt,
-        max_error_m: metrics.max_error_m,
-        rms_error_m: metrics.rms_error_m,
-        final_error_m: metrics.final_error_m,
-        settle_time_s: metrics.settle_time_s,
-        inter_sample_max_error_m: metrics.inter_sample_max_error_m,
-        max_error_truth_m: metrics.max_error_truth_m,
-        final_error_truth_m: metrics.final_error_truth_m,
-        final_heading_error_rad: metrics.final_heading_error_rad,
-        tracking_end_s: metrics.tracking_end_s,
-        freeze: metrics.freeze.clone(),
         collisions: trace.stats.collisions,
         peak_impulse_n_s: trace.stats.peak_impulse_n_s,
         collision_log: trace.stats.collision_log.clone(),
@@ -82,10 +71,6 @@ pub fn judge(world: &World, trace: Trace, wall_time_s: f64) -> RunOutcome {
             .criteria
             .goal_tolerance_m
             .map(|tol| metrics.goal_distance_m.is_some_and(|d| d <= tol)),
-        goal_distance_m: metrics.goal_distance_m,
-        min_clearance_m: metrics.min_clearance_m,
-        detour_length_m: metrics.detour_length_m,
-        max_error_clear_m: metrics.max_error_clear_m,
         scans: trace.scans,
         map_cells: trace.map_cells,
         failure_reasons: criteria.iter().filter_map(|v| v.reason.clone()).collect(),
@@ -94,10 +79,7 @@ pub fn judge(world: &World, trace: Trace, wall_time_s: f64) -> RunOutcome {
         wall_time_s,
         steps: trace.samples.len() as u64,
         ticks: trace.ticks,
-    };
-    RunOutcome {
-        report,
         metrics,
-        trace,
-    }
+    };
+    RunOutcome { report, trace }
 }

@@ -142,7 +142,7 @@ fn a_sweep_with_logs_keeps_a_log_per_point_that_replays_to_its_result() {
         let replay = tracksim::replay::load(&log).unwrap();
         assert!(replay.contents.damage.is_none());
         assert_eq!(
-            replay.outcome.report.max_error_m,
+            replay.outcome.report.metrics.max_error_m,
             result["report"]["max_error_m"].as_f64(),
             "{id}"
         );

@@ -161,7 +161,7 @@ fn circle_error(set: &str, vref: f64, to: f64) -> f64 {
             ..Overrides::default()
         })
         .unwrap();
-    run(&world).report.max_error_m.unwrap()
+    run(&world).report.metrics.max_error_m.unwrap()
 }
 
 #[test]

@@ -102,9 +102,9 @@ fn the_lab_passes_on_every_plant() {
         assert_eq!(r.status, Status::Pass, "{plant}: {:?}", r.failure_reasons);
         assert_eq!(r.reached_goal, Some(true));
         assert_eq!(r.collisions, 0);
-        assert!(r.min_clearance_m.unwrap() >= 0.05);
+        assert!(r.metrics.min_clearance_m.unwrap() >= 0.05);
         assert!(
-            r.detour_length_m > 0.5,
+            r.metrics.detour_length_m > 0.5,
             "{plant}: the obstacles force detours"
         );
         assert!(r.map_cells > 500);
@@ -152,7 +152,7 @@ fn speed_drops_near_each_obstacle_then_rises_above_vref_to_catch_up() {
         // …and after each detour that left it behind the reference, it drives faster
         // than Vref until it is back on it (error under 5 cm).
         let mut caught_up = 0;
-        let line_end = out.metrics.tracking_end_s.unwrap();
+        let line_end = out.report.metrics.tracking_end_s.unwrap();
         for &(_, e) in &episodes {
             // Once the reference has stopped at its end there is nothing to catch up with.
             if samples[e].error_m < 0.1 || samples[e].t >= line_end {
@@ -216,15 +216,15 @@ fn lab_physics_braking(brake: f64) -> tracksim::report::RunReport {
 /// long as the ideal robot's.
 #[test]
 fn the_dynamic_robot_brakes_in_time_to_stop_at_its_goal() {
-    let ideal = lab("kinematic").report.detour_length_m;
+    let ideal = lab("kinematic").report.metrics.detour_length_m;
     let braking = lab_physics_braking(0.25);
     assert!(
-        braking.detour_length_m < ideal + 0.3,
+        braking.metrics.detour_length_m < ideal + 0.3,
         "{} vs {ideal}",
-        braking.detour_length_m
+        braking.metrics.detour_length_m
     );
-    assert!(braking.goal_distance_m.unwrap() < 0.1);
-    let overshooting = lab_physics_braking(0.0).detour_length_m;
+    assert!(braking.metrics.goal_distance_m.unwrap() < 0.1);
+    let overshooting = lab_physics_braking(0.0).metrics.detour_length_m;
     assert!(overshooting > ideal + 1.5, "{overshooting} vs {ideal}");
 }
 

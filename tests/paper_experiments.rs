@@ -39,7 +39,10 @@ fn circle_errors_are_round_off_at_samples_and_table_2_between_them() {
         for i in 1..=8 {
             let vref = 0.1 * i as f64;
             for gain in [None, Some(0.5)] {
-                let at_samples = circle_with_position_gain(vref, to, gain).report.max_error_m;
+                let at_samples = circle_with_position_gain(vref, to, gain)
+                    .report
+                    .metrics
+                    .max_error_m;
                 let at_samples = at_samples.expect("settled");
                 assert!(
                     at_samples < 1e-9,
@@ -49,7 +52,10 @@ fn circle_errors_are_round_off_at_samples_and_table_2_between_them() {
             let out = circle_with_position_gain(vref, to, Some(0.5));
             let r = &out.report;
             let chord_vs_arc = (vref * to).powi(2) / (4.0 * radius);
-            let between = r.inter_sample_max_error_m.expect("settled intervals");
+            let between = r
+                .metrics
+                .inter_sample_max_error_m
+                .expect("settled intervals");
             let ratio = between / chord_vs_arc;
             assert!(
                 (0.5..=2.0).contains(&ratio),
@@ -65,6 +71,7 @@ fn frozen_reference_brings_the_robot_to_rest_on_it() {
         let out = circle(vref, 0.1);
         let freeze = out
             .report
+            .metrics
             .freeze
             .as_ref()
             .expect("the circle world freezes");

@@ -239,7 +239,10 @@ fn with_every_effect_off_the_physics_plant_is_the_unicycle() {
             "Vref {vref}: trajectories differ by {worst:?} m"
         );
         let (p, k) = (physics.report, kinematic.report);
-        assert!((p.max_error_truth_m.unwrap() - k.max_error_truth_m.unwrap()).abs() < 1e-3);
+        assert!(
+            (p.metrics.max_error_truth_m.unwrap() - k.metrics.max_error_truth_m.unwrap()).abs()
+                < 1e-3
+        );
         assert_eq!(p.max_slip_m_per_s, 0.0);
     }
 }
@@ -249,7 +252,7 @@ fn with_every_effect_on_the_true_error_rises_with_vref() {
     let truth: Vec<f64> = (1..=8)
         .map(|i| {
             let r = run(&circle_physics(0.1 * i as f64, |t| t)).report;
-            r.max_error_truth_m.unwrap()
+            r.metrics.max_error_truth_m.unwrap()
         })
         .collect();
     eprintln!(
@@ -274,7 +277,7 @@ fn circle_error(vref: f64, to: f64, seed: u64, edit: impl Fn(String) -> String) 
         })
         .unwrap();
     w.seed = seed;
-    run(&w).report.max_error_m.unwrap()
+    run(&w).report.metrics.max_error_m.unwrap()
 }
 
 /// Table 1 is what the default Pioneer was calibrated to: every entry within ±20 %, for
@@ -372,12 +375,15 @@ fn sub_stepping_the_wheels_inside_rapier_steps_keeps_the_errors() {
         let fine = run(&circle_physics(vref, rigid_every(0.001))).report;
         let coarse = run(&circle_physics(vref, rigid_every(0.005))).report;
         let (f, c) = (
-            fine.max_error_truth_m.unwrap(),
-            coarse.max_error_truth_m.unwrap(),
+            fine.metrics.max_error_truth_m.unwrap(),
+            coarse.metrics.max_error_truth_m.unwrap(),
         );
         assert!((c / f - 1.0).abs() < 0.01, "Vref {vref}: truth {f} vs {c}");
         // By odometry the error is encoder-tick noise: compare it to a tick, not in %.
-        let (f, c) = (fine.max_error_m.unwrap(), coarse.max_error_m.unwrap());
+        let (f, c) = (
+            fine.metrics.max_error_m.unwrap(),
+            coarse.metrics.max_error_m.unwrap(),
+        );
         assert!((c - f).abs() < tick, "Vref {vref}: odometry {f} vs {c}");
         assert!((coarse.odometry_drift_m / fine.odometry_drift_m - 1.0).abs() < 0.01);
     }

@@ -15,6 +15,7 @@
 //! own values and a coarse grid over the bounds (`grid` levels per parameter, cell
 //! centres), with a first simplex a grid cell wide.
 
+use super::aggregate::OverSeeds;
 use super::grid::GridPoint;
 use super::paper::TABLE_1;
 use super::sweep::{Setting, Study};
@@ -174,11 +175,9 @@ pub struct Residual {
     pub vref: f64,
     pub to: f64,
     pub paper_mm: Option<f64>,
-    pub mean_mm: Option<f64>,
-    pub min_mm: Option<f64>,
-    pub max_mm: Option<f64>,
-    pub truth_mm: Option<f64>,
-    pub failed: usize,
+    /// Ours over the seeds (the same aggregate as a sweep row's).
+    #[serde(flatten)]
+    pub ours: OverSeeds,
     pub residual_mm: Option<f64>,
     pub ratio: Option<f64>,
 }
@@ -264,7 +263,7 @@ impl Calibration<'_> {
                     let world = study.world(p).ok()?;
                     let r = crate::run::run(&world).report;
                     // A run that never settles has no max error: a failed point.
-                    Some((r.max_error_m?, r.max_error_truth_m?))
+                    Some((r.metrics.max_error_m?, r.metrics.max_error_truth_m?))
                 })
                 .collect()
         });
@@ -402,19 +401,15 @@ fn optimiser(e: argmin::core::Error) -> CalibrateError {
 
 fn residual(vref: f64, to: f64, paper: Option<f64>, runs: &[PointErrors]) -> Residual {
     let done: Vec<(f64, f64)> = runs.iter().flatten().copied().collect();
-    let mm = |v: Vec<f64>| (!v.is_empty()).then(|| 1e3 * v.iter().sum::<f64>() / v.len() as f64);
-    let odom: Vec<f64> = done.iter().map(|e| e.0).collect();
-    let mean_mm = mm(odom.clone());
+    let (odom, truth): (Vec<f64>, Vec<f64>) = done.iter().copied().unzip();
+    let ours = OverSeeds::of(runs.len(), runs.len() - done.len(), &odom, &truth);
+    let mean_mm = ours.mean_mm;
     let paper_mm = paper.map(|p| p * 1e3);
     Residual {
         vref,
         to,
         paper_mm,
-        mean_mm,
-        min_mm: odom.iter().copied().reduce(f64::min).map(|e| e * 1e3),
-        max_mm: odom.iter().copied().reduce(f64::max).map(|e| e * 1e3),
-        truth_mm: mm(done.iter().map(|e| e.1).collect()),
-        failed: runs.len() - done.len(),
+        ours,
         residual_mm: mean_mm.zip(paper_mm).map(|(o, p)| o - p),
         ratio: mean_mm.zip(paper_mm).map(|(o, p)| o / p),
     }
@@ -449,7 +444,7 @@ fn cost(rows: &[Residual]) -> f64 {
         .map(|r| {
             let l = r
                 .ratio
-                .filter(|q| *q > 0.0 && q.is_finite() && r.failed == 0)
+                .filter(|q| *q > 0.0 && q.is_finite() && r.ours.failed == 0)
                 .map_or(5.0, f64::ln);
             l * l
         })
@@ -533,17 +528,17 @@ pub fn markdown(f: &Fitted) -> String {
             "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
             a.vref,
             cell(a.paper_mm, 0),
-            cell(a.mean_mm, 1),
-            cell(a.min_mm, 1),
-            cell(a.max_mm, 1),
+            cell(a.ours.mean_mm, 1),
+            cell(a.ours.min_mm, 1),
+            cell(a.ours.max_mm, 1),
             cell(a.residual_mm, 1),
             cell(a.ratio, 2),
-            cell(a.truth_mm, 1),
-            cell(b.mean_mm, 1),
-            cell(b.min_mm, 1),
-            cell(b.max_mm, 1),
-            cell(b.truth_mm, 1),
-            a.failed + b.failed,
+            cell(a.ours.truth_mm, 1),
+            cell(b.ours.mean_mm, 1),
+            cell(b.ours.min_mm, 1),
+            cell(b.ours.max_mm, 1),
+            cell(b.ours.truth_mm, 1),
+            a.ours.failed + b.ours.failed,
         ));
     }
     s

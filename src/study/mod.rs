@@ -1,6 +1,7 @@
 //! The unmodelled-dynamics study: sweeps of error against Vref and To, sharded and merged,
 //! compared with the paper's tables, and the calibration of the physics plant to Table 1.
 
+pub mod aggregate;
 pub mod calibrate;
 pub mod grid;
 pub mod paper;

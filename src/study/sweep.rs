@@ -7,6 +7,7 @@
 //! Kubernetes Indexed Jobs): each runs the points whose id falls in its shard, and
 //! `merge` joins their directories into the same table an unsharded sweep gives.
 
+use super::aggregate::{self, OverSeeds};
 use super::grid::GridPoint;
 use super::paper;
 use crate::world::{self, Overrides};
@@ -227,14 +228,9 @@ pub struct Row {
     pub plant: crate::world::PlantKind,
     pub to: f64,
     pub vref: f64,
-    pub seeds: usize,
-    pub failed: usize,
-    /// `max_error_m` over the seeds, mm: mean, min, max.
-    pub mean_mm: Option<f64>,
-    pub min_mm: Option<f64>,
-    pub max_mm: Option<f64>,
-    /// Mean `max_error_truth_m`, mm.
-    pub truth_mm: Option<f64>,
+    /// `max_error_m` over the seeds (mean, min, max) and by truth, mm.
+    #[serde(flatten)]
+    pub ours: OverSeeds,
     /// Mean `inter_sample_max_error_m`, mm.
     pub inter_sample_mm: Option<f64>,
     /// The paper's figure for this cell (Table 1 for physics at To = 0.1 s; Table 2,
@@ -270,20 +266,20 @@ pub fn table(results: &[PointResult]) -> Vec<Row> {
         .map(|rs| {
             let p = &rs[0].point;
             let done: Vec<&&PointResult> = rs.iter().filter(|r| r.status == "done").collect();
-            let mean = |name: &str| {
-                let v: Vec<f64> = done.iter().filter_map(|r| field(r, name)).collect();
-                (!v.is_empty()).then(|| 1e3 * v.iter().sum::<f64>() / v.len() as f64)
-            };
-            let errs: Vec<f64> = done
-                .iter()
-                .filter_map(|r| field(r, "max_error_m"))
-                .map(|e| e * 1e3)
-                .collect();
-            let mean_mm = mean("max_error_m");
-            let inter_sample_mm = mean("inter_sample_max_error_m");
+            let measured =
+                |name: &str| -> Vec<f64> { done.iter().filter_map(|r| field(r, name)).collect() };
+            let ours = OverSeeds::of(
+                rs.len(),
+                rs.len() - done.len(),
+                &measured("max_error_m"),
+                &measured("max_error_truth_m"),
+            );
+            let mean_mm = ours.mean_mm;
+            let inter_sample_mm =
+                aggregate::mean(&measured("inter_sample_max_error_m")).map(|e| 1e3 * e);
             // A dynamic robot beside the real one (Table 1); the ideal unicycle's
             // inter-sample error beside the paper's simulation (Table 2).
-            let (paper_mm, ours) = if p.plant.has_firmware() {
+            let (paper_mm, compared) = if p.plant.has_firmware() {
                 (paper::table_1(p.vref, p.to).map(|e| e * 1e3), mean_mm)
             } else {
                 (
@@ -296,14 +292,9 @@ pub fn table(results: &[PointResult]) -> Vec<Row> {
                 plant: p.plant,
                 to: p.to,
                 vref: p.vref,
-                seeds: rs.len(),
-                failed: rs.len() - done.len(),
-                mean_mm,
-                min_mm: errs.iter().copied().reduce(f64::min),
-                max_mm: errs.iter().copied().reduce(f64::max),
-                truth_mm: mean("max_error_truth_m"),
+                ours,
                 inter_sample_mm,
-                ratio: paper_mm.zip(ours).map(|(paper, ours)| ours / paper),
+                ratio: paper_mm.zip(compared).map(|(paper, ours)| ours / paper),
                 paper_mm,
             }
         })
@@ -326,12 +317,12 @@ pub fn markdown(rows: &[Row]) -> String {
             r.plant,
             r.to,
             r.vref,
-            r.seeds,
-            r.failed,
-            cell(r.mean_mm),
-            cell(r.min_mm),
-            cell(r.max_mm),
-            cell(r.truth_mm),
+            r.ours.seeds,
+            r.ours.failed,
+            cell(r.ours.mean_mm),
+            cell(r.ours.min_mm),
+            cell(r.ours.max_mm),
+            cell(r.ours.truth_mm),
             cell(r.inter_sample_mm),
             cell(r.paper_mm),
             cell(r.ratio)
@@ -350,12 +341,12 @@ pub fn csv(rows: &[Row]) -> String {
             r.plant,
             r.to,
             r.vref,
-            r.seeds,
-            r.failed,
-            c(r.mean_mm),
-            c(r.min_mm),
-            c(r.max_mm),
-            c(r.truth_mm),
+            r.ours.seeds,
+            r.ours.failed,
+            c(r.ours.mean_mm),
+            c(r.ours.min_mm),
+            c(r.ours.max_mm),
+            c(r.ours.truth_mm),
             c(r.inter_sample_mm),
             c(r.paper_mm),
             c(r.ratio)
@@ -434,7 +425,11 @@ pub fn budget_markdown(variants: &[(String, Vec<Row>)]) -> String {
     for (name, rows) in variants {
         s.push_str(&format!("| {name} |"));
         for r in rows {
-            s.push_str(&format!(" {} / {} |", cell(r.mean_mm), cell(r.truth_mm)));
+            s.push_str(&format!(
+                " {} / {} |",
+                cell(r.ours.mean_mm),
+                cell(r.ours.truth_mm)
+            ));
         }
         s.push('\n');
     }
