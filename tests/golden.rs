@@ -3,8 +3,17 @@
 
 use tracksim::world::{self, Overrides, PlantKind};
 
-/// (fixture, world, plant, seed, To, Vref).
-const CASES: [(&str, &str, PlantKind, u64, Option<f64>, Option<f64>); 6] = [
+/// A recorded run: fixture, world, plant, seed, To, Vref.
+type Case = (
+    &'static str,
+    &'static str,
+    PlantKind,
+    u64,
+    Option<f64>,
+    Option<f64>,
+);
+
+const CASES: [Case; 6] = [
     (
         "circle-physics",
         "circle",
