@@ -342,3 +342,55 @@ fn physics_run_reports_its_counters() {
         assert!(v[key].is_number(), "{key}: {}", v[key]);
     }
 }
+
+#[test]
+fn a_baselines_bad_gain_or_unknown_tracker_is_bad_input() {
+    let (p, line) = appended("kgain", "circle", "[tracker.kanayama1990]\nky = -64.0\n");
+    assert_bad(
+        &p,
+        Some(&format!("{}:6", line + 1)),
+        "tracker.kanayama1990.ky",
+        "must be a finite number > 0",
+    );
+    let (p, line) = appended("pgain", "circle", "[tracker.pointahead]\nalpha = 1.0\n");
+    assert_bad(
+        &p,
+        Some(&format!("{}:1", line + 1)),
+        "tracker.pointahead.alpha",
+        "unknown field `alpha`",
+    );
+    let p = world_file("kind", "circle", |t| {
+        t.replace("ktheta = 0.9", "ktheta = 0.9\nkind = \"lqr\"")
+    });
+    assert_bad(&p, Some("21:8"), "tracker.kind", "unknown variant `lqr`");
+    for args in [
+        &["run", "circle", "--tracker", "lqr"][..],
+        &["sweep", "circle", "--tracker", "scaglia2010,lqr"][..],
+    ] {
+        let o = tracksim(args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
+        assert!(
+            stderr(&o).contains("unknown tracker `lqr` (known: scaglia2010, kanayama1990"),
+            "{}",
+            stderr(&o)
+        );
+    }
+}
+
+#[test]
+fn run_takes_the_tracker_from_the_command_line_or_the_file() {
+    let o = tracksim(&["run", "circle", "--tracker", "kanayama1990", "--json"]);
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["tracker"], "kanayama1990");
+    let p = world_file("kindpp", "circle", |t| {
+        t.replace("ktheta = 0.9", "ktheta = 0.9\nkind = \"pure_pursuit\"")
+    });
+    let o = tracksim(&["run", p.to_str().unwrap(), "--json"]);
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["tracker"], "pure_pursuit");
+    // A different tracker drives differently: the figures differ from the paper's.
+    let paper = tracksim(&["run", "circle", "--json"]);
+    let paper: serde_json::Value = serde_json::from_slice(&paper.stdout).unwrap();
+    assert_eq!(paper["tracker"], "scaglia2010");
+    assert_ne!(v["rms_error_m"], paper["rms_error_m"]);
+}

@@ -286,3 +286,69 @@ fn a_grid_too_large_to_hold_is_bad_input() {
     assert!(err.contains("points") && err.contains("at most"), "{err}");
     assert!(!dir.join("points").exists(), "nothing run");
 }
+
+#[test]
+fn trackers_are_an_axis_of_the_grid_each_row_the_number_of_its_run() {
+    let dir = scratch("trackers");
+    let o = sweep_of(
+        "circle",
+        &dir,
+        &[
+            "--vref",
+            "0.4",
+            "--to",
+            "0.1",
+            "--plant",
+            "physics",
+            "--tracker",
+            "scaglia2010,kanayama1990,pointahead,pure_pursuit",
+            "--json",
+        ],
+    );
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let rows: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let rows = rows.as_array().unwrap();
+    let names: Vec<&str> = rows
+        .iter()
+        .map(|r| r["tracker"].as_str().unwrap())
+        .collect();
+    assert_eq!(
+        names,
+        ["scaglia2010", "kanayama1990", "pointahead", "pure_pursuit"]
+    );
+    for row in rows {
+        let tracker = row["tracker"].as_str().unwrap();
+        let run = tracksim(&[
+            "run",
+            "circle",
+            "--plant",
+            "physics",
+            "--vref",
+            "0.4",
+            "--to",
+            "0.1",
+            "--tracker",
+            tracker,
+            "--json",
+            "--no-log",
+        ]);
+        let report: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
+        assert_eq!(
+            row["mean_mm"].as_f64().unwrap(),
+            report["max_error_m"].as_f64().unwrap() * 1e3,
+            "{tracker}"
+        );
+    }
+    // One line per tracker in the figure, named.
+    let svg = std::fs::read_to_string(dir.join("max_error_physics.svg")).unwrap();
+    for name in names {
+        assert!(svg.contains(&format!("{name}, To = 0.1 s")), "{name}");
+    }
+    let csv = std::fs::read_to_string(dir.join("table.csv")).unwrap();
+    assert!(csv.starts_with("tracker,plant,"), "{csv}");
+}
