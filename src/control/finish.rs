@@ -9,20 +9,26 @@
 //! paper's own step 5 (PAPER.md):
 //! - farther than ε from the end point, each tracker drives its own law at a virtual
 //!   reference that faces the end point from the robot (in its file);
-//! - with the end point behind the robot (bearing beyond ±90°), it turns in place to face
-//!   it first, since all three laws drive forward to a point ahead;
+//! - with the end point well off the heading (bearing beyond ±[`TURN_FIRST_RAD`]), it
+//!   turns in place to face it first: the three approach laws drive at a point ahead, and
+//!   at ±90° pure pursuit's would ask for v = ω = 0 and stall there;
 //! - within ε it turns in place to θf, as step 5 does.
 //!
 //! A pose target is a reference that has always stopped.
 
 use super::TrackerInput;
 use crate::pose::{wrap_to_pi, Vec2};
-use std::f64::consts::FRAC_PI_2;
 
-/// The fastest a baseline approaches a stopped reference, m/s: the paper's experiment-1
-/// speed. A finishing move, not a race: Kanayama's lateral poles scale with the virtual
-/// vref*, and at the 1.5 m/s a 2 m approach would ask for they ring on the physics robot.
+/// The cap on the approach's speed, m/s: Kanayama's v and its virtual vref*, pure
+/// pursuit's v (the point-ahead law is bounded by its own saturation, l·√2). The paper's experiment-1
+/// speed: a finishing move, not a race; Kanayama's lateral poles scale with vref*, and at
+/// the 1.5 m/s a 2 m approach would ask for they ring on the physics robot.
 pub const APPROACH_SPEED_M_S: f64 = 0.3;
+
+/// Beyond this bearing error the robot turns in place before it approaches, rad (80°):
+/// short of 90°, where a forward approach closes nothing and pure pursuit's v = ks·d·cos
+/// is zero, with a margin larger than one step's turn at RotVelMax and To = 0.1 s (10°).
+pub const TURN_FIRST_RAD: f64 = 80.0 * std::f64::consts::PI / 180.0;
 
 /// Turn-in-place gain, s⁻¹: heading error halves in ≈ 0.35 s, slower than the servo's lag.
 pub const TURN_GAIN: f64 = 2.0;
@@ -86,7 +92,7 @@ pub struct Turn {
 pub fn settle(stop: &Stop, theta: f64, w_max: f64) -> Option<Turn> {
     let (target, at_goal) = if stop.distance <= stop.epsilon {
         (stop.theta_f, true)
-    } else if stop.bearing_error.abs() > FRAC_PI_2 {
+    } else if stop.bearing_error.abs() > TURN_FIRST_RAD {
         (stop.bearing, false)
     } else {
         return None;

@@ -24,8 +24,8 @@
 //!
 //! Once the reference stops, the approach is [`super::finish`]'s: the law above at a
 //! virtual reference posture on the end point facing it from the robot, moving at
-//! vref* = Kx·d (d its distance, at most `finish::APPROACH_SPEED_M_S`), so that ω is not
-//! zero.
+//! vref* = Kx·d (d its distance, at most `finish::APPROACH_SPEED_M_S`) and turning as the
+//! bearing of the end point does, ωref* = v·sin θe / d, so that ω is not zero.
 //!
 //! The paper leaves saturation to the vehicle; the command is clipped at `v_max`, `w_max`
 //! (the Pioneer's TransVelMax and RotVelMax) so that the ideal plant is not asked for
@@ -102,22 +102,35 @@ impl Tracker for KanayamaTracker {
         if let Some(turn) = stop.and_then(|s| finish::settle(&s, pose.theta, w_max)) {
             return self.output(input, turn.v, turn.w, [0.0; 3], turn.at_goal);
         }
-        // The reference posture and its (v, ω): the reference's own, or while stopped the
+        // The reference posture and its speed: the reference's own, or while stopped the
         // virtual one facing the end point.
-        let (position, heading, vr, wr) = match stop {
+        let (position, heading, vr) = match stop {
             Some(s) => {
                 let vr = (kx * s.distance).min(finish::APPROACH_SPEED_M_S);
-                (s.goal, s.bearing, vr, 0.0)
+                (s.goal, s.bearing, vr)
             }
             None => {
                 let r = input.reference;
-                (r.position, r.heading, r.v, r.w)
+                (r.position, r.heading, r.v)
             }
         };
         let error_in_base = rotate(-pose.theta, position - pose.position());
         let (xe, ye) = (error_in_base.x, error_in_base.y);
         let theta_e = wrap_to_pi(heading - pose.theta);
         let v = vr * theta_e.cos() + kx * xe;
+        // A finishing move, not a race: at a stop the speed too is capped (Kx·xe alone
+        // would ask for TransVelMax two metres out, and the physics robot overshoots).
+        let v = match stop {
+            Some(_) => v.clamp(-finish::APPROACH_SPEED_M_S, finish::APPROACH_SPEED_M_S),
+            None => v,
+        };
+        // ωref: the reference's own, or the virtual reference's, whose heading is the
+        // bearing of the goal and turns at v·sin θe / d as the robot drives at v. Taken as
+        // zero, facing the goal is unstable within ≈ 0.4 m of it and the robot orbits.
+        let wr = match stop {
+            Some(s) => v * theta_e.sin() / s.distance,
+            None => input.reference.w,
+        };
         let w = wr + vr * (ky * ye + ktheta * theta_e.sin());
         self.output(input, v, w, [xe, ye, theta_e], false)
     }
