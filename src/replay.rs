@@ -146,7 +146,8 @@ fn from_contents(p: &str, contents: LogContents) -> Result<Replay, ReplayError> 
         to_ticks,
         interrupted: summary.interrupted,
     };
-    let outcome = judge(&world, trace, 0.0);
+    let mut outcome = judge(&world, trace, 0.0);
+    outcome.report.log = Some(p.to_string());
     Ok(Replay {
         contents,
         world,

@@ -68,8 +68,12 @@ pub struct RunReport {
     /// Why the run failed, one line per failed criterion (empty when it passed).
     pub failure_reasons: Vec<String>,
     pub sim_time_s: f64,
-    /// The only field that differs between two runs of the same world and seed.
+    /// The only figure that differs between two runs of the same world and seed.
     pub wall_time_s: f64,
+    /// The run's log, if it was recorded (the log a replay read).
+    pub log: Option<String>,
+    /// The tracksim that ran it.
+    pub tracksim_version: &'static str,
     /// Control steps taken.
     pub steps: u64,
     /// Physics ticks taken.

@@ -25,19 +25,23 @@ pub fn run_with(world: &World, observer: &mut dyn Observer) -> RunOutcome {
     judge(world, trace, wall_time_s)
 }
 
-/// One run recorded to an MCAP file at `path` (created, or replaced): the log is finished
-/// and flushed before this returns. `stop` is the recorder's Ctrl-C flag.
+/// One run recorded to a claimed log (`record::LogFile`): written to its `.part`, finished,
+/// flushed and renamed to its name before this returns, which the report's `log` then
+/// holds. `stop` is the recorder's Ctrl-C flag. On an error the `.part` is left for
+/// `replay --recover`.
 pub fn run_recorded(
     world: &World,
-    path: &std::path::Path,
+    (log, file): (crate::record::LogFile, std::fs::File),
     stop: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
 ) -> Result<RunOutcome, crate::record::RecordError> {
-    let file = std::io::BufWriter::new(std::fs::File::create(path)?);
+    let file = std::io::BufWriter::new(file);
     let mut recorder = crate::record::Recorder::new(world, file, stop)?;
-    let outcome = run_with(world, &mut recorder);
+    let mut outcome = run_with(world, &mut recorder);
     let (sink, _) = recorder.finish(&outcome.trace, &outcome.report)?;
     // Flush before closing: a BufWriter dropped unflushed would swallow a write error.
-    sink.into_inner().map_err(|e| e.into_error())?;
+    sink.into_inner().map_err(|e| e.into_error())?.sync_all()?;
+    let path = log.finish()?;
+    outcome.report.log = Some(path.display().to_string());
     Ok(outcome)
 }
 
@@ -77,6 +81,8 @@ pub fn judge(world: &World, trace: Trace, wall_time_s: f64) -> RunOutcome {
         criteria,
         sim_time_s: trace.sim_time(),
         wall_time_s,
+        log: None,
+        tracksim_version: env!("CARGO_PKG_VERSION"),
         steps: trace.samples.len() as u64,
         ticks: trace.ticks,
         metrics,

@@ -74,9 +74,9 @@ fn the_default_trackers_reports_are_those_recorded_before_the_registry() {
             })
             .unwrap();
         let mut got = serde_json::to_value(tracksim::run::run(&world).report).unwrap();
-        // The new field, and the one that always differs.
+        // The fields added since, and the one that always differs.
         assert_eq!(got["tracker"], "scaglia2010", "{fixture}");
-        for field in ["tracker", "wall_time_s"] {
+        for field in ["tracker", "log", "tracksim_version", "wall_time_s"] {
             got.as_object_mut().unwrap().remove(field);
             expected.as_object_mut().unwrap().remove(field);
         }

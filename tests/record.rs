@@ -72,9 +72,11 @@ fn a_run_replays_to_the_same_report_and_counts() {
     let (outcome, counts) = record(&world, &path);
     let replay = tracksim::replay::load(&path).unwrap();
     assert!(replay.contents.damage.is_none());
-    // Equal in every field; the wall time is not in the log (it would break byte identity).
+    // Equal in every field; the wall time is not in the log (it would break byte identity),
+    // and the replay's `log` is the file it read.
     let mut printed = outcome.report.clone();
     printed.wall_time_s = 0.0;
+    printed.log = Some(path.display().to_string());
     assert_eq!(replay.outcome.report.to_json(), printed.to_json());
     // Every topic's count is the run's own counter, and those follow from the run.
     let logged = replay.contents.counts();
@@ -175,11 +177,17 @@ fn wait_for_data(path: &Path) {
 #[test]
 fn a_run_killed_part_way_keeps_what_it_recorded() {
     let dir = scratch("kill");
-    let path = dir.join("killed.mcap");
-    let mut child = start_long_run(Some(&path));
+    let out = dir.join("killed.mcap");
+    let mut child = start_long_run(Some(&out));
+    // Until it is finished a log is written as `.part`: killed, that is what is left.
+    let path = dir.join("killed.mcap.part");
     wait_for_data(&path);
     child.kill().unwrap(); // SIGKILL
     child.wait().unwrap();
+    assert!(
+        !out.exists(),
+        "a killed run's log never takes the finished name"
+    );
     let o = tracksim(&["replay", path.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2));
     assert!(
@@ -221,13 +229,14 @@ fn ctrl_c_finishes_the_log_and_exits_130() {
     let dir = scratch("sigint");
     let path = dir.join("interrupted.mcap");
     let child = start_long_run(Some(&path));
-    wait_for_data(&path);
+    wait_for_data(&dir.join("interrupted.mcap.part"));
     sigint(&child);
     let out = child.wait_with_output().unwrap();
     assert_exit(&out, 130);
     assert!(String::from_utf8_lossy(&out.stdout).contains("INTERRUPTED"));
     let contents = read_log(&path).unwrap();
     assert!(contents.damage.is_none(), "{:?}", contents.damage);
+    assert!(!dir.join("interrupted.mcap.part").exists());
     let replay = tracksim::replay::load(&path).unwrap();
     assert_eq!(
         replay.outcome.report.status,
@@ -376,4 +385,80 @@ fn a_missing_or_foreign_file_is_bad_input() {
         );
         assert_eq!(err.trim_end().lines().count(), 1, "{err}");
     }
+}
+
+#[test]
+fn runs_started_at_once_in_one_folder_write_distinct_valid_logs() {
+    let dir = scratch("eight");
+    let children: Vec<_> = (0..8)
+        .map(|_| {
+            Command::new(env!("CARGO_BIN_EXE_tracksim"))
+                .args(["run", "line", "--json"])
+                .current_dir(&dir)
+                .stdout(Stdio::piped())
+                .spawn()
+                .unwrap()
+        })
+        .collect();
+    let mut logs = std::collections::BTreeSet::new();
+    for child in children {
+        let out = child.wait_with_output().unwrap();
+        assert_eq!(out.status.code(), Some(0));
+        let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        assert_eq!(report["tracksim_version"], env!("CARGO_PKG_VERSION"));
+        logs.insert(report["log"].as_str().unwrap().to_string());
+    }
+    assert_eq!(logs.len(), 8, "{logs:?}");
+    let files: Vec<_> = std::fs::read_dir(dir.join("logs"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    assert_eq!(files.len(), 8, "no .part left behind: {files:?}");
+    for log in &logs {
+        let o = Command::new(env!("CARGO_BIN_EXE_tracksim"))
+            .args(["replay", log, "--verify"])
+            .current_dir(&dir)
+            .output()
+            .unwrap();
+        assert_eq!(
+            o.status.code(),
+            Some(0),
+            "{log}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+    }
+}
+
+#[test]
+fn a_log_another_run_is_writing_is_refused_and_left_alone() {
+    let dir = scratch("inuse");
+    let out = dir.join("x.mcap");
+    // A run writing `x.mcap`, still going.
+    let writer = start_long_run(Some(&out));
+    let part = dir.join("x.mcap.part");
+    wait_for_data(&part);
+    let o = Command::new(env!("CARGO_BIN_EXE_tracksim"))
+        .args(["run", "line", "--out", out.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("another run is writing this log"), "{err}");
+    // Killed, it leaves its .part, which a new run will not overwrite either.
+    let mut writer = writer;
+    writer.kill().unwrap();
+    writer.wait().unwrap();
+    let left = std::fs::read(&part).unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_tracksim"))
+        .args(["run", "line", "--out", out.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("was killed") && err.contains("--recover"),
+        "{err}"
+    );
+    assert_eq!(std::fs::read(&part).unwrap(), left);
+    assert!(!out.exists());
 }

@@ -1,12 +1,13 @@
 //! `tracksim run`: one world headless, recorded, judged by its criteria.
 
-use super::Outcome;
+use super::{BadInput, Outcome};
 use anyhow::{Context, Result};
 use clap::Args;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
+use tracksim::record::{ClaimError, LogFile};
 use tracksim::report::Status;
 use tracksim::world::{self, Overrides};
 
@@ -63,12 +64,27 @@ impl tracksim::sim::Observer for StopOnSignal {
     }
 }
 
-/// logs/<world>-<UTC time>.mcap, the time in the file name only (never in the log).
-fn default_log_path(world: &str) -> PathBuf {
-    let stamp = humantime::format_rfc3339_seconds(std::time::SystemTime::now())
-        .to_string()
-        .replace(':', "");
-    Path::new("logs").join(format!("{world}-{stamp}.mcap"))
+/// logs/<world>-<UTC time>.mcap, the time in the file name only (never in the log), with a
+/// suffix if that is taken; or `--out`, refused if another run is writing it.
+fn claim_log(world: &str, out: Option<&Path>) -> Result<(LogFile, std::fs::File)> {
+    let dir = out
+        .and_then(Path::parent)
+        .filter(|d| !d.as_os_str().is_empty())
+        .unwrap_or(Path::new(if out.is_some() { "." } else { "logs" }));
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    let claimed = match out {
+        Some(path) => LogFile::claim(path),
+        None => {
+            let stamp = humantime::format_rfc3339_seconds(std::time::SystemTime::now())
+                .to_string()
+                .replace(':', "");
+            LogFile::claim_unique(dir, &format!("{world}-{stamp}"))
+        }
+    };
+    claimed.map_err(|e| match e {
+        ClaimError::InUse { .. } | ClaimError::Stale { .. } => BadInput(e.to_string()).into(),
+        other => anyhow::Error::new(other),
+    })
 }
 
 pub(crate) fn run(args: RunArgs) -> Result<Outcome> {
@@ -93,13 +109,12 @@ pub(crate) fn run(args: RunArgs) -> Result<Outcome> {
             None,
         )
     } else {
-        let path = args.out.unwrap_or_else(|| default_log_path(&world.name));
-        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-            std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-        }
-        let outcome = tracksim::run::run_recorded(&world, &path, Some(stop.clone()))
-            .with_context(|| format!("recording {}", path.display()))?;
-        (outcome, Some(path))
+        let claimed = claim_log(&world.name, args.out.as_deref())?;
+        let part = claimed.0.part().display().to_string();
+        let outcome = tracksim::run::run_recorded(&world, claimed, Some(stop.clone()))
+            .with_context(|| format!("recording {part}"))?;
+        let path = outcome.report.log.clone().map(PathBuf::from);
+        (outcome, path)
     };
     let report = &outcome.report;
     let mut out = std::io::stdout().lock();

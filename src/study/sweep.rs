@@ -70,8 +70,8 @@ impl Study {
             .map_err(|e| e.to_string())
     }
 
-    /// Runs `point`; with `log`, records it there (through a temporary file, so a killed
-    /// sweep never leaves a log that looks finished but is not).
+    /// Runs `point`; with `log`, records it there (through its `.part`, so a killed sweep
+    /// never leaves a log that looks finished but is not).
     fn run_point(&self, point: &GridPoint, log: Option<&Path>) -> PointResult {
         let outcome = std::panic::catch_unwind(|| {
             let world = self.world(point)?;
@@ -105,9 +105,9 @@ impl Study {
 }
 
 fn record_run(world: &world::World, path: &Path) -> Result<crate::report::RunReport, String> {
-    let tmp = path.with_extension("mcap.tmp");
-    let outcome = crate::run::run_recorded(world, &tmp, None).map_err(|e| e.to_string())?;
-    std::fs::rename(&tmp, path).map_err(|e| e.to_string())?;
+    // A resumed sweep records a point killed part-way again, from the start.
+    let claimed = crate::record::LogFile::claim_over_killed(path).map_err(|e| e.to_string())?;
+    let outcome = crate::run::run_recorded(world, claimed, None).map_err(|e| e.to_string())?;
     Ok(outcome.report)
 }
 
