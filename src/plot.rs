@@ -219,25 +219,29 @@ pub fn write_figures(replay: &Replay, dir: &Path) -> Result<Vec<String>, PlotErr
             ("yref", CYAN, series(|x| x.reference.position.y)),
         ],
     )?;
-    // The tracker's own angles where it has them (θez and θd of the paper, θe of
-    // Kanayama's): every diagnostic whose name starts with "theta".
-    let tracker_angles: Vec<(String, Vec<(f64, f64)>)> = s
-        .first()
-        .map(|first| {
-            let d = &first.out.diagnostics;
-            d.values
-                .iter()
-                .filter(|(n, _)| n.starts_with("theta"))
-                .map(|(n, _)| {
-                    let points = s
-                        .iter()
-                        .filter_map(|x| x.out.diagnostics.get(n).map(|v| (x.t, v)))
-                        .collect();
-                    (format!("{} {n}", d.tracker), points)
-                })
-                .collect()
-        })
-        .unwrap_or_default();
+    // The tracker's own quantities, named as it logs them: its angles (θez and θd of the
+    // paper, θe of Kanayama's; names starting with "theta") beside θ, the others in a
+    // figure of their own.
+    let diagnostics = |angles: bool| -> Vec<(String, Vec<(f64, f64)>)> {
+        s.first()
+            .map(|first| {
+                let d = &first.out.diagnostics;
+                d.values
+                    .iter()
+                    .filter(|(n, _)| n.starts_with("theta") == angles)
+                    .map(|(n, _)| {
+                        let points = s
+                            .iter()
+                            .filter_map(|x| x.out.diagnostics.get(n).map(|v| (x.t, v)))
+                            .collect();
+                        (format!("{} {n}", d.tracker), points)
+                    })
+                    .collect()
+            })
+            .unwrap_or_default()
+    };
+    let tracker_angles = diagnostics(true);
+    let tracker_others = diagnostics(false);
     let mut headings: Vec<Series<'_>> = vec![
         ("θ", RED, series(|x| x.pose.theta)),
         ("θref", GREEN, series(|x| x.reference.heading)),
@@ -252,6 +256,21 @@ pub fn write_figures(replay: &Replay, dir: &Path) -> Result<Vec<String>, PlotErr
         "rad",
         &headings,
     )?;
+    if !tracker_others.is_empty() {
+        let palette = [RED, BLUE, GREEN, MAGENTA, CYAN];
+        let series: Vec<Series<'_>> = tracker_others
+            .iter()
+            .zip(palette.iter().cycle())
+            .map(|((name, points), colour)| (name.as_str(), *colour, points.clone()))
+            .collect();
+        chart(
+            &emit("tracker.svg"),
+            "the tracker's own quantities",
+            "t (s)",
+            "SI units (m, 1/m, m/s)",
+            &series,
+        )?;
+    }
     chart(
         &emit("v_w.svg"),
         "V(t) and W(t) sent to the robot",

@@ -362,7 +362,12 @@ fn a_baselines_bad_gain_or_unknown_tracker_is_bad_input() {
     let p = world_file("kind", "circle", |t| {
         t.replace("ktheta = 0.9", "ktheta = 0.9\nkind = \"lqr\"")
     });
-    assert_bad(&p, Some("21:8"), "tracker.kind", "unknown variant `lqr`");
+    assert_bad(
+        &p,
+        Some("21:8"),
+        "tracker.kind",
+        "unknown tracker `lqr` (known: ",
+    );
     for args in [
         &["run", "circle", "--tracker", "lqr"][..],
         &["sweep", "circle", "--tracker", "scaglia2010,lqr"][..],

@@ -1144,7 +1144,7 @@ fn registry_round_trips_and_builds_each_kind() {
     unique.sort();
     unique.dedup();
     assert_eq!(unique.len(), names.len(), "names are distinct: {names:?}");
-    let err = "kanayama".parse::<TrackerKind>().unwrap_err();
+    let err = "kanayama".parse::<TrackerKind>().unwrap_err().to_string();
     for name in &names {
         assert!(err.contains(name.as_str()), "{err}");
     }

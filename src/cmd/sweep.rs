@@ -23,12 +23,16 @@ pub(crate) struct SweepArgs {
     #[arg(long, default_value = "0.1,0.05")]
     to: String,
     /// Plants: a comma list of kinematic, physics, identified.
-    #[arg(long, default_value = "kinematic,physics,identified")]
-    plant: String,
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "kinematic,physics,identified"
+    )]
+    plant: Vec<world::PlantKind>,
     /// Trackers: a comma list of scaglia2010, kanayama1990, pointahead, pure_pursuit
     /// (default: the world's own).
-    #[arg(long)]
-    tracker: Option<String>,
+    #[arg(long, value_delimiter = ',')]
+    tracker: Vec<tracksim::control::TrackerKind>,
     /// Replace a world value for the whole sweep: TABLE.NAME=VALUE (dynamics, robot,
     /// avoid, laser); repeatable.
     #[arg(long = "set", value_name = "TABLE.NAME=VALUE")]
@@ -108,11 +112,12 @@ pub(crate) fn sweep(args: SweepArgs) -> Result<Outcome> {
         .map_err(bad)?;
     let variant = grid::variant_id(&world.to_toml(), &sets);
     let axes = grid::Axes {
-        trackers: match &args.tracker {
-            Some(list) => grid::parse_trackers(list).map_err(bad)?,
-            None => vec![world.tracker],
+        trackers: if args.tracker.is_empty() {
+            vec![world.tracker]
+        } else {
+            args.tracker.clone()
         },
-        plants: grid::parse_plants(&args.plant).map_err(bad)?,
+        plants: args.plant.clone(),
         tos: grid::parse_to(&args.to).map_err(bad)?,
         vrefs: grid::parse_vref(&args.vref).map_err(bad)?,
         seeds: args.seeds,

@@ -35,7 +35,7 @@ use super::{
     finish, positive_gain, Diagnostics, GainError, Tracker, TrackerInput, TrackerKind,
     TrackerOutput,
 };
-use crate::pose::{rotate, wrap_to_pi};
+use crate::pose::wrap_to_pi;
 use serde::{Deserialize, Serialize};
 
 /// `[tracker.kanayama1990]`.
@@ -114,7 +114,7 @@ impl Tracker for KanayamaTracker {
                 (r.position, r.heading, r.v)
             }
         };
-        let error_in_base = rotate(-pose.theta, position - pose.position());
+        let error_in_base = pose.inverse_transform_point(position);
         let (xe, ye) = (error_in_base.x, error_in_base.y);
         let theta_e = wrap_to_pi(heading - pose.theta);
         let v = vr * theta_e.cos() + kx * xe;

@@ -6,8 +6,9 @@
 //! [`TrackerKind`] is the registry that names them and builds one for a world.
 //!
 //! Adding a tracker: write `control/mine.rs` with its gains (serde, with defaults and a
-//! `check`) and a `Tracker` impl, then add a variant to [`TrackerKind`] and its gains to
-//! [`TrackerGains`]. Nothing else in the crate names a tracker.
+//! `check`) and a `Tracker` impl; here, a variant of [`TrackerKind`] (in `ALL`, `name`,
+//! `build`) and its gains in [`TrackerGains`] (and its `check_baselines`); in the world
+//! file's `TrackerFile`, the gains' table. Nothing else in the crate names a tracker.
 
 pub mod finish;
 pub mod kanayama;
@@ -175,11 +176,12 @@ pub trait Tracker {
     fn step(&mut self, input: &TrackerInput) -> TrackerOutput;
 }
 
-/// The registry: every tracker by name.
+/// The registry: every tracker by name, spelled in one place ([`TrackerKind::name`]) for
+/// the command line, world files, logs and tables alike.
 #[derive(
     Debug, Clone, Copy, Default, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize,
 )]
-#[serde(rename_all = "snake_case")]
+#[serde(into = "&'static str", try_from = "String")]
 pub enum TrackerKind {
     /// Scaglia et al. 2010, linear interpolation: the paper's controller.
     #[default]
@@ -232,17 +234,42 @@ impl std::fmt::Display for TrackerKind {
     }
 }
 
-/// The command line's and the sweep's way in: one place that reads a tracker's name.
+/// A name that is not a tracker's.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("unknown tracker `{name}` (known: {known})")]
+pub struct UnknownTracker {
+    pub name: String,
+    pub known: String,
+}
+
+/// The command line's, the world file's and the logs' way in: one place that reads a
+/// tracker's name.
 impl std::str::FromStr for TrackerKind {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
+    type Err = UnknownTracker;
+    fn from_str(s: &str) -> Result<Self, UnknownTracker> {
         TrackerKind::ALL
             .into_iter()
             .find(|k| k.name() == s)
             .ok_or_else(|| {
                 let known: Vec<_> = TrackerKind::ALL.iter().map(|k| k.name()).collect();
-                format!("unknown tracker `{s}` (known: {})", known.join(", "))
+                UnknownTracker {
+                    name: s.into(),
+                    known: known.join(", "),
+                }
             })
+    }
+}
+
+impl From<TrackerKind> for &'static str {
+    fn from(kind: TrackerKind) -> Self {
+        kind.name()
+    }
+}
+
+impl TryFrom<String> for TrackerKind {
+    type Error = UnknownTracker;
+    fn try_from(name: String) -> Result<Self, UnknownTracker> {
+        name.parse()
     }
 }
 
@@ -257,14 +284,40 @@ pub struct TrackerGains {
     pub pure_pursuit: PurePursuitGains,
 }
 
-/// A gain that failed its check: the field under the tracker's table and why.
-pub type GainError = (&'static str, String);
+impl TrackerGains {
+    /// Checks every baseline's gains; an error names the field as the world file does
+    /// (`tracker.kanayama1990.ky`). The paper's gains are checked with the file's own
+    /// (each in (0, 1)).
+    pub fn check_baselines(&self) -> Result<(), GainError> {
+        let under = |table: &'static str| {
+            move |e: GainError| GainError {
+                field: format!("tracker.{table}.{}", e.field),
+                ..e
+            }
+        };
+        self.kanayama1990.check().map_err(under("kanayama1990"))?;
+        self.pointahead.check().map_err(under("pointahead"))?;
+        self.pure_pursuit.check().map_err(under("pure_pursuit"))?;
+        Ok(())
+    }
+}
+
+/// A gain that failed its check: its field and why.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{field}: {message}")]
+pub struct GainError {
+    pub field: String,
+    pub message: String,
+}
 
 /// Checks that a gain is finite and > 0.
 pub(crate) fn positive_gain(field: &'static str, value: f64) -> Result<f64, GainError> {
     if value.is_finite() && value > 0.0 {
         Ok(value)
     } else {
-        Err((field, format!("must be a finite number > 0, got {value}")))
+        Err(GainError {
+            field: field.into(),
+            message: format!("must be a finite number > 0, got {value}"),
+        })
     }
 }

@@ -93,8 +93,8 @@ impl Tracker for PointAheadTracker {
         let pose = input.pose;
         let h = pose.position() + a * unit(pose.theta);
         let stop = finish::stopped(input);
-        // No bound on ω in the law itself (ν is bounded by l); the turn in place uses the
-        // largest ω the law could ask for at full correction, l/a.
+        // No bound on ω in the law itself (each component of the correction is bounded by
+        // l); the turn in place uses l/a, the turn a full lateral correction asks for.
         let turn = stop.and_then(|s| finish::settle(&s, pose.theta, l / a));
         let (h_ref, h_ref_dot) = match stop {
             Some(s) => (s.goal + a * unit(s.bearing), Vec2::zeros()),

@@ -35,7 +35,7 @@ use super::{
     finish, positive_gain, Diagnostics, GainError, Tracker, TrackerInput, TrackerKind,
     TrackerOutput,
 };
-use crate::pose::{rotate, Vec2};
+use crate::pose::Vec2;
 use crate::reference::Reference;
 use serde::{Deserialize, Serialize};
 
@@ -88,7 +88,9 @@ impl PurePursuitTracker {
 
     /// The goal point: the first point of the path from time `t` on at distance
     /// `lookahead` from `from`, found by marching along the path in steps of a tenth of the
-    /// lookahead and bisecting the crossing.
+    /// lookahead and bisecting the crossing. A path that stays inside the lookahead (a
+    /// circle of radius under L/2) has no such point: the goal is then the farthest point
+    /// the march saw, which on such a circle is the opposite point, whose arc is the circle.
     pub fn goal(&self, from: Vec2, t: f64) -> Vec2 {
         let lookahead = self.gains.lookahead;
         let r = &self.reference;
@@ -106,8 +108,12 @@ impl PurePursuitTracker {
         // The path cannot be more than a lookahead away after 2·L of arc plus the robot's
         // own offset from it, so a bounded march finds the crossing or the end.
         let mut lo = t;
+        let mut farthest = (distance(t), t);
         for _ in 0..MAX_MARCH {
             let hi = (lo + step).min(end);
+            if distance(hi) > farthest.0 {
+                farthest = (distance(hi), hi);
+            }
             if distance(hi) >= lookahead {
                 let (mut a, mut b) = (lo, hi);
                 for _ in 0..BISECTIONS {
@@ -125,7 +131,7 @@ impl PurePursuitTracker {
             }
             lo = hi;
         }
-        r.position(lo)
+        r.position(farthest.1)
     }
 }
 
@@ -149,7 +155,7 @@ impl Tracker for PurePursuitTracker {
             Some(s) => s.goal,
             None => self.goal(pose.position(), input.t),
         };
-        let goal_in_base = rotate(-pose.theta, goal - pose.position());
+        let goal_in_base = pose.inverse_transform_point(goal);
         let d2 = goal_in_base.norm_squared();
         let curvature = if d2 > 0.0 {
             2.0 * goal_in_base.y / d2

@@ -39,7 +39,9 @@ pub fn json_schema(title: &str, example: &serde_json::Value) -> Vec<u8> {
                         serde_json::Value::Number(_) => "number",
                         serde_json::Value::Object(_) => "object",
                         serde_json::Value::Array(_) => "array",
-                        _ => "number",
+                        serde_json::Value::String(_) => "string",
+                        // A null in the example: a number where the run has one.
+                        serde_json::Value::Null => "number",
                     };
                     (k.clone(), serde_json::json!({ "type": [kind, "null"] }))
                 })

@@ -14,10 +14,6 @@ pub enum GridError {
     Vref(String),
     #[error("--to: `{0}` is not a comma list of numbers (s)")]
     To(String),
-    #[error("--plant: `{0}` is not a comma list of kinematic, physics, identified")]
-    Plant(String),
-    #[error("--tracker: {0}")]
-    Tracker(String),
     #[error("--set: `{0}` is not TABLE.NAME=VALUE, TABLE one of dynamics, robot, avoid, laser, link, identified")]
     Set(String),
     #[error("--shard: `{0}` is not I/N with 0 <= I < N")]
@@ -57,7 +53,8 @@ pub struct GridPoint {
     pub vref: f64,
     pub to: f64,
     pub plant: PlantKind,
-    /// Absent in the results of sweeps from before trackers were an axis: the paper's.
+    /// Absent in the result files of sweeps from before trackers were an axis, which
+    /// `merge` then reads as the paper's (such a sweep is not resumed: its ids differ).
     #[serde(default)]
     pub tracker: TrackerKind,
     pub seed: u64,
@@ -101,18 +98,6 @@ pub fn parse_vref(text: &str) -> Result<Vec<f64>, GridError> {
 
 pub fn parse_to(text: &str) -> Result<Vec<f64>, GridError> {
     numbers(text).ok_or_else(|| GridError::To(text.into()))
-}
-
-pub fn parse_plants(text: &str) -> Result<Vec<PlantKind>, GridError> {
-    text.split(',')
-        .map(|s| s.trim().parse().map_err(|_| GridError::Plant(text.into())))
-        .collect()
-}
-
-pub fn parse_trackers(text: &str) -> Result<Vec<TrackerKind>, GridError> {
-    text.split(',')
-        .map(|s| s.trim().parse().map_err(GridError::Tracker))
-        .collect()
 }
 
 /// `TABLE.NAME=VALUE` for the tables a sweep may vary.

@@ -13,7 +13,7 @@ pub use builtin::{builtin_names, builtin_text, BUILTINS, DEFAULT_WORLD};
 pub use error::{BadInput, WorldError};
 pub use file::{Criteria, PlantKind, PoseSource, SettleRule, WorldFile};
 
-use crate::control::{GainError, LicGains, TrackerGains, TrackerKind};
+use crate::control::{LicGains, TrackerGains, TrackerKind};
 use crate::pose::{Pose, Vec2};
 use crate::reference::{Path as RefPath, Reference};
 use crate::robot::{DynamicsSpec, RobotSpec, PWM_FULL_SCALE};
@@ -742,18 +742,16 @@ fn gains(t: &TrackerFile) -> Result<TrackerGains, Invalid> {
         ky: open_unit("tracker.ky", t.ky)?,
         ktheta: open_unit("tracker.ktheta", t.ktheta)?,
     };
-    let under = |table: &'static str| {
-        move |(field, message): GainError| invalid(format!("tracker.{table}.{field}"), message)
-    };
-    t.kanayama1990.check().map_err(under("kanayama1990"))?;
-    t.pointahead.check().map_err(under("pointahead"))?;
-    t.pure_pursuit.check().map_err(under("pure_pursuit"))?;
-    Ok(TrackerGains {
+    let gains = TrackerGains {
         scaglia2010,
         kanayama1990: t.kanayama1990,
         pointahead: t.pointahead,
         pure_pursuit: t.pure_pursuit,
-    })
+    };
+    gains
+        .check_baselines()
+        .map_err(|e| invalid(e.field, e.message))?;
+    Ok(gains)
 }
 
 fn criteria(c: &Criteria) -> Result<Criteria, Invalid> {
