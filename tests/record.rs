@@ -87,7 +87,10 @@ fn a_run_replays_to_the_same_report_and_counts() {
     assert_eq!(counts["/control"], trace.samples.len() as u64);
     assert_eq!(counts["/tf"], trace.samples.len() as u64);
     assert_eq!(counts["/scan"], trace.scans);
-    assert_eq!(counts["/wheels"], trace.ticks / world.pid_ticks);
+    assert_eq!(
+        counts["/wheels"],
+        trace.ticks / (world.pid_ticks * tracksim::record::WHEELS_EVERY_CYCLES)
+    );
     assert_eq!(counts["/run/summary"], 1);
     // Verdicts (3 criteria) plus the goal event, and no collision events.
     assert_eq!(counts["/events"], 4, "{counts:?}");
@@ -461,4 +464,50 @@ fn a_log_another_run_is_writing_is_refused_and_left_alone() {
     );
     assert_eq!(std::fs::read(&part).unwrap(), left);
     assert!(!out.exists());
+}
+
+/// The lab on the physics plant recorded in memory: the bytes and what they hold.
+fn lab_log() -> (Vec<u8>, tracksim::record::read::LogContents) {
+    let world = lab_physics();
+    let mut recorder = Recorder::new(&world, std::io::Cursor::new(Vec::new()), None).unwrap();
+    let outcome = tracksim::run::run_with(&world, &mut recorder);
+    let bytes = recorder
+        .finish(&outcome.trace, &outcome.report)
+        .unwrap()
+        .0
+        .into_inner();
+    let contents =
+        tracksim::record::read::read_from(std::io::Cursor::new(&bytes), bytes.len() as u64)
+            .unwrap();
+    (bytes, contents)
+}
+
+#[test]
+fn a_50_s_lab_log_on_the_physics_plant_is_at_most_1_2_mb() {
+    let (bytes, _) = lab_log();
+    assert!(bytes.len() <= 1_200_000, "{} bytes", bytes.len());
+}
+
+#[test]
+fn no_return_beams_are_nan_so_foxglove_draws_nothing_for_them() {
+    use prost::Message;
+    let (_, contents) = lab_log();
+    let range_max = lab_physics().laser.unwrap().range_m;
+    let (mut beams, mut nan) = (0, 0);
+    for m in contents.on("/scan") {
+        let scan = foxglove::messages::LaserScan::decode(m.data.as_slice()).unwrap();
+        for r in scan.ranges {
+            beams += 1;
+            if r.is_nan() {
+                nan += 1;
+            } else {
+                assert!(r < range_max && r >= 0.0, "range {r}");
+                // On the log's 2⁻¹⁰ m grid.
+                assert_eq!((r * 1024.0).fract(), 0.0, "{r}");
+            }
+        }
+    }
+    assert_eq!(beams, 501 * 181);
+    // The lab's open doorway and long diagonals leave some beams without a return.
+    assert!(nan > 1000, "{nan} of {beams}");
 }

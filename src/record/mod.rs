@@ -7,4 +7,4 @@ pub mod topics;
 pub mod writer;
 
 pub use file::{ClaimError, LogFile};
-pub use writer::{RecordError, Recorder, TOPICS};
+pub use writer::{RecordError, Recorder, TOPICS, WHEELS_EVERY_CYCLES};

@@ -87,14 +87,39 @@ pub fn pose_in_frame(ns: u64, frame: &str, p: Pose) -> PoseInFrame {
     }
 }
 
+/// The log's range grid: 2⁻¹⁰ m (0.98 mm), the LMS200's 1 mm resolution on a binary grid,
+/// so that each range's low mantissa bits are zero and zstd compresses the scans (full
+/// doubles of noisy ranges made a third of a lab log). The simulation's own scans, which
+/// the map and the avoider use, are not rounded.
+pub const LOGGED_RANGE_STEP_M: f64 = 1.0 / 1024.0;
+
+/// A scan as Foxglove draws it: a beam with no return is NaN, so nothing is drawn for it
+/// (a range at the maximum would be drawn as a phantom arc).
 pub fn laser_scan(ns: u64, scan: &Scan) -> LaserScan {
+    let ranges = scan
+        .ranges
+        .iter()
+        .map(|&r| {
+            if r >= scan.range_max {
+                f64::NAN
+            } else {
+                // A return just short of the maximum stays short of it on the grid.
+                let on_grid = (r / LOGGED_RANGE_STEP_M).round() * LOGGED_RANGE_STEP_M;
+                if on_grid >= scan.range_max {
+                    ((scan.range_max / LOGGED_RANGE_STEP_M).ceil() - 1.0) * LOGGED_RANGE_STEP_M
+                } else {
+                    on_grid
+                }
+            }
+        })
+        .collect();
     LaserScan {
         timestamp: timestamp(ns),
         frame_id: "laser".into(),
         pose: fg_pose(Pose::new(0.0, 0.0, 0.0)),
         start_angle: scan.angle_min,
         end_angle: scan.angle_min + scan.angle_increment * (scan.ranges.len() as f64 - 1.0),
-        ranges: scan.ranges.clone(),
+        ranges,
         intensities: Vec::new(),
     }
 }

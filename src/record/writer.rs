@@ -285,7 +285,7 @@ impl<W: Write + Seek> Recorder<W> {
         let plant = state.plant.as_ref();
         let now = tick + 1;
         let t = log_time(now, self.dt_ns);
-        if now.is_multiple_of(self.world.pid_ticks) {
+        if now.is_multiple_of(self.world.pid_ticks * WHEELS_EVERY_CYCLES) {
             if let Some([right, left]) = plant.wheels() {
                 let secs = now as f64 * self.world.dt;
                 self.write_json(
@@ -293,8 +293,8 @@ impl<W: Write + Seek> Recorder<W> {
                     t,
                     &WheelsMessage {
                         t: secs,
-                        right,
-                        left,
+                        right: to_log_resolution(right),
+                        left: to_log_resolution(left),
                     },
                 )?;
             }
@@ -405,5 +405,25 @@ impl<W: Write + Seek> Observer for Recorder<W> {
             .as_ref()
             .is_some_and(|s| s.load(Ordering::Relaxed))
             || self.error.is_some()
+    }
+}
+
+/// Servo cycles per `/wheels` message: 4, 20 ms on the Pioneer, still ten samples across
+/// the servo's 0.15–0.25 s lag. Every cycle (200 a second) was half a lab log, most of it
+/// MCAP's per-message records and index entries rather than data.
+pub const WHEELS_EVERY_CYCLES: u64 = 4;
+
+/// Significant digits a wheel's telemetry keeps in the log: 6, finer than an encoder
+/// count (1/19 900 of a turn) and far shorter than a full double's 17.
+const WHEEL_DIGITS: usize = 6;
+
+/// `w` rounded to [`WHEEL_DIGITS`] significant digits.
+fn to_log_resolution(w: crate::plant::WheelTelemetry) -> crate::plant::WheelTelemetry {
+    let round = |x: f64| -> f64 { format!("{x:.*e}", WHEEL_DIGITS - 1).parse().unwrap_or(x) };
+    crate::plant::WheelTelemetry {
+        target_omega: round(w.target_omega),
+        omega: round(w.omega),
+        torque: round(w.torque),
+        slip: round(w.slip),
     }
 }
