@@ -8,6 +8,18 @@ use crate::pose::{Pose, Vec2};
 use crate::sensors::laser::{LaserSpec, Scan};
 use std::collections::BTreeSet;
 
+/// The obstacle map as a dense grid, rows along y.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MapGrid {
+    /// The outer corner of cell (0, 0), odometry frame, m.
+    pub corner: Vec2,
+    pub cell_m: f64,
+    pub columns: usize,
+    pub rows: usize,
+    /// Row-major (y-major): cell (c, r) at `r · columns + c`.
+    pub occupied: Vec<bool>,
+}
+
 #[derive(Debug, Clone)]
 pub struct ObstacleMap {
     cell_m: f64,
@@ -41,6 +53,31 @@ impl ObstacleMap {
         new
     }
 
+    /// The map as a dense grid over the occupied cells' bounding box (odometry frame), or
+    /// `None` while it is empty: what Foxglove's Grid and ROS's OccupancyGrid draw.
+    pub fn grid(&self) -> Option<MapGrid> {
+        let (i0, i1) = (
+            self.cells.iter().map(|c| c.0).min()?,
+            self.cells.iter().map(|c| c.0).max()?,
+        );
+        let (j0, j1) = (
+            self.cells.iter().map(|c| c.1).min()?,
+            self.cells.iter().map(|c| c.1).max()?,
+        );
+        let (columns, rows) = ((i1 - i0 + 1) as usize, (j1 - j0 + 1) as usize);
+        let mut occupied = vec![false; columns * rows];
+        for &(i, j) in &self.cells {
+            occupied[(j - j0) as usize * columns + (i - i0) as usize] = true;
+        }
+        Some(MapGrid {
+            corner: Vec2::new(i0 as f64 * self.cell_m, j0 as f64 * self.cell_m),
+            cell_m: self.cell_m,
+            columns,
+            rows,
+            occupied,
+        })
+    }
+
     fn centre(&self, (i, j): (i64, i64)) -> Vec2 {
         Vec2::new(
             (i as f64 + 0.5) * self.cell_m,
@@ -65,6 +102,19 @@ impl ObstacleMap {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_grid_holds_exactly_the_cells_in_their_places() {
+        let mut map = ObstacleMap::new(0.5);
+        assert!(map.grid().is_none());
+        map.cells.extend([(-2, 1), (1, 3), (0, 1)]);
+        let g = map.grid().unwrap();
+        assert_eq!((g.columns, g.rows), (4, 3));
+        assert_eq!(g.corner, Vec2::new(-1.0, 0.5));
+        let at = |c: usize, r: usize| g.occupied[r * g.columns + c];
+        assert!(at(0, 0) && at(3, 2) && at(2, 0));
+        assert_eq!(g.occupied.iter().filter(|&&o| o).count(), 3);
+    }
 
     #[test]
     fn returns_land_in_cells_and_max_range_does_not() {

@@ -108,6 +108,8 @@ pub trait Observer {
     fn on_scan(&mut self, _scan: &Scan, _state: &SimState, _new_cells: &[Vec2]) {}
     /// A tick has ended; the plant is at `(tick + 1)·dt`.
     fn on_tick(&mut self, _tick: u64, _state: &SimState) {}
+    /// The run has ended (every tick taken, or stopped); the state is final.
+    fn on_end(&mut self, _state: &SimState) {}
     /// Asked after every tick: stop the run now (Ctrl-C, say).
     fn should_stop(&self) -> bool {
         false
@@ -257,6 +259,7 @@ pub fn simulate_with(world: &World, observer: &mut dyn Observer) -> Trace {
     if let Some(last) = state.samples.last() {
         observer.on_sample_complete(last);
     }
+    observer.on_end(&state);
     state.into_trace(world)
 }
 

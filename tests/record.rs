@@ -511,3 +511,85 @@ fn no_return_beams_are_nan_so_foxglove_draws_nothing_for_them() {
     // The lab's open doorway and long diagonals leave some beams without a return.
     assert!(nan > 1000, "{nan} of {beams}");
 }
+
+#[test]
+fn every_topic_and_field_the_shipped_layout_names_is_in_a_log() {
+    let layout: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("foxglove/tracksim-layout.json"),
+        )
+        .unwrap(),
+    )
+    .unwrap();
+    let (_, contents) = lab_log();
+    let mut named = Vec::new();
+    for (id, config) in layout["configById"].as_object().unwrap() {
+        // Foxglove shows a panel's own title from this key.
+        assert!(
+            config["foxglovePanelTitle"].is_string(),
+            "{id} has no foxglovePanelTitle"
+        );
+        if let Some(topics) = config["topics"].as_object() {
+            named.extend(topics.keys().map(|t| (t.clone(), Vec::new())));
+        }
+        if let Some(t) = config["topicToRender"].as_str() {
+            named.push((t.to_string(), Vec::new()));
+        }
+        for path in config["paths"].as_array().into_iter().flatten() {
+            let value = path["value"].as_str().unwrap();
+            let (topic, fields) = value.split_once('.').unwrap_or((value, ""));
+            let fields = fields.split('.').map(str::to_string).collect::<Vec<_>>();
+            named.push((topic.to_string(), fields));
+        }
+    }
+    assert!(named.len() >= 10, "{named:?}");
+    for (topic, fields) in named {
+        let mut messages = contents.on(&topic).peekable();
+        assert!(messages.peek().is_some(), "no {topic} in a lab log");
+        if fields.is_empty() {
+            continue;
+        }
+        // A JSON topic: some message has the field.
+        let has = messages.any(|m| {
+            let v: serde_json::Value = serde_json::from_slice(&m.data).unwrap();
+            fields.iter().try_fold(&v, |v, f| v.get(f)).is_some()
+        });
+        assert!(has, "no {topic}.{} in a lab log", fields.join("."));
+    }
+}
+
+#[test]
+fn the_scene_is_resent_each_second_the_path_sent_once_and_the_map_is_a_grid() {
+    use foxglove::messages::{Grid, SceneUpdate};
+    use prost::Message;
+    let world = lab_physics();
+    let (_, contents) = lab_log();
+    let mut walls_at = Vec::new();
+    let mut path_ids = std::collections::BTreeSet::new();
+    let mut path_points = 0;
+    for m in contents.on("/scene") {
+        for e in SceneUpdate::decode(m.data.as_slice()).unwrap().entities {
+            if e.id == "walls_and_boxes" {
+                assert_eq!(e.cubes.len(), world.obstacles.len());
+                walls_at.push(m.log_time);
+            }
+            if e.id.starts_with("path_driven/") {
+                assert!(path_ids.insert(e.id.clone()), "{} sent twice", e.id);
+                path_points += e.lines[0].points.len();
+            }
+        }
+    }
+    // At the start, after every simulated second (so that a seek shows the walls), and
+    // with the last sample's point at the end.
+    assert_eq!(walls_at.len(), 1 + 50 + 1);
+    assert!(walls_at.windows(2).all(|w| w[1] - w[0] <= 1_000_000_000));
+    // Each sample's point once, plus one shared point per update after the first.
+    assert_eq!(path_points, 501 + (path_ids.len() - 1));
+    let last = contents.on("/map").last().unwrap();
+    let grid = Grid::decode(last.data.as_slice()).unwrap();
+    let occupied = grid.data.iter().filter(|&&b| b == 100).count();
+    let cells = tracksim::run::run(&world).trace.map_cells;
+    assert_eq!(occupied, cells, "the last grid holds every map cell");
+    assert_eq!(grid.data.len() % grid.column_count as usize, 0);
+    assert_eq!(grid.frame_id, "odom");
+}

@@ -184,7 +184,8 @@ fn entity(ns: u64, frame: &str, id: &str) -> SceneEntity {
     }
 }
 
-/// Walls, static boxes, and the reference path: sent once, at the start.
+/// Walls, static boxes, and the reference path: sent at the start and again every second,
+/// so that a viewer that seeks into the log still shows them.
 pub fn static_scene(world: &World, ns: u64) -> SceneUpdate {
     let mut fixed = entity(ns, "world", "walls_and_boxes");
     for o in world.obstacles.iter().filter(|o| o.movable.is_none()) {
@@ -212,8 +213,17 @@ pub fn static_scene(world: &World, ns: u64) -> SceneUpdate {
     }
 }
 
-/// Movable boxes where they are now, and the path driven so far: sent every second.
-pub fn moving_scene(world: &World, ns: u64, poses: Option<&[Pose]>, path: &[Vec2]) -> SceneUpdate {
+/// Movable boxes where they are now, and the path driven in the last second as an entity
+/// of its own (`path_driven/<k>`, the last point of the one before included so that the
+/// line is unbroken): sent every second. Foxglove keeps earlier entities, so the path
+/// grows, and the log holds each point once.
+pub fn moving_scene(
+    world: &World,
+    ns: u64,
+    poses: Option<&[Pose]>,
+    k: u64,
+    path: &[Vec2],
+) -> SceneUpdate {
     let mut movable = entity(ns, "world", "movable_boxes");
     if let Some(poses) = poses {
         for (o, p) in world.obstacles.iter().zip(poses) {
@@ -227,7 +237,7 @@ pub fn moving_scene(world: &World, ns: u64, poses: Option<&[Pose]>, path: &[Vec2
             }
         }
     }
-    let mut driven = entity(ns, "world", "path_driven");
+    let mut driven = entity(ns, "world", &format!("path_driven/{k}"));
     driven
         .lines
         .push(line(path.iter().copied(), 0.02, color(0.8, 0.1, 0.1, 1.0)));
@@ -237,20 +247,32 @@ pub fn moving_scene(world: &World, ns: u64, poses: Option<&[Pose]>, path: &[Vec2
     }
 }
 
-/// New cells of the obstacle map (odometry frame), as an entity of their own.
-pub fn map_update(ns: u64, index: u64, cells: &[Vec2]) -> SceneUpdate {
-    let mut e = entity(ns, "odom", &format!("map/{index}"));
-    for &c in cells {
-        e.cubes.push(cube(
-            Pose::new(c.x, c.y, 0.0),
-            Vec2::new(0.05, 0.05),
-            0.05,
-            color(0.2, 0.3, 0.9, 0.8),
-        ));
-    }
-    SceneUpdate {
-        deletions: Vec::new(),
-        entities: vec![e],
+/// The obstacle map as a Foxglove Grid in the odometry frame: one UINT8 field,
+/// `occupancy`, 100 for an occupied cell and 0 otherwise (ROS's OccupancyGrid values).
+pub fn map_grid(ns: u64, grid: &crate::map::MapGrid) -> fg::Grid {
+    use fg::packed_element_field::NumericType;
+    fg::Grid {
+        timestamp: timestamp(ns),
+        frame_id: "odom".into(),
+        pose: fg_pose(Pose::new(grid.corner.x, grid.corner.y, 0.0)),
+        column_count: grid.columns as u32,
+        cell_size: Some(fg::Vector2 {
+            x: grid.cell_m,
+            y: grid.cell_m,
+        }),
+        row_stride: grid.columns as u32,
+        cell_stride: 1,
+        fields: vec![fg::PackedElementField {
+            name: "occupancy".into(),
+            offset: 0,
+            r#type: NumericType::Uint8 as i32,
+        }],
+        data: grid
+            .occupied
+            .iter()
+            .map(|&o| if o { 100u8 } else { 0 })
+            .collect::<Vec<u8>>()
+            .into(),
     }
 }
 

@@ -36,6 +36,7 @@ pub const TOPICS: &[&str] = &[
     "/pose/reference",
     "/scan",
     "/scene",
+    "/map",
     "/control",
     "/wheels",
     "/events",
@@ -57,7 +58,11 @@ pub struct Recorder<W: Write + Seek> {
     dt_ns: u64,
     flush_ticks: u64,
     path: Vec<Vec2>,
-    map_updates: u64,
+    /// Points of `path` already sent, and path entities sent.
+    path_sent: usize,
+    path_updates: u64,
+    /// Map cells at the last `/map`.
+    map_cells_sent: usize,
     collisions_logged: usize,
     goal_logged: bool,
     freeze_logged: bool,
@@ -100,13 +105,14 @@ impl<W: Write + Seek> Recorder<W> {
             );
             Ok(())
         }
-        use foxglove::messages::{FrameTransforms, LaserScan, Log, PoseInFrame, SceneUpdate};
+        use foxglove::messages::{FrameTransforms, Grid, LaserScan, Log, PoseInFrame, SceneUpdate};
         add_foxglove(&mut writer, &mut ids, "/tf", FrameTransforms::get_schema())?;
         for topic in ["/pose/truth", "/pose/odom", "/pose/reference"] {
             add_foxglove(&mut writer, &mut ids, topic, PoseInFrame::get_schema())?;
         }
         add_foxglove(&mut writer, &mut ids, "/scan", LaserScan::get_schema())?;
         add_foxglove(&mut writer, &mut ids, "/scene", SceneUpdate::get_schema())?;
+        add_foxglove(&mut writer, &mut ids, "/map", Grid::get_schema())?;
         let control = serde_json::to_value(topics::example_sample()).expect("json");
         let wheels = serde_json::json!({"t": 0.0, "right": {}, "left": {}});
         let summary = serde_json::json!({"stats": {}, "odometry_drift_m": 0.0});
@@ -146,7 +152,9 @@ impl<W: Write + Seek> Recorder<W> {
             dt_ns,
             flush_ticks: (1.0 / world.dt).round() as u64,
             path: Vec::new(),
-            map_updates: 0,
+            path_sent: 0,
+            path_updates: 0,
+            map_cells_sent: 0,
             collisions_logged: 0,
             goal_logged: false,
             freeze_logged: false,
@@ -312,15 +320,35 @@ impl<W: Write + Seek> Recorder<W> {
             self.collisions_logged = collisions;
         }
         if now.is_multiple_of(self.flush_ticks) {
-            let poses = state.scene().map(|s| s.obstacle_poses());
-            self.write_proto(
-                "/scene",
-                t,
-                &topics::moving_scene(&self.world, t, poses.as_deref(), &self.path),
-            )?;
+            self.write_scene(t, state)?;
             if let Some(w) = self.writer.as_mut() {
                 w.flush()?;
             }
+        }
+        Ok(())
+    }
+
+    /// The scene as of `t`: walls and boxes again (a seek shows them), movable boxes where
+    /// they are, the path since the last update, and the map if it grew.
+    fn write_scene(&mut self, t: u64, state: &SimState) -> Result<(), RecordError> {
+        self.write_proto("/scene", t, &topics::static_scene(&self.world, t))?;
+        let poses = state.scene().map(|s| s.obstacle_poses());
+        let from = self.path_sent.saturating_sub(1);
+        let update = topics::moving_scene(
+            &self.world,
+            t,
+            poses.as_deref(),
+            self.path_updates,
+            &self.path[from..],
+        );
+        self.write_proto("/scene", t, &update)?;
+        self.path_updates += 1;
+        self.path_sent = self.path.len();
+        if state.map.len() > self.map_cells_sent {
+            if let Some(grid) = state.map.grid() {
+                self.write_proto("/map", t, &topics::map_grid(t, &grid))?;
+            }
+            self.map_cells_sent = state.map.len();
         }
         Ok(())
     }
@@ -381,23 +409,27 @@ impl<W: Write + Seek> Observer for Recorder<W> {
         self.keep(r);
     }
 
-    fn on_scan(&mut self, scan: &Scan, _state: &SimState, new_cells: &[Vec2]) {
+    fn on_scan(&mut self, scan: &Scan, _state: &SimState, _new_cells: &[Vec2]) {
         let t = (scan.t * 1e9).round() as u64;
         let r = self.write_proto("/scan", t, &topics::laser_scan(t, scan));
         self.keep(r);
-        if !new_cells.is_empty() {
-            // Only the cells this scan added, as an entity of their own: Foxglove keeps
-            // earlier entities, so the map grows as the robot sees more.
-            let update = topics::map_update(t, self.map_updates, new_cells);
-            self.map_updates += 1;
-            let r = self.write_proto("/scene", t, &update);
-            self.keep(r);
-        }
     }
 
     fn on_tick(&mut self, tick: u64, state: &SimState) {
         let r = self.on_tick_inner(tick, state);
         self.keep(r);
+    }
+
+    fn on_end(&mut self, state: &SimState) {
+        // What the last whole second did not send: the final sample's point (taken after
+        // the last tick), the last part-second of path and map.
+        if self.path.len() > self.path_sent || state.map.len() > self.map_cells_sent {
+            let now = state
+                .tick
+                .min((self.world.duration / self.world.dt).round() as u64);
+            let r = self.write_scene(log_time(now, self.dt_ns), state);
+            self.keep(r);
+        }
     }
 
     fn should_stop(&self) -> bool {
