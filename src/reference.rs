@@ -39,6 +39,15 @@ pub enum Path {
         start_angle: f64,
         direction: Direction,
     },
+    /// Through `points` in turn at constant speed `vref` along the path, then holding at
+    /// the last. Corners are not rounded: the reference turns on the spot at each
+    /// waypoint (its heading jumps; its position is continuous), as a polyline is.
+    Polyline {
+        points: Vec<Vec2>,
+        vref: f64,
+        /// Path length to each point from the first (0 first), m.
+        lengths: Vec<f64>,
+    },
     /// A fixed point to reach, then turn to `theta_f` once within `epsilon` (PAPER.md step 5).
     PoseTarget {
         target: Vec2,
@@ -89,11 +98,45 @@ pub struct Reference {
 /// The default `stop_epsilon`: the paper's ε of the positioning experiment.
 pub const DEFAULT_STOP_EPSILON: f64 = 0.01;
 
+impl Path {
+    /// A polyline through `points` at `vref` (at least two points, no two in a row equal:
+    /// checked when a world loads).
+    pub fn polyline(points: Vec<Vec2>, vref: f64) -> Path {
+        let mut lengths = Vec::with_capacity(points.len());
+        let mut total = 0.0;
+        for (i, p) in points.iter().enumerate() {
+            if i > 0 {
+                total += (p - points[i - 1]).norm();
+            }
+            lengths.push(total);
+        }
+        Path::Polyline {
+            points,
+            vref,
+            lengths,
+        }
+    }
+}
+
+/// The segment of a polyline at path length `s` (clamped to the path): its index k (from
+/// points[k] to points[k+1]) and how far along it, m.
+fn segment_at(lengths: &[f64], s: f64) -> (usize, f64) {
+    let last = lengths.len() - 2;
+    // The first point whose length exceeds s, less one; s at or past the end is on the last.
+    let k = lengths
+        .partition_point(|&l| l <= s)
+        .saturating_sub(1)
+        .min(last);
+    (k, (s - lengths[k]).max(0.0))
+}
+
 impl Reference {
     /// Reference speed Vref (0 for a pose target).
     pub fn vref(&self) -> f64 {
         match self.path {
-            Path::Line { vref, .. } | Path::Circle { vref, .. } => vref,
+            Path::Line { vref, .. } | Path::Circle { vref, .. } | Path::Polyline { vref, .. } => {
+                vref
+            }
             Path::PoseTarget { .. } => 0.0,
         }
     }
@@ -108,13 +151,13 @@ impl Reference {
     /// (xref, yref) at time `t`.
     pub fn position(&self, t: f64) -> Vec2 {
         let t = self.path_time(t);
-        match self.path {
-            Path::Line { a, b, vref } => {
+        match &self.path {
+            &Path::Line { a, b, vref } => {
                 let length = (b - a).norm();
                 let s = (vref * t).min(length);
                 a + (b - a) * (s / length)
             }
-            Path::Circle {
+            &Path::Circle {
                 center,
                 radius,
                 vref,
@@ -124,16 +167,35 @@ impl Reference {
                 let phi = start_angle + direction.sign() * vref * t / radius;
                 center + radius * Vec2::new(phi.cos(), phi.sin())
             }
-            Path::PoseTarget { target, .. } => target,
+            Path::Polyline {
+                points,
+                vref,
+                lengths,
+            } => {
+                let (k, along) = segment_at(lengths, vref * t);
+                let (p, q) = (points[k], points[k + 1]);
+                let length = lengths[k + 1] - lengths[k];
+                p + (q - p) * (along / length).min(1.0)
+            }
+            &Path::PoseTarget { target, .. } => target,
         }
     }
 
     /// θref at time `t`: the path's tangent (unwrapped), or θf for a pose target.
     pub fn heading(&self, t: f64) -> f64 {
         let t = self.path_time(t);
-        match self.path {
-            Path::Line { a, b, .. } => (b.y - a.y).atan2(b.x - a.x),
-            Path::Circle {
+        match &self.path {
+            &Path::Line { a, b, .. } => (b.y - a.y).atan2(b.x - a.x),
+            Path::Polyline {
+                points,
+                vref,
+                lengths,
+            } => {
+                let (k, _) = segment_at(lengths, vref * t);
+                let d = points[k + 1] - points[k];
+                d.y.atan2(d.x)
+            }
+            &Path::Circle {
                 radius,
                 vref,
                 start_angle,
@@ -143,7 +205,7 @@ impl Reference {
                 let sign = direction.sign();
                 start_angle + sign * (vref * t / radius + FRAC_PI_2)
             }
-            Path::PoseTarget { theta_f, .. } => theta_f,
+            &Path::PoseTarget { theta_f, .. } => theta_f,
         }
     }
 
@@ -168,8 +230,9 @@ impl Reference {
     /// end of a line. `None` if it moves for ever (a circle without a freeze); a pose
     /// target never moves, so its tracking phase is the whole run.
     pub fn stops_at(&self) -> Option<f64> {
-        let arrival = match self.path {
-            Path::Line { a, b, vref } => Some((b - a).norm() / vref),
+        let arrival = match &self.path {
+            &Path::Line { a, b, vref } => Some((b - a).norm() / vref),
+            Path::Polyline { vref, lengths, .. } => lengths.last().map(|total| total / vref),
             _ => None,
         };
         match (self.freeze_at, arrival) {
@@ -192,9 +255,10 @@ impl Reference {
     /// a circle: the paper freezes it at an instant the robot is not told of (the world's
     /// `freeze_at`). [`Reference::end_point`] is where it does stop, freeze included.
     pub fn destination(&self) -> Option<Vec2> {
-        match self.path {
-            Path::Line { b, .. } => Some(b),
-            Path::PoseTarget { target, .. } => Some(target),
+        match &self.path {
+            &Path::Line { b, .. } => Some(b),
+            Path::Polyline { points, .. } => points.last().copied(),
+            &Path::PoseTarget { target, .. } => Some(target),
             Path::Circle { .. } => None,
         }
     }
@@ -207,7 +271,8 @@ impl Reference {
     pub fn state(&self, t: f64) -> RefState {
         let moving = self.stops_at().is_none_or(|stop| t < stop);
         let (v, w) = match self.path {
-            Path::Line { vref, .. } if moving => (vref, 0.0),
+            // A polyline turns only at its waypoints, on the spot: ωref is zero between.
+            Path::Line { vref, .. } | Path::Polyline { vref, .. } if moving => (vref, 0.0),
             Path::Circle {
                 vref,
                 radius,
@@ -229,9 +294,10 @@ impl Reference {
     /// How far the reference point has travelled by time `t`, m.
     pub fn travelled(&self, t: f64) -> f64 {
         let t = self.path_time(t);
-        match self.path {
-            Path::Line { a, b, vref } => (vref * t).min((b - a).norm()),
-            Path::Circle { vref, .. } => vref * t,
+        match &self.path {
+            &Path::Line { a, b, vref } => (vref * t).min((b - a).norm()),
+            Path::Polyline { vref, lengths, .. } => (vref * t).min(*lengths.last().unwrap_or(&0.0)),
+            &Path::Circle { vref, .. } => vref * t,
             Path::PoseTarget { .. } => 0.0,
         }
     }
@@ -274,6 +340,33 @@ mod tests {
         assert!(r.final_heading(1.9).is_none());
         let fh = r.final_heading(5.0).unwrap();
         assert_eq!(fh.theta_f, r.heading(2.0));
+    }
+
+    #[test]
+    fn a_polyline_is_walked_at_vref_corner_to_corner() {
+        // An L: 3 m east, then 4 m north, at 0.5 m/s.
+        let points = vec![
+            Vec2::new(0.0, 0.0),
+            Vec2::new(3.0, 0.0),
+            Vec2::new(3.0, 4.0),
+        ];
+        let r = Reference {
+            path: Path::polyline(points, 0.5),
+            freeze_at: None,
+            stop_epsilon: DEFAULT_STOP_EPSILON,
+        };
+        assert_eq!(r.stops_at(), Some(14.0));
+        assert!((r.position(2.0) - Vec2::new(1.0, 0.0)).norm() < 1e-15);
+        // The corner at t = 6 s, then 1 m up the second leg at t = 8 s.
+        assert!((r.position(6.0) - Vec2::new(3.0, 0.0)).norm() < 1e-15);
+        assert!((r.position(8.0) - Vec2::new(3.0, 1.0)).norm() < 1e-15);
+        assert_eq!(r.heading(5.9), 0.0);
+        assert!((r.heading(6.1) - FRAC_PI_2).abs() < 1e-15);
+        assert_eq!(r.position(20.0), Vec2::new(3.0, 4.0));
+        assert_eq!(r.destination(), Some(Vec2::new(3.0, 4.0)));
+        assert!((r.travelled(100.0) - 7.0).abs() < 1e-15);
+        assert_eq!(r.state(3.0).v, 0.5);
+        assert_eq!(r.state(15.0).v, 0.0);
     }
 
     #[test]

@@ -9,6 +9,7 @@ pub const BUILTINS: &[(&str, &str)] = &[
     ("line", include_str!("../../worlds/line.toml")),
     ("circle", include_str!("../../worlds/circle.toml")),
     ("positioning", include_str!("../../worlds/positioning.toml")),
+    ("waypoints", include_str!("../../worlds/waypoints.toml")),
 ];
 
 /// The world `cargo run --release` runs when given none.

@@ -68,7 +68,8 @@ pub struct StartFile {
     pub theta: f64,
 }
 
-/// Exactly one of `[reference.line]`, `[reference.circle]`, `[reference.pose]`.
+/// Exactly one of `[reference.line]`, `[reference.circle]`, `[reference.waypoints]`,
+/// `[reference.pose]`.
 #[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(rename_all = "snake_case", deny_unknown_fields)]
 pub enum ReferenceFile {
@@ -81,6 +82,16 @@ pub enum ReferenceFile {
         vref: f64,
         freeze_at: Option<f64>,
         /// ε for finishing once the line has stopped, m (see `Reference::stop_epsilon`).
+        #[serde(default = "stop_epsilon")]
+        epsilon: f64,
+    },
+    /// A polyline through the points at constant speed; corners are not rounded.
+    Waypoints {
+        /// At least two, m; no two in a row equal.
+        points: Vec<[f64; 2]>,
+        /// Vref, m/s, along the path.
+        vref: f64,
+        freeze_at: Option<f64>,
         #[serde(default = "stop_epsilon")]
         epsilon: f64,
     },

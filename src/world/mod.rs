@@ -126,7 +126,7 @@ pub fn parse(name: &str, origin: &str, text: &str) -> Result<World, WorldError> 
         if message.contains("wanted exactly 1 element") {
             field = Some("reference".into());
             message = "give exactly one of [reference.line], [reference.circle], \
-                       [reference.pose]"
+                       [reference.waypoints], [reference.pose]"
                 .into();
         }
         WorldError::Bad(BadInput {
@@ -205,6 +205,9 @@ fn point(field: &str, p: [f64; 2]) -> Result<Vec2, Invalid> {
     finite(&format!("{field}[1]"), p[1])?;
     Ok(Vec2::new(p[0], p[1]))
 }
+
+/// The most waypoints a reference may have (a map of a building is a few hundred).
+pub const MAX_WAYPOINTS: usize = 100_000;
 
 /// How many ticks of `dt` make `period`, if it is a whole number of them.
 pub fn whole_ticks(period: f64, dt: f64) -> Option<u64> {
@@ -300,9 +303,9 @@ impl World {
         let mut file = self.file.clone();
         if let Some(vref) = o.vref {
             match &mut file.reference {
-                ReferenceFile::Line { vref: v, .. } | ReferenceFile::Circle { vref: v, .. } => {
-                    *v = vref
-                }
+                ReferenceFile::Line { vref: v, .. }
+                | ReferenceFile::Circle { vref: v, .. }
+                | ReferenceFile::Waypoints { vref: v, .. } => *v = vref,
                 ReferenceFile::Pose { .. } => {
                     return Err(WorldError::flag(
                         "--vref",
@@ -328,7 +331,9 @@ impl World {
         }
         World::from_file(&self.name, file).map_err(|bad| {
             let flag = match bad.field.as_str() {
-                "reference.line.vref" | "reference.circle.vref" => "--vref".to_string(),
+                "reference.line.vref" | "reference.circle.vref" | "reference.waypoints.vref" => {
+                    "--vref".to_string()
+                }
                 "tracker.to" => "--to".to_string(),
                 other => other.to_string(),
             };
@@ -345,6 +350,39 @@ impl World {
 fn reference(r: &ReferenceFile) -> Result<Reference, Invalid> {
     let freeze = |field: &str, f: Option<f64>| f.map(|t| non_negative(field, t)).transpose();
     Ok(match *r {
+        ReferenceFile::Waypoints {
+            ref points,
+            vref,
+            freeze_at,
+            epsilon,
+        } => {
+            let field = "reference.waypoints.points";
+            if points.len() < 2 {
+                return Err(invalid(field, "give at least two points"));
+            }
+            if points.len() > MAX_WAYPOINTS {
+                return Err(invalid(
+                    field,
+                    format!("at most {MAX_WAYPOINTS} points, got {}", points.len()),
+                ));
+            }
+            let mut checked: Vec<Vec2> = Vec::with_capacity(points.len());
+            for (i, &p) in points.iter().enumerate() {
+                let p = point(&format!("{field}[{i}]"), p)?;
+                if checked.last() == Some(&p) {
+                    return Err(invalid(
+                        format!("{field}[{i}]"),
+                        "repeats the point before it (a segment needs a length)",
+                    ));
+                }
+                checked.push(p);
+            }
+            Reference {
+                path: RefPath::polyline(checked, positive("reference.waypoints.vref", vref)?),
+                freeze_at: freeze("reference.waypoints.freeze_at", freeze_at)?,
+                stop_epsilon: positive("reference.waypoints.epsilon", epsilon)?,
+            }
+        }
         ReferenceFile::Line {
             a,
             b,
