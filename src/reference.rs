@@ -48,6 +48,18 @@ pub enum Path {
         /// Path length to each point from the first (0 first), m.
         lengths: Vec<f64>,
     },
+    /// Timed positions (a CSV of t, x, y), straight between samples, holding at the last.
+    /// Between samples the reference moves at the samples' speed along the chord; its
+    /// heading is the chord's (the last moving chord's while it waits).
+    Timed {
+        /// Strictly increasing, s.
+        times: Vec<f64>,
+        points: Vec<Vec2>,
+        /// Per segment k (points[k] → points[k+1]): heading, rad, and path length to its
+        /// start, m.
+        headings: Vec<f64>,
+        lengths: Vec<f64>,
+    },
     /// A fixed point to reach, then turn to `theta_f` once within `epsilon` (PAPER.md step 5).
     PoseTarget {
         target: Vec2,
@@ -118,6 +130,54 @@ impl Path {
     }
 }
 
+impl Path {
+    /// Timed positions (at least two, times strictly increasing: checked when a world
+    /// loads).
+    pub fn timed(times: Vec<f64>, points: Vec<Vec2>) -> Path {
+        let segments = points.len() - 1;
+        let mut headings = Vec::with_capacity(segments);
+        let mut lengths = Vec::with_capacity(segments + 1);
+        let mut total = 0.0;
+        lengths.push(0.0);
+        for k in 0..segments {
+            let d = points[k + 1] - points[k];
+            headings.push(d.y.atan2(d.x));
+            total += d.norm();
+            lengths.push(total);
+        }
+        // A segment that does not move takes the heading of the last one that did (or the
+        // first that will).
+        let moving = |k: usize| points[k + 1] != points[k];
+        if let Some(first) = (0..segments).find(|&k| moving(k)) {
+            let mut carry = headings[first];
+            for (k, heading) in headings.iter_mut().enumerate() {
+                if moving(k) {
+                    carry = *heading;
+                }
+                *heading = carry;
+            }
+        }
+        Path::Timed {
+            times,
+            points,
+            headings,
+            lengths,
+        }
+    }
+}
+
+/// The segment of timed samples at time `t` (clamped): its index k and the fraction of
+/// it done.
+fn timed_segment(times: &[f64], t: f64) -> (usize, f64) {
+    let last = times.len() - 2;
+    let k = times
+        .partition_point(|&s| s <= t)
+        .saturating_sub(1)
+        .min(last);
+    let f = ((t - times[k]) / (times[k + 1] - times[k])).clamp(0.0, 1.0);
+    (k, f)
+}
+
 /// The segment of a polyline at path length `s` (clamped to the path): its index k (from
 /// points[k] to points[k+1]) and how far along it, m.
 fn segment_at(lengths: &[f64], s: f64) -> (usize, f64) {
@@ -133,9 +193,13 @@ fn segment_at(lengths: &[f64], s: f64) -> (usize, f64) {
 impl Reference {
     /// Reference speed Vref (0 for a pose target).
     pub fn vref(&self) -> f64 {
-        match self.path {
-            Path::Line { vref, .. } | Path::Circle { vref, .. } | Path::Polyline { vref, .. } => {
-                vref
+        match &self.path {
+            &Path::Line { vref, .. }
+            | &Path::Circle { vref, .. }
+            | &Path::Polyline { vref, .. } => vref,
+            // The mean speed over the samples.
+            Path::Timed { times, lengths, .. } => {
+                lengths.last().unwrap_or(&0.0) / (times[times.len() - 1] - times[0])
             }
             Path::PoseTarget { .. } => 0.0,
         }
@@ -177,6 +241,10 @@ impl Reference {
                 let length = lengths[k + 1] - lengths[k];
                 p + (q - p) * (along / length).min(1.0)
             }
+            Path::Timed { times, points, .. } => {
+                let (k, f) = timed_segment(times, t);
+                points[k] + (points[k + 1] - points[k]) * f
+            }
             &Path::PoseTarget { target, .. } => target,
         }
     }
@@ -195,6 +263,9 @@ impl Reference {
                 let d = points[k + 1] - points[k];
                 d.y.atan2(d.x)
             }
+            Path::Timed {
+                times, headings, ..
+            } => headings[timed_segment(times, t).0],
             &Path::Circle {
                 radius,
                 vref,
@@ -233,6 +304,7 @@ impl Reference {
         let arrival = match &self.path {
             &Path::Line { a, b, vref } => Some((b - a).norm() / vref),
             Path::Polyline { vref, lengths, .. } => lengths.last().map(|total| total / vref),
+            Path::Timed { times, .. } => times.last().copied(),
             _ => None,
         };
         match (self.freeze_at, arrival) {
@@ -257,7 +329,7 @@ impl Reference {
     pub fn destination(&self) -> Option<Vec2> {
         match &self.path {
             &Path::Line { b, .. } => Some(b),
-            Path::Polyline { points, .. } => points.last().copied(),
+            Path::Polyline { points, .. } | Path::Timed { points, .. } => points.last().copied(),
             &Path::PoseTarget { target, .. } => Some(target),
             Path::Circle { .. } => None,
         }
@@ -270,15 +342,22 @@ impl Reference {
     /// velocities drop to zero and the accelerations are reported as zero too.
     pub fn state(&self, t: f64) -> RefState {
         let moving = self.stops_at().is_none_or(|stop| t < stop);
-        let (v, w) = match self.path {
+        let (v, w) = match &self.path {
             // A polyline turns only at its waypoints, on the spot: ωref is zero between.
-            Path::Line { vref, .. } | Path::Polyline { vref, .. } if moving => (vref, 0.0),
+            &Path::Line { vref, .. } | &Path::Polyline { vref, .. } if moving => (vref, 0.0),
+            Path::Timed { times, lengths, .. } if moving => {
+                let (k, _) = timed_segment(times, self.path_time(t));
+                (
+                    (lengths[k + 1] - lengths[k]) / (times[k + 1] - times[k]),
+                    0.0,
+                )
+            }
             Path::Circle {
                 vref,
                 radius,
                 direction,
                 ..
-            } if moving => (vref, direction.sign() * vref / radius),
+            } if moving => (*vref, direction.sign() * vref / radius),
             _ => (0.0, 0.0),
         };
         RefState {
@@ -298,6 +377,10 @@ impl Reference {
             &Path::Line { a, b, vref } => (vref * t).min((b - a).norm()),
             Path::Polyline { vref, lengths, .. } => (vref * t).min(*lengths.last().unwrap_or(&0.0)),
             &Path::Circle { vref, .. } => vref * t,
+            Path::Timed { times, lengths, .. } => {
+                let (k, f) = timed_segment(times, t);
+                lengths[k] + f * (lengths[k + 1] - lengths[k])
+            }
             Path::PoseTarget { .. } => 0.0,
         }
     }
@@ -367,6 +450,36 @@ mod tests {
         assert!((r.travelled(100.0) - 7.0).abs() < 1e-15);
         assert_eq!(r.state(3.0).v, 0.5);
         assert_eq!(r.state(15.0).v, 0.0);
+    }
+
+    #[test]
+    fn timed_samples_are_joined_by_chords_and_a_wait_keeps_its_heading() {
+        let times = vec![1.0, 2.0, 3.0, 5.0];
+        let points = vec![
+            Vec2::new(0.0, 0.0),
+            Vec2::new(1.0, 0.0),
+            Vec2::new(1.0, 0.0),
+            Vec2::new(1.0, 2.0),
+        ];
+        let r = Reference {
+            path: Path::timed(times, points),
+            freeze_at: None,
+            stop_epsilon: DEFAULT_STOP_EPSILON,
+        };
+        assert_eq!(r.position(0.0), Vec2::new(0.0, 0.0));
+        assert_eq!(r.position(1.5), Vec2::new(0.5, 0.0));
+        assert_eq!(r.position(4.0), Vec2::new(1.0, 1.0));
+        assert_eq!(r.position(9.0), Vec2::new(1.0, 2.0));
+        // Waiting from 2 s to 3 s, it keeps the heading it arrived with.
+        assert_eq!(r.heading(2.5), 0.0);
+        assert!((r.heading(4.0) - FRAC_PI_2).abs() < 1e-15);
+        assert_eq!(
+            (r.state(1.5).v, r.state(2.5).v, r.state(4.0).v),
+            (1.0, 0.0, 1.0)
+        );
+        assert_eq!(r.stops_at(), Some(5.0));
+        assert_eq!(r.travelled(4.0), 2.0);
+        assert!((r.vref() - 0.75).abs() < 1e-15);
     }
 
     #[test]

@@ -1,6 +1,6 @@
 //! `tracksim calibrate`: named `[dynamics]` parameters fitted to Table 1.
 
-use super::{jobs_or_cores, world_text, BadInput, Outcome};
+use super::{jobs_or_cores, BadInput, Outcome};
 use crate::progress;
 use anyhow::{Context, Result};
 use clap::Args;
@@ -63,7 +63,8 @@ pub(crate) fn calibrate(args: CalibrateArgs) -> Result<Outcome> {
     let bar = progress::Progress::spinner("calibrate");
     let calibration = Calibration {
         world_name: world.name.clone(),
-        world_text: world_text(&args.world)?,
+        // The resolved world: every default filled in, a CSV reference's rows inline.
+        world_text: world.to_toml(),
         sets,
         fit,
         seeds: args.seeds,

@@ -6,9 +6,8 @@ pub(crate) mod replay;
 pub(crate) mod run;
 pub(crate) mod sweep;
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use std::io::Write;
-use std::path::Path;
 use tracksim::world;
 
 /// How a command ended, for the exit code.
@@ -23,17 +22,6 @@ pub(crate) enum Outcome {
 #[derive(Debug, thiserror::Error)]
 #[error("{0}")]
 pub(crate) struct BadInput(String);
-
-/// The world's text: the file's, or the built-in's.
-pub(crate) fn world_text(name: &str) -> Result<String> {
-    Ok(if Path::new(name).is_file() {
-        std::fs::read_to_string(name).with_context(|| format!("reading {name}"))?
-    } else {
-        world::builtin_text(name)
-            .expect("loaded, so built in")
-            .to_string()
-    })
-}
 
 pub(crate) fn jobs_or_cores(jobs: Option<usize>) -> usize {
     jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))

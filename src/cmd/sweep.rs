@@ -1,6 +1,6 @@
 //! `tracksim sweep` and `sweep merge`: a grid of runs, tabulated against the paper.
 
-use super::{jobs_or_cores, world_text, BadInput, Outcome};
+use super::{jobs_or_cores, BadInput, Outcome};
 use crate::progress;
 use anyhow::{Context, Result};
 use clap::{Args, Subcommand};
@@ -103,7 +103,9 @@ pub(crate) fn sweep(args: SweepArgs) -> Result<Outcome> {
     let bad = |e: grid::GridError| BadInput(e.to_string());
     let name = args.world.expect("clap requires it without a subcommand");
     let world = world::load(&name)?;
-    let world_text = world_text(&name)?;
+    // The resolved world: every default filled in, a CSV reference's rows inline, so that
+    // each point's world needs no file.
+    let world_text = world.to_toml();
     let sets = args
         .sets
         .iter()

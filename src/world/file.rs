@@ -69,7 +69,7 @@ pub struct StartFile {
 }
 
 /// Exactly one of `[reference.line]`, `[reference.circle]`, `[reference.waypoints]`,
-/// `[reference.pose]`.
+/// `[reference.csv]`, `[reference.pose]`.
 #[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(rename_all = "snake_case", deny_unknown_fields)]
 pub enum ReferenceFile {
@@ -92,6 +92,18 @@ pub enum ReferenceFile {
         /// Vref, m/s, along the path.
         vref: f64,
         freeze_at: Option<f64>,
+        #[serde(default = "stop_epsilon")]
+        epsilon: f64,
+    },
+    /// Timed positions from a CSV file of `t, x, y` rows (s, m, m), straight between rows.
+    Csv {
+        /// The CSV, relative to the world file (to the working directory for a world
+        /// given as text).
+        file: String,
+        /// The rows, read from `file` when the world loads and kept here, so that the
+        /// resolved world (a log's metadata, a sweep's points) needs no file.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        samples: Option<Vec<[f64; 3]>>,
         #[serde(default = "stop_epsilon")]
         epsilon: f64,
     },

@@ -87,7 +87,8 @@ pub fn load(name_or_path: &str) -> Result<World, WorldError> {
         let name = path
             .file_stem()
             .map_or_else(|| name_or_path.to_string(), |s| s.to_string_lossy().into());
-        return parse(&name, &path.display().to_string(), &text);
+        let base = path.parent().unwrap_or(Path::new("."));
+        return parse_in(&name, &path.display().to_string(), &text, base);
     }
     if let Some(text) = builtin_text(name_or_path) {
         return parse(name_or_path, &format!("<builtin {name_or_path}>"), text);
@@ -109,10 +110,16 @@ pub fn load(name_or_path: &str) -> Result<World, WorldError> {
     })
 }
 
-/// Parses and checks world text; `origin` is how messages name it.
+/// Parses and checks world text; `origin` is how messages name it. Files it names (a
+/// CSV reference) are read relative to the working directory.
 pub fn parse(name: &str, origin: &str, text: &str) -> Result<World, WorldError> {
+    parse_in(name, origin, text, Path::new("."))
+}
+
+/// As [`parse`], with the files it names read relative to `base`.
+pub fn parse_in(name: &str, origin: &str, text: &str, base: &Path) -> Result<World, WorldError> {
     let index = SpanIndex::new(text);
-    let file: WorldFile = toml::from_str(text).map_err(|e| {
+    let mut file: WorldFile = toml::from_str(text).map_err(|e| {
         let offset = e.span().map(|s| s.start);
         let mut field = offset.and_then(|o| index.path_at(o).or_else(|| key_on_line(text, o)));
         // "missing field `kx`" points at the table; name the field itself.
@@ -136,6 +143,14 @@ pub fn parse(name: &str, origin: &str, text: &str) -> Result<World, WorldError> 
             message,
         })
     })?;
+    if let ReferenceFile::Csv {
+        file: csv,
+        samples: samples @ None,
+        ..
+    } = &mut file.reference
+    {
+        *samples = Some(read_csv_reference(&base.join(&*csv))?);
+    }
     World::from_file(name, file).map_err(|invalid| {
         WorldError::Bad(BadInput {
             origin: origin.into(),
@@ -144,6 +159,84 @@ pub fn parse(name: &str, origin: &str, text: &str) -> Result<World, WorldError> 
             message: invalid.message,
         })
     })
+}
+
+/// The rows `t, x, y` of a CSV reference. A first line that is not numbers is a header;
+/// blank lines and lines starting with `#` are skipped. Errors name the file, line:column
+/// and the column's name.
+fn read_csv_reference(path: &Path) -> Result<Vec<[f64; 3]>, WorldError> {
+    let text = std::fs::read_to_string(path).map_err(|source| WorldError::Read {
+        path: path.to_owned(),
+        source,
+    })?;
+    let bad = |line: usize, col: usize, field: &str, message: String| {
+        WorldError::Bad(BadInput {
+            origin: path.display().to_string(),
+            location: Some((line, col)),
+            field: Some(field.into()),
+            message,
+        })
+    };
+    let mut rows = Vec::new();
+    for (i, raw) in text.lines().enumerate() {
+        let line = raw.trim();
+        if line.is_empty() || line.starts_with('#') {
+            continue;
+        }
+        // Each cell with its 1-based column in the raw line.
+        let mut cells = Vec::new();
+        let mut offset = 0;
+        for cell in raw.split(',') {
+            let lead = cell.len() - cell.trim_start().len();
+            cells.push((cell.trim(), offset + lead + 1));
+            offset += cell.len() + 1;
+        }
+        let numbers: Vec<Option<f64>> = cells.iter().map(|(c, _)| c.parse().ok()).collect();
+        if rows.is_empty() && numbers.iter().all(Option::is_none) {
+            continue; // the header
+        }
+        if cells.len() != 3 {
+            return Err(bad(
+                i + 1,
+                1,
+                "t, x, y",
+                format!("a row is t, x, y: got {} columns", cells.len()),
+            ));
+        }
+        let mut row = [0.0; 3];
+        for (k, ((cell, col), value)) in cells.iter().zip(&numbers).enumerate() {
+            let name = ["t", "x", "y"][k];
+            match value {
+                Some(v) if v.is_finite() => row[k] = *v,
+                _ => {
+                    return Err(bad(
+                        i + 1,
+                        *col,
+                        name,
+                        format!("must be a finite number, got `{cell}`"),
+                    ))
+                }
+            }
+        }
+        if rows.len() >= MAX_WAYPOINTS {
+            return Err(bad(i + 1, 1, "t", format!("at most {MAX_WAYPOINTS} rows")));
+        }
+        if let Some(prev) = rows.last().map(|r: &[f64; 3]| r[0]) {
+            if row[0] <= prev {
+                return Err(bad(
+                    i + 1,
+                    1,
+                    "t",
+                    format!("times must increase: {} after {prev}", row[0]),
+                ));
+            }
+        }
+        rows.push(row);
+    }
+    if rows.len() < 2 {
+        return Err(bad(1, 1, "t, x, y", "give at least two rows".into()));
+    }
+    Ok(rows)
 }
 
 fn backticked<'m>(message: &'m str, prefix: &str) -> Option<&'m str> {
@@ -312,6 +405,12 @@ impl World {
                         "this world's reference is a pose target, which has no speed",
                     ))
                 }
+                ReferenceFile::Csv { .. } => {
+                    return Err(WorldError::flag(
+                        "--vref",
+                        "this world's reference is timed samples, whose times set its speed",
+                    ))
+                }
             }
         }
         if let Some(to) = o.to {
@@ -350,6 +449,35 @@ impl World {
 fn reference(r: &ReferenceFile) -> Result<Reference, Invalid> {
     let freeze = |field: &str, f: Option<f64>| f.map(|t| non_negative(field, t)).transpose();
     Ok(match *r {
+        ReferenceFile::Csv {
+            ref samples,
+            epsilon,
+            ..
+        } => {
+            let field = "reference.csv.samples";
+            let rows = samples.as_deref().unwrap_or_default();
+            if rows.len() < 2 || rows.len() > MAX_WAYPOINTS {
+                return Err(invalid(
+                    field,
+                    format!("2 to {MAX_WAYPOINTS} rows, got {}", rows.len()),
+                ));
+            }
+            let mut times = Vec::with_capacity(rows.len());
+            let mut points = Vec::with_capacity(rows.len());
+            for (i, &[t, x, y]) in rows.iter().enumerate() {
+                let t = finite(&format!("{field}[{i}][0]"), t)?;
+                if times.last().is_some_and(|&prev| t <= prev) {
+                    return Err(invalid(format!("{field}[{i}][0]"), "times must increase"));
+                }
+                times.push(t);
+                points.push(point(&format!("{field}[{i}]"), [x, y])?);
+            }
+            Reference {
+                path: RefPath::timed(times, points),
+                freeze_at: None,
+                stop_epsilon: positive("reference.csv.epsilon", epsilon)?,
+            }
+        }
         ReferenceFile::Waypoints {
             ref points,
             vref,
