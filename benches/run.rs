@@ -99,6 +99,45 @@ fn bench(c: &mut Criterion) {
     c.bench_function("lab_scan_181_beams", |b| {
         b.iter(|| black_box(laser.scan(scene.as_ref(), world.start, 0.0)))
     });
+
+    // A 400 × 400 map_server map (20 m at 5 cm): an outer wall, a grid of rooms with
+    // doors, and scattered pillars; read, thresholded and merged into rectangles.
+    let dir = std::env::temp_dir().join(format!("tracksim-bench-map-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let n = 400u32;
+    let mut pgm = format!("P5\n{n} {n}\n255\n").into_bytes();
+    for r in 0..n {
+        for col in 0..n {
+            let wall = r < 4 || col < 4 || r >= n - 4 || col >= n - 4;
+            let rooms = (r % 80 < 2 || col % 80 < 2) && (r % 80 > 30 || col % 80 > 30);
+            let clear = (150..250).contains(&r) && (150..250).contains(&col);
+            let pillar = (r * 7 + col * 13) % 97 == 0 && !clear;
+            pgm.push(if wall || rooms || pillar { 0 } else { 254 });
+        }
+    }
+    std::fs::write(dir.join("map.pgm"), pgm).unwrap();
+    std::fs::write(
+        dir.join("map.yaml"),
+        "image: map.pgm\nresolution: 0.05\norigin: [0.0, 0.0, 0.0]\nnegate: 0\n\
+         occupied_thresh: 0.65\nfree_thresh: 0.196\n",
+    )
+    .unwrap();
+    let yaml = dir.join("map.yaml");
+    c.bench_function("map_load_400x400", |b| {
+        b.iter(|| black_box(tracksim::world::occupancy::load(&yaml).unwrap()))
+    });
+    // And the whole world: parsed, the map read, its rectangles colliders in rapier.
+    let text = "duration = 1.0\n[start]\nx = 10.0\ny = 10.5\ntheta = 0.0\n\
+                [reference.line]\na = [10.0, 10.5]\nb = [12.0, 10.5]\nvref = 0.3\n\
+                [tracker]\nkx = 0.9\nky = 0.9\nktheta = 0.9\nto = 0.1\n\
+                [plant]\nkind = \"physics\"\n[map]\nyaml = \"map.yaml\"\n";
+    c.bench_function("map_world_and_scene_400x400", |b| {
+        b.iter(|| {
+            let world = tracksim::world::parse_in("map", "map.toml", text, &dir).unwrap();
+            black_box(tracksim::sim::build_scene(&world))
+        })
+    });
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 criterion_group!(benches, bench);

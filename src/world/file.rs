@@ -43,6 +43,8 @@ pub struct WorldFile {
     /// The identified plant's parameter set (`spec/identified.rs`).
     #[serde(default)]
     pub identified: IdentifiedSpec,
+    /// A map_server map (`world/occupancy.rs`), with walls and boxes or without.
+    pub map: Option<MapFile>,
     #[serde(default)]
     pub walls: Vec<WallSpec>,
     #[serde(default)]
@@ -57,6 +59,17 @@ pub struct WorldFile {
     pub criteria: Criteria,
     #[serde(default)]
     pub metrics: SettleRule,
+}
+
+/// `[map] yaml = "…"`: a map_server YAML, relative to the world file.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct MapFile {
+    pub yaml: String,
+    /// The map's occupied cells merged into rectangles, read from `yaml` when the world
+    /// loads and kept here, so that the resolved world needs no file.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub loaded: Option<super::occupancy::MapRects>,
 }
 
 /// Robot start pose in the world frame: m, m, rad.

@@ -7,6 +7,7 @@ mod builtin;
 mod error;
 pub mod file;
 pub mod geometry;
+pub mod occupancy;
 mod span;
 
 pub use builtin::{builtin_names, builtin_text, BUILTINS, DEFAULT_WORLD};
@@ -150,6 +151,17 @@ pub fn parse_in(name: &str, origin: &str, text: &str, base: &Path) -> Result<Wor
     } = &mut file.reference
     {
         *samples = Some(read_csv_reference(&base.join(&*csv))?);
+    }
+    if let Some(map) = file.map.as_mut().filter(|m| m.loaded.is_none()) {
+        let field = index.offset_of("map.yaml").map(|o| line_col(text, o));
+        map.loaded = Some(occupancy::load(&base.join(&map.yaml)).map_err(|e| {
+            WorldError::Bad(BadInput {
+                origin: origin.into(),
+                location: field,
+                field: Some("map.yaml".into()),
+                message: e.to_string(),
+            })
+        })?);
     }
     World::from_file(name, file).map_err(|invalid| {
         WorldError::Bad(BadInput {
@@ -888,6 +900,31 @@ fn obstacles(file: &WorldFile) -> Result<Vec<Obstacle>, Invalid> {
         }
         positive(&field("thickness"), w.thickness)?;
         out.push(w.obstacle(i));
+    }
+    if let Some(loaded) = file.map.as_ref().and_then(|m| m.loaded.as_ref()) {
+        let [ox, oy, yaw] = loaded.origin;
+        for (k, v) in loaded.origin.iter().enumerate() {
+            finite(&format!("map.loaded.origin[{k}]"), *v)?;
+        }
+        let map_pose = Pose::new(ox, oy, yaw);
+        for (i, r) in loaded.rects.iter().enumerate() {
+            let field = format!("map.loaded.rects[{i}]");
+            if r.iter().any(|v| !v.is_finite()) || r[2] <= r[0] || r[3] <= r[1] {
+                return Err(invalid(
+                    field,
+                    "must be [x_min, y_min, x_max, y_max], finite",
+                ));
+            }
+            let centre =
+                map_pose.transform_point(Vec2::new((r[0] + r[2]) / 2.0, (r[1] + r[3]) / 2.0));
+            out.push(Obstacle {
+                name: format!("map[{i}]"),
+                pose: Pose::new(centre.x, centre.y, yaw),
+                half_extents: Vec2::new((r[2] - r[0]) / 2.0, (r[3] - r[1]) / 2.0),
+                movable: None,
+                friction: 0.5,
+            });
+        }
     }
     for (i, b) in file.boxes.iter().enumerate() {
         let field = |name: &str| format!("boxes[{i}].{name}");

@@ -1,0 +1,242 @@
+//! Maps in the ROS map_server format: a YAML file naming an image (PGM or PNG), its
+//! resolution and origin, read into occupied cells and merged into rectangles, each a
+//! static collider, so that a 400 × 400 map is hundreds of bodies for rapier, not 160 000.
+//!
+//! The YAML's fields, as map_server reads them (trinary mode): `image` (relative to the
+//! YAML), `resolution` (m per pixel), `origin` [x, y, yaw] (the pose of the lower-left
+//! pixel's corner), `negate`, `occupied_thresh`, `free_thresh`. A pixel's occupancy is
+//! p = (255 − v)/255 (v/255 with `negate: 1`); p > occupied_thresh is occupied, and only
+//! occupied cells collide (free and unknown cells are open floor). Row 0 of the image is
+//! the top of the map.
+
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// A map_server YAML.
+#[derive(Debug, Clone, Deserialize)]
+pub struct MapYaml {
+    pub image: String,
+    pub resolution: f64,
+    pub origin: [f64; 3],
+    #[serde(default)]
+    pub negate: u8,
+    pub occupied_thresh: f64,
+    pub free_thresh: f64,
+    #[serde(default)]
+    pub mode: Option<String>,
+}
+
+/// The occupied cells of a map merged into rectangles, in the map's own frame (origin at
+/// the lower-left corner, before `yaw`): what the world keeps, inline, once loaded.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MapRects {
+    /// [x, y, yaw] of the map frame in the world, m, m, rad.
+    pub origin: [f64; 3],
+    /// [x_min, y_min, x_max, y_max] in the map frame, m.
+    pub rects: Vec<[f64; 4]>,
+    /// Cells and occupied cells, for the record.
+    pub width: u32,
+    pub height: u32,
+    pub occupied: u64,
+}
+
+/// The most pixels a map may have (a 10 000 × 10 000 map at 5 cm is 500 m on a side).
+pub const MAX_MAP_PIXELS: u64 = 100_000_000;
+
+#[derive(Debug, thiserror::Error)]
+pub enum MapError {
+    #[error("{path}: {message}")]
+    Read { path: String, message: String },
+    #[error("{path}:{line}:{column}: {message}")]
+    Yaml {
+        path: String,
+        line: u64,
+        column: u64,
+        message: String,
+    },
+    #[error("{path}: {field}: {message}")]
+    Field {
+        path: String,
+        field: &'static str,
+        message: String,
+    },
+}
+
+/// Reads `yaml` and its image and merges the occupied cells.
+pub fn load(yaml: &Path) -> Result<MapRects, MapError> {
+    let path = yaml.display().to_string();
+    let text = std::fs::read_to_string(yaml).map_err(|e| MapError::Read {
+        path: path.clone(),
+        message: e.to_string(),
+    })?;
+    let spec: MapYaml = serde_saphyr::from_str(&text).map_err(|e| {
+        let (line, column) = e.location().map_or((1, 1), |l| (l.line(), l.column()));
+        MapError::Yaml {
+            path: path.clone(),
+            line,
+            column,
+            message: e.to_string().lines().next().unwrap_or("bad YAML").into(),
+        }
+    })?;
+    let field = |field, message: String| MapError::Field {
+        path: path.clone(),
+        field,
+        message,
+    };
+    if !(spec.resolution.is_finite() && spec.resolution > 0.0) {
+        return Err(field(
+            "resolution",
+            format!("must be > 0, got {}", spec.resolution),
+        ));
+    }
+    if spec.origin.iter().any(|v| !v.is_finite()) {
+        return Err(field("origin", "must be three finite numbers".into()));
+    }
+    for (name, t) in [
+        ("occupied_thresh", spec.occupied_thresh),
+        ("free_thresh", spec.free_thresh),
+    ] {
+        if !(0.0..=1.0).contains(&t) {
+            return Err(field(name, format!("must be in [0, 1], got {t}")));
+        }
+    }
+    if spec.free_thresh > spec.occupied_thresh {
+        return Err(field(
+            "free_thresh",
+            format!(
+                "must not exceed occupied_thresh ({} > {})",
+                spec.free_thresh, spec.occupied_thresh
+            ),
+        ));
+    }
+    if spec.negate > 1 {
+        return Err(field(
+            "negate",
+            format!("must be 0 or 1, got {}", spec.negate),
+        ));
+    }
+    if let Some(mode) = spec.mode.as_deref().filter(|m| *m != "trinary") {
+        return Err(field(
+            "mode",
+            format!("only map_server's trinary mode is read, got `{mode}`"),
+        ));
+    }
+    let image_path = yaml.parent().unwrap_or(Path::new(".")).join(&spec.image);
+    let image = image::ImageReader::open(&image_path)
+        .and_then(|r| r.with_guessed_format())
+        .map_err(|e| MapError::Read {
+            path: image_path.display().to_string(),
+            message: e.to_string(),
+        })?;
+    let (w, h) = image.into_dimensions().map_err(|e| MapError::Read {
+        path: image_path.display().to_string(),
+        message: e.to_string(),
+    })?;
+    if u64::from(w) * u64::from(h) > MAX_MAP_PIXELS {
+        return Err(field(
+            "image",
+            format!("{w} × {h} pixels; at most {MAX_MAP_PIXELS}"),
+        ));
+    }
+    let grey = image::ImageReader::open(&image_path)
+        .and_then(|r| r.with_guessed_format())
+        .map_err(|e| e.to_string())
+        .and_then(|r| r.decode().map_err(|e| e.to_string()))
+        .map_err(|message| MapError::Read {
+            path: image_path.display().to_string(),
+            message,
+        })?
+        .to_luma8();
+    let occupied = |col: u32, row: u32| {
+        let v = f64::from(grey.get_pixel(col, row).0[0]) / 255.0;
+        let p = if spec.negate == 1 { v } else { 1.0 - v };
+        p > spec.occupied_thresh
+    };
+    let (rects, count) = merge(w, h, occupied, spec.resolution);
+    Ok(MapRects {
+        origin: spec.origin,
+        rects,
+        width: w,
+        height: h,
+        occupied: count,
+    })
+}
+
+/// Merges the occupied cells into rectangles: runs along each row, and a run continues
+/// the rectangle above it when it spans the same columns. Returns the rectangles in the
+/// map frame (row 0 at the top, so at y = (height − 1)·res) and the occupied count.
+pub fn merge(
+    width: u32,
+    height: u32,
+    occupied: impl Fn(u32, u32) -> bool,
+    res: f64,
+) -> (Vec<[f64; 4]>, u64) {
+    // Open rectangles by their column span: (first row, index into `out` when closed).
+    let mut open: std::collections::BTreeMap<(u32, u32), u32> = Default::default();
+    let mut out = Vec::new();
+    let mut count = 0;
+    let close = |(c0, c1): (u32, u32), top: u32, bottom: u32, out: &mut Vec<[f64; 4]>| {
+        // Rows top..=bottom (image rows); y grows upwards.
+        let y_max = f64::from(height - top) * res;
+        let y_min = f64::from(height - bottom - 1) * res;
+        out.push([f64::from(c0) * res, y_min, f64::from(c1 + 1) * res, y_max]);
+    };
+    for row in 0..height {
+        let mut runs = Vec::new();
+        let mut col = 0;
+        while col < width {
+            if occupied(col, row) {
+                let start = col;
+                while col < width && occupied(col, row) {
+                    col += 1;
+                }
+                count += u64::from(col - start);
+                runs.push((start, col - 1));
+            } else {
+                col += 1;
+            }
+        }
+        let mut next = std::collections::BTreeMap::new();
+        for span in runs {
+            let top = open.remove(&span).unwrap_or(row);
+            next.insert(span, top);
+        }
+        for (span, top) in std::mem::replace(&mut open, next) {
+            close(span, top, row - 1, &mut out);
+        }
+    }
+    for (span, top) in open {
+        close(span, top, height - 1, &mut out);
+    }
+    (out, count)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn merging_covers_exactly_the_occupied_cells() {
+        // An L and a separate cell, on a 6 × 4 image (rows from the top).
+        let image = ["##....", "##..#.", "##....", "######"];
+        let occ = |c: u32, r: u32| image[r as usize].as_bytes()[c as usize] == b'#';
+        let (rects, count) = merge(6, 4, occ, 1.0);
+        assert_eq!(count, 13);
+        let area: f64 = rects.iter().map(|r| (r[2] - r[0]) * (r[3] - r[1])).sum();
+        assert_eq!(area, 13.0);
+        // Every occupied cell's centre is in exactly one rectangle, every free one in none.
+        for r in 0..4 {
+            for c in 0..6 {
+                let (x, y) = (c as f64 + 0.5, (3 - r) as f64 + 0.5);
+                let inside = rects
+                    .iter()
+                    .filter(|q| q[0] < x && x < q[2] && q[1] < y && y < q[3])
+                    .count();
+                assert_eq!(inside, usize::from(occ(c, r)), "cell ({c}, {r})");
+            }
+        }
+        // The left column of the L is one rectangle of three rows, not three runs.
+        assert!(rects.contains(&[0.0, 1.0, 2.0, 4.0]), "{rects:?}");
+    }
+}
