@@ -32,7 +32,27 @@ enum Command {
     /// `[dynamics]` fragment.
     Calibrate(cmd::calibrate::CalibrateArgs),
     /// List the built-in worlds.
-    Worlds,
+    Worlds {
+        /// As a JSON array: name, description, whether it is the default, plant, tracker.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Print a shell completion script (bash, zsh, fish, elvish, powershell) on stdout.
+    Completions { shell: clap_complete::Shell },
+}
+
+/// The completion script for `shell`, written without clap_complete's panic on a closed
+/// pipe (`tracksim completions bash | head`).
+fn completions(shell: clap_complete::Shell) -> anyhow::Result<()> {
+    use clap::CommandFactory;
+    use clap_complete::Generator;
+    use std::io::Write;
+    let mut command = Cli::command().bin_name("tracksim");
+    command.build();
+    let mut script = Vec::new();
+    shell.try_generate(&command, &mut script)?;
+    std::io::stdout().write_all(&script)?;
+    Ok(())
 }
 
 fn main() -> ExitCode {
@@ -43,7 +63,8 @@ fn main() -> ExitCode {
         Some(Command::Replay(args)) => cmd::replay::replay(args),
         Some(Command::Sweep(args)) => cmd::sweep::sweep(args),
         Some(Command::Calibrate(args)) => cmd::calibrate::calibrate(args),
-        Some(Command::Worlds) => cmd::list_worlds().map(|()| Outcome::Pass),
+        Some(Command::Worlds { json }) => cmd::list_worlds(json).map(|()| Outcome::Pass),
+        Some(Command::Completions { shell }) => completions(shell).map(|()| Outcome::Pass),
     };
     match result {
         Ok(Outcome::Pass) => ExitCode::SUCCESS,

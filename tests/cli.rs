@@ -399,3 +399,41 @@ fn run_takes_the_tracker_from_the_command_line_or_the_file() {
     assert_eq!(paper["tracker"], "scaglia2010");
     assert_ne!(v["rms_error_m"], paper["rms_error_m"]);
 }
+
+#[test]
+fn worlds_json_lists_every_builtin_with_its_default_plant_and_tracker() {
+    let o = tracksim(&["worlds", "--json"]);
+    assert_eq!(o.status.code(), Some(0));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let names: Vec<&str> = v
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|w| w["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(names, tracksim::world::builtin_names());
+    let defaults: Vec<_> = v
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|w| w["default"] == true)
+        .collect();
+    assert_eq!(defaults.len(), 1);
+    assert_eq!(defaults[0]["name"], tracksim::world::DEFAULT_WORLD);
+    assert!(v[0]["tracker"].is_string() && v[0]["plant"].is_string());
+}
+
+#[test]
+fn completions_name_the_subcommands_and_their_flags() {
+    for shell in ["bash", "zsh", "fish", "powershell", "elvish"] {
+        let o = tracksim(&["completions", shell]);
+        assert_eq!(o.status.code(), Some(0), "{shell}");
+        let script = String::from_utf8_lossy(&o.stdout);
+        // Long flags by name (fish writes `-l tracker`).
+        for word in ["sweep", "replay", "tracker", "pose-source"] {
+            assert!(script.contains(word), "{shell} lacks {word}");
+        }
+    }
+    let o = tracksim(&["completions", "tcsh"]);
+    assert_eq!(o.status.code(), Some(2));
+}

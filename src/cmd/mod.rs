@@ -27,16 +27,27 @@ pub(crate) fn jobs_or_cores(jobs: Option<usize>) -> usize {
     jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
 }
 
-pub(crate) fn list_worlds() -> Result<()> {
+pub(crate) fn list_worlds(json: bool) -> Result<()> {
     let mut out = std::io::stdout().lock();
+    let mut rows = Vec::new();
     for (name, _) in world::BUILTINS {
-        let description = world::load(name)?.description;
-        let default = if *name == world::DEFAULT_WORLD {
-            " (default)"
+        let w = world::load(name)?;
+        let default = *name == world::DEFAULT_WORLD;
+        if json {
+            rows.push(serde_json::json!({
+                "name": name,
+                "description": w.description,
+                "default": default,
+                "plant": w.plant,
+                "tracker": w.tracker,
+            }));
         } else {
-            ""
-        };
-        writeln!(out, "{name:<12} {description}{default}")?;
+            let mark = if default { " (default)" } else { "" };
+            writeln!(out, "{name:<12} {}{mark}", w.description)?;
+        }
+    }
+    if json {
+        writeln!(out, "{}", serde_json::to_string_pretty(&rows)?)?;
     }
     Ok(())
 }
