@@ -57,7 +57,7 @@ use serde::{Deserialize, Serialize};
 const REVERSE_OK_M: f64 = 0.1;
 
 /// The world file's `[avoid]` table.
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct AvoidSpec {
     /// ρ0: returns nearer than this (beyond the robot's reach) repel, m.
@@ -109,7 +109,7 @@ impl Default for AvoidSpec {
 }
 
 /// The adjusted command and why.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct Avoidance {
     pub v: f64,
     pub w: f64,
@@ -118,6 +118,7 @@ pub struct Avoidance {
     /// Free path ahead of the chassis' front, m (infinite if none seen; null in JSON,
     /// which has no infinity).
     #[serde(with = "infinite_as_null")]
+    #[schemars(with = "Option<f64>")]
     pub path_ahead_m: f64,
     /// The side taken round what is in the way: +1 left, −1 right, 0 none.
     pub side: f64,

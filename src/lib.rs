@@ -20,6 +20,7 @@ pub mod report;
 pub mod robot;
 pub mod run;
 pub mod scene;
+pub mod schema;
 pub mod sensors;
 pub mod sim;
 pub mod spec;

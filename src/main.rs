@@ -37,6 +37,9 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Print a JSON Schema: world (the world file), control, wheels or summary (a log's
+    /// JSON telemetry); the same as schemas/NAME.schema.json.
+    Schema { name: String },
     /// Print a shell completion script (bash, zsh, fish, elvish, powershell) on stdout.
     Completions { shell: clap_complete::Shell },
 }
@@ -64,6 +67,7 @@ fn main() -> ExitCode {
         Some(Command::Sweep(args)) => cmd::sweep::sweep(args),
         Some(Command::Calibrate(args)) => cmd::calibrate::calibrate(args),
         Some(Command::Worlds { json }) => cmd::list_worlds(json).map(|()| Outcome::Pass),
+        Some(Command::Schema { name }) => cmd::print_schema(&name).map(|()| Outcome::Pass),
         Some(Command::Completions { shell }) => completions(shell).map(|()| Outcome::Pass),
     };
     match result {

@@ -12,7 +12,7 @@ pub type Vec2 = Vector2<f64>;
 
 /// A planar pose (x, y, θ): metres and radians, in whatever frame the name of the
 /// variable holding it says (`pose_in_world`, `pose_in_odom`).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize, schemars::JsonSchema)]
 pub struct Pose {
     pub x: f64,
     pub y: f64,

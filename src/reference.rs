@@ -8,7 +8,9 @@ use crate::pose::Vec2;
 use std::f64::consts::FRAC_PI_2;
 
 /// Direction of travel round a circle.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Deserialize, serde::Serialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, serde::Deserialize, serde::Serialize, schemars::JsonSchema,
+)]
 #[serde(rename_all = "lowercase")]
 pub enum Direction {
     /// Counter-clockwise, the paper's experiment 1.
@@ -79,9 +81,12 @@ pub struct FinalHeading {
 }
 
 /// The reference at one instant: where it is, which way it points, how it moves.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize, schemars::JsonSchema,
+)]
 pub struct RefState {
     /// (xref, yref), m.
+    #[schemars(with = "[f64; 2]")]
     pub position: Vec2,
     /// θref, rad (unwrapped).
     pub heading: f64,

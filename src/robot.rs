@@ -15,7 +15,7 @@ pub const PWM_FULL_SCALE: f64 = 500.0;
 /// Standard gravity, m/s².
 pub const GRAVITY: f64 = 9.80665;
 
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct RobotSpec {
     /// Total mass, kg. The maker gives 9 kg for the Pioneer 2DX base (Stage's model
@@ -97,7 +97,7 @@ impl RobotSpec {
 /// massless wheels, no firmware ramps or speed limits, ideal velocity tracking in place of
 /// the PID, exact encoders, no caster drag. (The host–robot link has its own table,
 /// `[link]`: `spec/link.rs`.) All off is the unicycle.
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct DynamicsSpec {
     /// Motor torque saturates at the wheel.

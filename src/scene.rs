@@ -26,7 +26,7 @@ pub struct Obstacle {
 }
 
 /// A contact that started between the robot and an obstacle.
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize, schemars::JsonSchema)]
 pub struct Collision {
     /// Simulated time, s.
     pub t: f64,

@@ -35,7 +35,7 @@ use crate::world::{whole_ticks, PlantKind, PoseSource, World};
 pub const MAP_CELL_M: f64 = 0.05;
 
 /// What the loop saw at sampling instant n; in a log, one `/control` message.
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize, schemars::JsonSchema)]
 pub struct Sample {
     pub tick: u64,
     /// nTo, s.
@@ -49,6 +49,7 @@ pub struct Sample {
     /// The reference at nTo: (xref, yref, θref)[n], its velocity and acceleration.
     pub reference: RefState,
     /// (xref, yref)[n+1].
+    #[schemars(with = "[f64; 2]")]
     pub ref_next: Vec2,
     /// The tracker's output: its command (v, w), aim, and its diagnostics under its name.
     #[serde(flatten)]

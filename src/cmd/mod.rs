@@ -51,3 +51,20 @@ pub(crate) fn list_worlds(json: bool) -> Result<()> {
     }
     Ok(())
 }
+
+pub(crate) fn print_schema(name: &str) -> Result<()> {
+    let Some((_, schema)) = tracksim::schema::ALL.iter().find(|(n, _)| *n == name) else {
+        let known: Vec<_> = tracksim::schema::ALL.iter().map(|(n, _)| *n).collect();
+        return Err(BadInput(format!(
+            "unknown schema `{name}` (known: {})",
+            known.join(", ")
+        ))
+        .into());
+    };
+    writeln!(
+        std::io::stdout().lock(),
+        "{}",
+        serde_json::to_string_pretty(&schema())?
+    )?;
+    Ok(())
+}

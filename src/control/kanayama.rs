@@ -39,7 +39,7 @@ use crate::pose::wrap_to_pi;
 use serde::{Deserialize, Serialize};
 
 /// `[tracker.kanayama1990]`.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct KanayamaGains {
     /// Kx, s⁻¹.

@@ -126,6 +126,51 @@ impl<'de> Deserialize<'de> for Diagnostics {
     }
 }
 
+impl schemars::JsonSchema for Diagnostics {
+    fn schema_name() -> Cow<'static, str> {
+        "Diagnostics".into()
+    }
+
+    /// `tracker`, the tracker's name, and under that name an object of numbers.
+    fn json_schema(_: &mut schemars::SchemaGenerator) -> schemars::Schema {
+        let mut properties = serde_json::Map::new();
+        properties.insert("tracker".into(), tracker_names_schema());
+        for kind in TrackerKind::ALL {
+            properties.insert(
+                kind.name().into(),
+                serde_json::json!({
+                    "type": "object",
+                    "additionalProperties": { "type": "number" },
+                    "description": format!("{kind}'s own quantities, when it is the tracker"),
+                }),
+            );
+        }
+        schemars::json_schema!({
+            "type": "object",
+            "properties": properties,
+            "required": ["tracker"],
+        })
+    }
+}
+
+/// Every tracker's name, as a JSON Schema enum.
+fn tracker_names_schema() -> serde_json::Value {
+    let names: Vec<&str> = TrackerKind::ALL.iter().map(|k| k.name()).collect();
+    serde_json::json!({ "type": "string", "enum": names })
+}
+
+impl schemars::JsonSchema for TrackerKind {
+    fn schema_name() -> Cow<'static, str> {
+        "TrackerKind".into()
+    }
+
+    fn json_schema(_: &mut schemars::SchemaGenerator) -> schemars::Schema {
+        tracker_names_schema()
+            .try_into()
+            .expect("an object is a schema")
+    }
+}
+
 /// A map read in its own order (serde's maps sort or hash).
 struct Ordered<T>(Vec<(String, T)>);
 
@@ -154,7 +199,7 @@ impl<'de, T: Deserialize<'de>> Deserialize<'de> for Ordered<T> {
 
 /// The tracker's output for one step: the command held over [nTo, (n+1)To), where it
 /// aims, and its own intermediate quantities.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct TrackerOutput {
     /// V[n], m/s.
     pub v: f64,
@@ -162,6 +207,7 @@ pub struct TrackerOutput {
     pub w: f64,
     /// The point this step steers for, world frame (the avoider bends the field towards
     /// it): the paper's (xd, yd)[n+1], Kanayama's reference point, pure pursuit's goal.
+    #[schemars(with = "[f64; 2]")]
     pub aim: Vec2,
     /// Whether the tracker is turning to a final heading at a stopped reference.
     pub finishing: bool,

@@ -40,7 +40,7 @@ use crate::pose::{rotate, Vec2};
 use serde::{Deserialize, Serialize};
 
 /// `[tracker.pointahead]`.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct PointAheadGains {
     /// a: how far ahead of the axle the controlled point is, m.

@@ -40,7 +40,7 @@ use crate::reference::Reference;
 use serde::{Deserialize, Serialize};
 
 /// `[tracker.pure_pursuit]`.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct PurePursuitGains {
     /// L: the lookahead distance, m.

@@ -20,7 +20,7 @@ use crate::scene::{Collision, ContactStats, Scene};
 use serde::Serialize;
 
 /// What a plant counts over a run.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, serde::Deserialize, schemars::JsonSchema)]
 pub struct PlantStats {
     pub collisions: u32,
     /// Largest contact impulse in one rigid-body step, N·s.
@@ -43,7 +43,7 @@ impl From<ContactStats> for PlantStats {
 }
 
 /// One wheel, as the onboard firmware sees it.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize, schemars::JsonSchema)]
 pub struct WheelTelemetry {
     /// From the ramped setpoints, rad/s.
     pub target_omega: f64,

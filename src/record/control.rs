@@ -8,7 +8,7 @@ use crate::plant::{PlantStats, WheelTelemetry};
 use serde::{Deserialize, Serialize};
 
 /// One onboard servo cycle.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct WheelsMessage {
     pub t: f64,
     pub right: WheelTelemetry,
@@ -16,7 +16,7 @@ pub struct WheelsMessage {
 }
 
 /// The run's counters at the end: with the `/control` samples, all a report needs.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct SummaryMessage {
     pub stats: PlantStats,
     pub odometry_drift_m: f64,
@@ -27,31 +27,16 @@ pub struct SummaryMessage {
     pub interrupted: bool,
 }
 
-/// A JSON schema that lists a message's fields, enough for Foxglove to plot any of them.
-pub fn json_schema(title: &str, example: &serde_json::Value) -> Vec<u8> {
-    let properties: serde_json::Map<String, serde_json::Value> = example
-        .as_object()
-        .map(|o| {
-            o.iter()
-                .map(|(k, v)| {
-                    let kind = match v {
-                        serde_json::Value::Bool(_) => "boolean",
-                        serde_json::Value::Number(_) => "number",
-                        serde_json::Value::Object(_) => "object",
-                        serde_json::Value::Array(_) => "array",
-                        serde_json::Value::String(_) => "string",
-                        // A null in the example: a number where the run has one.
-                        serde_json::Value::Null => "number",
-                    };
-                    (k.clone(), serde_json::json!({ "type": [kind, "null"] }))
-                })
-                .collect()
-        })
-        .unwrap_or_default();
-    serde_json::to_vec(&serde_json::json!({
-        "title": title,
-        "type": "object",
-        "properties": properties,
-    }))
-    .expect("a schema serialises")
+/// The JSON Schemas of the telemetry messages, generated from their types (schemars): what
+/// the log's JSON channels carry, and `schemas/*.schema.json` holds.
+pub fn control_schema() -> serde_json::Value {
+    schemars::schema_for!(crate::sim::Sample).to_value()
+}
+
+pub fn wheels_schema() -> serde_json::Value {
+    schemars::schema_for!(WheelsMessage).to_value()
+}
+
+pub fn summary_schema() -> serde_json::Value {
+    schemars::schema_for!(SummaryMessage).to_value()
 }

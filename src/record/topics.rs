@@ -276,49 +276,6 @@ pub fn map_grid(ns: u64, grid: &crate::map::MapGrid) -> fg::Grid {
     }
 }
 
-/// A sample with every optional field present, for the `/control` JSON schema.
-pub fn example_sample() -> Sample {
-    Sample {
-        tick: 0,
-        t: 0.0,
-        pose: Pose::new(0.0, 0.0, 0.0),
-        pose_in_world: Pose::new(0.0, 0.0, 0.0),
-        pose_in_odom: Pose::new(0.0, 0.0, 0.0),
-        reference: crate::reference::RefState {
-            position: Vec2::zeros(),
-            heading: 0.0,
-            v: 0.0,
-            w: 0.0,
-            accel: 0.0,
-            alpha: 0.0,
-        },
-        ref_next: Vec2::zeros(),
-        out: crate::control::TrackerOutput {
-            v: 0.0,
-            w: 0.0,
-            aim: Vec2::zeros(),
-            finishing: false,
-            diagnostics: crate::control::Diagnostics::new(
-                crate::control::TrackerKind::Scaglia2010,
-                [],
-            ),
-        },
-        v_out: 0.0,
-        w_out: 0.0,
-        avoidance: Some(crate::avoid::Avoidance {
-            v: 0.0,
-            w: 0.0,
-            activation: 0.0,
-            path_ahead_m: 0.0,
-            side: 0.0,
-        }),
-        clearance_m: Some(0.0),
-        error_m: 0.0,
-        error_truth_m: 0.0,
-        inter_sample_max_m: Some(0.0),
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -5,7 +5,7 @@
 //! simulated time (tick · dt in ns), never the wall clock, so the same world and seed give
 //! the same bytes. The run's wall time is therefore not in the log at all.
 
-use super::control::{json_schema, SummaryMessage, WheelsMessage};
+use super::control::{SummaryMessage, WheelsMessage};
 use super::topics;
 use crate::pose::Vec2;
 use crate::report::RunReport;
@@ -113,15 +113,25 @@ impl<W: Write + Seek> Recorder<W> {
         add_foxglove(&mut writer, &mut ids, "/scan", LaserScan::get_schema())?;
         add_foxglove(&mut writer, &mut ids, "/scene", SceneUpdate::get_schema())?;
         add_foxglove(&mut writer, &mut ids, "/map", Grid::get_schema())?;
-        let control = serde_json::to_value(topics::example_sample()).expect("json");
-        let wheels = serde_json::json!({"t": 0.0, "right": {}, "left": {}});
-        let summary = serde_json::json!({"stats": {}, "odometry_drift_m": 0.0});
-        for (topic, title, example) in [
-            ("/control", "tracksim.Control", control),
-            ("/wheels", "tracksim.Wheels", wheels),
-            ("/run/summary", "tracksim.Summary", summary),
+        for (topic, title, schema) in [
+            (
+                "/control",
+                "tracksim.Control",
+                super::control::control_schema(),
+            ),
+            (
+                "/wheels",
+                "tracksim.Wheels",
+                super::control::wheels_schema(),
+            ),
+            (
+                "/run/summary",
+                "tracksim.Summary",
+                super::control::summary_schema(),
+            ),
         ] {
-            let sid = writer.add_schema(title, "jsonschema", &json_schema(title, &example))?;
+            let data = serde_json::to_vec(&schema).expect("a schema serialises");
+            let sid = writer.add_schema(title, "jsonschema", &data)?;
             ids.insert(
                 topic,
                 writer.add_channel(sid, topic, "json", &BTreeMap::new())?,

@@ -15,7 +15,7 @@ use rapier2d::prelude::{Ray, Vector};
 use serde::{Deserialize, Serialize};
 
 /// The world file's `[laser]` table.
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct LaserSpec {
     /// Beams in the fan: 181 (1°) or 361 (0.5°) on the LMS200.

@@ -4,7 +4,9 @@
 use serde::{Deserialize, Serialize};
 
 /// A published parameter set θ1…θ6, by name.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize, schemars::JsonSchema,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum IdentifiedSet {
     /// Pioneer 2-DX with its onboard computer: the paper's robot, near enough.
@@ -63,7 +65,7 @@ impl IdentifiedSet {
 }
 
 /// The `[identified]` table of a world file.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Deserialize, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Deserialize, Serialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct IdentifiedSpec {
     pub set: IdentifiedSet,

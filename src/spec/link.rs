@@ -7,7 +7,9 @@ use serde::{Deserialize, Serialize};
 pub const BITS_PER_BYTE: f64 = 10.0;
 
 /// How the host's cycle is timed.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize)]
+#[derive(
+    Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize, schemars::JsonSchema,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum LinkMode {
     /// The host's cycle runs on each SIP's arrival (ARIA's default).
@@ -30,7 +32,7 @@ impl LinkMode {
 }
 
 /// The `[link]` table of a world file.
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct LinkSpec {
     pub mode: LinkMode,

@@ -14,7 +14,7 @@ use crate::spec::identified::IdentifiedSpec;
 use crate::spec::link::LinkSpec;
 use serde::{Deserialize, Serialize};
 
-#[derive(Debug, Clone, Deserialize, Serialize)]
+#[derive(Debug, Clone, Deserialize, Serialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct WorldFile {
     /// One line shown by `tracksim worlds`.
@@ -62,7 +62,7 @@ pub struct WorldFile {
 }
 
 /// `[map] yaml = "…"`: a map_server YAML, relative to the world file.
-#[derive(Debug, Clone, Deserialize, Serialize)]
+#[derive(Debug, Clone, Deserialize, Serialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct MapFile {
     pub yaml: String,
@@ -73,7 +73,7 @@ pub struct MapFile {
 }
 
 /// Robot start pose in the world frame: m, m, rad.
-#[derive(Debug, Clone, Copy, Deserialize, Serialize)]
+#[derive(Debug, Clone, Copy, Deserialize, Serialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct StartFile {
     pub x: f64,
@@ -83,7 +83,7 @@ pub struct StartFile {
 
 /// Exactly one of `[reference.line]`, `[reference.circle]`, `[reference.waypoints]`,
 /// `[reference.csv]`, `[reference.pose]`.
-#[derive(Debug, Clone, Deserialize, Serialize)]
+#[derive(Debug, Clone, Deserialize, Serialize, schemars::JsonSchema)]
 #[serde(rename_all = "snake_case", deny_unknown_fields)]
 pub enum ReferenceFile {
     Line {
@@ -154,7 +154,7 @@ fn ccw() -> Direction {
 
 /// Which tracker runs, at what sample time, on which pose; the paper's gains at the top
 /// (each in (0, 1)), every other tracker's gains in its own sub-table, defaulted.
-#[derive(Debug, Clone, Copy, Deserialize, Serialize)]
+#[derive(Debug, Clone, Copy, Deserialize, Serialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct TrackerFile {
     /// The tracker that drives the robot (`control::TrackerKind`); the paper's by default.
@@ -178,7 +178,9 @@ pub struct TrackerFile {
     pub pure_pursuit: PurePursuitGains,
 }
 
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize)]
+#[derive(
+    Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize, schemars::JsonSchema,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum PoseSource {
     #[default]
@@ -203,7 +205,19 @@ impl PoseSource {
     }
 }
 
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, PartialOrd, Ord, Deserialize, Serialize)]
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    Default,
+    PartialEq,
+    Eq,
+    PartialOrd,
+    Ord,
+    Deserialize,
+    Serialize,
+    schemars::JsonSchema,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum PlantKind {
     /// The ideal unicycle, stepped exactly.
@@ -277,14 +291,14 @@ impl std::str::FromStr for PoseSource {
     }
 }
 
-#[derive(Debug, Clone, Copy, Default, Deserialize, Serialize)]
+#[derive(Debug, Clone, Copy, Default, Deserialize, Serialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct PlantFile {
     #[serde(default)]
     pub kind: PlantKind,
 }
 
-#[derive(Debug, Clone, Copy, Deserialize, Serialize)]
+#[derive(Debug, Clone, Copy, Deserialize, Serialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SimFile {
     /// The tick of the simulation clock, s: the step of the wheel, tyre and motor
@@ -316,7 +330,7 @@ impl Default for SimFile {
 }
 
 /// Pass criteria; each one given is checked, each one left out is not.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Deserialize, Serialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Deserialize, Serialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Criteria {
     /// Max sample-instant error after settling, before the reference stops, m.
@@ -345,7 +359,7 @@ pub struct Criteria {
 }
 
 /// When the robot counts as having reached the path ("settled"); see `metrics.rs`.
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct SettleRule {
     /// The last this fraction of the tracking phase is taken as steady state.

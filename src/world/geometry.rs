@@ -13,7 +13,7 @@ use serde::{Deserialize, Serialize};
 
 /// A wall from `from` to `to`, `thickness` wide, capped so that walls meeting at a corner
 /// close it. Rooms and doorways are written as runs of these.
-#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct WallSpec {
     pub from: [f64; 2],
@@ -27,7 +27,7 @@ fn default_thickness() -> f64 {
 }
 
 /// A box: static (furniture, pillars) or movable (mass, and floor friction).
-#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct BoxSpec {
     pub center: [f64; 2],

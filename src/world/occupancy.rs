@@ -28,7 +28,7 @@ pub struct MapYaml {
 
 /// The occupied cells of a map merged into rectangles, in the map's own frame (origin at
 /// the lower-left corner, before `yaw`): what the world keeps, inline, once loaded.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct MapRects {
     /// [x, y, yaw] of the map frame in the world, m, m, rad.

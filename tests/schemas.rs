@@ -1,0 +1,97 @@
+//! The shipped JSON Schemas: the same as the types generate, and every world file and
+//! every kind of telemetry message valid against them.
+
+use std::path::{Path, PathBuf};
+
+fn root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn shipped(name: &str) -> serde_json::Value {
+    let path = root().join("schemas").join(format!("{name}.schema.json"));
+    serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap()
+}
+
+#[test]
+fn the_shipped_schemas_are_the_generated_ones() {
+    for (name, schema) in tracksim::schema::ALL {
+        assert_eq!(
+            shipped(name),
+            schema(),
+            "schemas/{name}.schema.json is stale: regenerate it with `tracksim schema {name}`"
+        );
+    }
+}
+
+/// Every `.toml` world under `dir`, recursively.
+fn worlds_under(dir: &Path, out: &mut Vec<PathBuf>) {
+    for entry in std::fs::read_dir(dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.is_dir() {
+            worlds_under(&path, out);
+        } else if path.extension().is_some_and(|e| e == "toml") {
+            out.push(path);
+        }
+    }
+}
+
+#[test]
+fn every_shipped_world_file_is_valid_against_the_world_schema() {
+    let validator = jsonschema::validator_for(&shipped("world")).unwrap();
+    let mut files = Vec::new();
+    for dir in ["worlds", "examples"] {
+        worlds_under(&root().join(dir), &mut files);
+    }
+    assert!(files.len() >= 9, "{files:?}");
+    for path in files {
+        let text = std::fs::read_to_string(&path).unwrap();
+        let value: toml::Value = toml::from_str(&text).unwrap();
+        let json = serde_json::to_value(value).unwrap();
+        let errors: Vec<String> = validator
+            .iter_errors(&json)
+            .map(|e| e.to_string())
+            .collect();
+        assert!(errors.is_empty(), "{}: {errors:#?}", path.display());
+    }
+    // And the schema refuses what the loader refuses: an unknown field.
+    let bad = serde_json::json!({"duration": 1.0, "bogus": 1});
+    assert!(!validator.is_valid(&bad));
+}
+
+#[test]
+fn every_telemetry_message_of_a_lab_log_is_valid_against_its_schema() {
+    let world = tracksim::world::load("lab")
+        .unwrap()
+        .with_overrides(&tracksim::world::Overrides {
+            plant: Some(tracksim::world::PlantKind::Physics),
+            tracker: Some(tracksim::control::TrackerKind::Kanayama1990),
+            ..Default::default()
+        })
+        .unwrap();
+    let mut recorder =
+        tracksim::record::Recorder::new(&world, std::io::Cursor::new(Vec::new()), None).unwrap();
+    let outcome = tracksim::run::run_with(&world, &mut recorder);
+    let bytes = recorder
+        .finish(&outcome.trace, &outcome.report)
+        .unwrap()
+        .0
+        .into_inner();
+    let contents =
+        tracksim::record::read::read_from(std::io::Cursor::new(&bytes), bytes.len() as u64)
+            .unwrap();
+    for (topic, name) in [
+        ("/control", "control"),
+        ("/wheels", "wheels"),
+        ("/run/summary", "summary"),
+    ] {
+        let validator = jsonschema::validator_for(&shipped(name)).unwrap();
+        let mut n = 0;
+        for m in contents.on(topic) {
+            let v: serde_json::Value = serde_json::from_slice(&m.data).unwrap();
+            let errors: Vec<String> = validator.iter_errors(&v).map(|e| e.to_string()).collect();
+            assert!(errors.is_empty(), "{topic}: {errors:#?}");
+            n += 1;
+        }
+        assert!(n > 0, "no {topic}");
+    }
+}
