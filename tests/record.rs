@@ -468,18 +468,7 @@ fn a_log_another_run_is_writing_is_refused_and_left_alone() {
 
 /// The lab on the physics plant recorded in memory: the bytes and what they hold.
 fn lab_log() -> (Vec<u8>, tracksim::record::read::LogContents) {
-    let world = lab_physics();
-    let mut recorder = Recorder::new(&world, std::io::Cursor::new(Vec::new()), None).unwrap();
-    let outcome = tracksim::run::run_with(&world, &mut recorder);
-    let bytes = recorder
-        .finish(&outcome.trace, &outcome.report)
-        .unwrap()
-        .0
-        .into_inner();
-    let contents =
-        tracksim::record::read::read_from(std::io::Cursor::new(&bytes), bytes.len() as u64)
-            .unwrap();
-    (bytes, contents)
+    common::record_in_memory(&lab_physics())
 }
 
 #[test]

@@ -3,6 +3,16 @@
 
 use tracksim::world::{self, Overrides, PlantKind};
 
+/// The largest error at the samples of a run, from its first on, m.
+fn worst_sample_error(outcome: &tracksim::run::RunOutcome) -> f64 {
+    outcome
+        .trace
+        .samples
+        .iter()
+        .map(|s| s.error_m)
+        .fold(0.0, f64::max)
+}
+
 #[test]
 fn the_exact_plant_tracks_a_waypoint_polyline_to_round_off() {
     let world = world::load("waypoints").unwrap();
@@ -12,12 +22,7 @@ fn the_exact_plant_tracks_a_waypoint_polyline_to_round_off() {
     // The paper's step reaches ref[n+1] exactly on the unicycle, corners or not.
     assert!(e < 1e-6, "{e} m");
     // Every sample, corners included, from the first on: no settling needed.
-    let worst = outcome
-        .trace
-        .samples
-        .iter()
-        .map(|s| s.error_m)
-        .fold(0.0, f64::max);
+    let worst = worst_sample_error(&outcome);
     assert!(worst < 1e-6, "{worst} m");
     // And it ends on the last waypoint.
     let last = outcome.trace.samples.last().unwrap().pose_in_world;
@@ -76,12 +81,7 @@ fn figure_eight() -> std::path::PathBuf {
 fn the_exact_plant_tracks_csv_samples_to_round_off() {
     let world = world::load(figure_eight().to_str().unwrap()).unwrap();
     let outcome = tracksim::run::run(&world);
-    let worst = outcome
-        .trace
-        .samples
-        .iter()
-        .map(|s| s.error_m)
-        .fold(0.0, f64::max);
+    let worst = worst_sample_error(&outcome);
     assert!(worst < 1e-6, "{worst} m");
     // The CSV's last row, (1.5·sin 2π, 0.75·sin 4π) to its 6 decimals, is where it ends.
     let last = outcome.trace.samples.last().unwrap().pose_in_world;

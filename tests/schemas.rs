@@ -1,6 +1,8 @@
 //! The shipped JSON Schemas: the same as the types generate, and every world file and
 //! every kind of telemetry message valid against them.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 
 fn root() -> &'static Path {
@@ -68,17 +70,7 @@ fn every_telemetry_message_of_a_lab_log_is_valid_against_its_schema() {
             ..Default::default()
         })
         .unwrap();
-    let mut recorder =
-        tracksim::record::Recorder::new(&world, std::io::Cursor::new(Vec::new()), None).unwrap();
-    let outcome = tracksim::run::run_with(&world, &mut recorder);
-    let bytes = recorder
-        .finish(&outcome.trace, &outcome.report)
-        .unwrap()
-        .0
-        .into_inner();
-    let contents =
-        tracksim::record::read::read_from(std::io::Cursor::new(&bytes), bytes.len() as u64)
-            .unwrap();
+    let (_, contents) = common::record_in_memory(&world);
     for (topic, name) in [
         ("/control", "control"),
         ("/wheels", "wheels"),

@@ -30,3 +30,21 @@ pub fn assert_exit(o: &Output, code: i32) {
         String::from_utf8_lossy(&o.stderr)
     );
 }
+
+/// `world` recorded in memory: the log's bytes and what they hold.
+pub fn record_in_memory(
+    world: &tracksim::world::World,
+) -> (Vec<u8>, tracksim::record::read::LogContents) {
+    let sink = std::io::Cursor::new(Vec::new());
+    let mut recorder = tracksim::record::Recorder::new(world, sink, None).unwrap();
+    let outcome = tracksim::run::run_with(world, &mut recorder);
+    let bytes = recorder
+        .finish(&outcome.trace, &outcome.report)
+        .unwrap()
+        .0
+        .into_inner();
+    let contents =
+        tracksim::record::read::read_from(std::io::Cursor::new(&bytes), bytes.len() as u64)
+            .unwrap();
+    (bytes, contents)
+}
