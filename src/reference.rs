@@ -49,6 +49,8 @@ pub enum Path {
         vref: f64,
         /// Path length to each point from the first (0 first), m.
         lengths: Vec<f64>,
+        /// Each segment's heading, unwrapped along the path, rad.
+        headings: Vec<f64>,
     },
     /// Timed positions (a CSV of t, x, y), straight between samples, holding at the last.
     /// Between samples the reference moves at the samples' speed along the chord; its
@@ -120,10 +122,19 @@ impl Path {
     /// checked when a world loads).
     pub fn polyline(points: Vec<Vec2>, vref: f64) -> Path {
         let mut lengths = Vec::with_capacity(points.len());
+        let mut headings: Vec<f64> = Vec::with_capacity(points.len());
         let mut total = 0.0;
         for (i, p) in points.iter().enumerate() {
             if i > 0 {
-                total += (p - points[i - 1]).norm();
+                let d = p - points[i - 1];
+                total += d.norm();
+                let raw = d.y.atan2(d.x);
+                // Unwrapped, so θref is continuous across ±π as the circle's is.
+                headings.push(
+                    headings
+                        .last()
+                        .map_or(raw, |&h| crate::pose::nearest_branch(raw, h)),
+                );
             }
             lengths.push(total);
         }
@@ -131,6 +142,7 @@ impl Path {
             points,
             vref,
             lengths,
+            headings,
         }
     }
 }
@@ -157,7 +169,9 @@ impl Path {
             let mut carry = headings[first];
             for (k, heading) in headings.iter_mut().enumerate() {
                 if moving(k) {
-                    carry = *heading;
+                    // Unwrapped: the nearest branch to the heading before, so θref is
+                    // continuous across ±π as the circle's is.
+                    carry = crate::pose::nearest_branch(*heading, carry);
                 }
                 *heading = carry;
             }
@@ -240,6 +254,7 @@ impl Reference {
                 points,
                 vref,
                 lengths,
+                ..
             } => {
                 let (k, along) = segment_at(lengths, vref * t);
                 let (p, q) = (points[k], points[k + 1]);
@@ -260,14 +275,11 @@ impl Reference {
         match &self.path {
             &Path::Line { a, b, .. } => (b.y - a.y).atan2(b.x - a.x),
             Path::Polyline {
-                points,
                 vref,
                 lengths,
-            } => {
-                let (k, _) = segment_at(lengths, vref * t);
-                let d = points[k + 1] - points[k];
-                d.y.atan2(d.x)
-            }
+                headings,
+                ..
+            } => headings[segment_at(lengths, vref * t).0],
             Path::Timed {
                 times, headings, ..
             } => headings[timed_segment(times, t).0],
@@ -346,7 +358,12 @@ impl Reference {
     /// accelerations are zero wherever they are defined; at the stop (an impulse) the
     /// velocities drop to zero and the accelerations are reported as zero too.
     pub fn state(&self, t: f64) -> RefState {
-        let moving = self.stops_at().is_none_or(|stop| t < stop);
+        // Timed samples hold their first point until their first time.
+        let started = match &self.path {
+            Path::Timed { times, .. } => t >= times[0],
+            _ => true,
+        };
+        let moving = started && self.stops_at().is_none_or(|stop| t < stop);
         let (v, w) = match &self.path {
             // A polyline turns only at its waypoints, on the spot: ωref is zero between.
             &Path::Line { vref, .. } | &Path::Polyline { vref, .. } if moving => (vref, 0.0),
@@ -485,6 +502,45 @@ mod tests {
         assert_eq!(r.stops_at(), Some(5.0));
         assert_eq!(r.travelled(4.0), 2.0);
         assert!((r.vref() - 0.75).abs() < 1e-15);
+    }
+
+    #[test]
+    fn timed_samples_stand_still_before_their_first_time_and_headings_unwrap() {
+        // Starting at t = 3 s, and going round a square anticlockwise past ±π twice.
+        let times = vec![3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0];
+        let points = [
+            (0.0, 0.0),
+            (1.0, 0.0),
+            (1.0, 1.0),
+            (0.0, 1.0),
+            (0.0, 0.0),
+            (1.0, 0.0),
+            (1.0, 1.0),
+        ]
+        .map(|(x, y)| Vec2::new(x, y))
+        .to_vec();
+        let r = Reference {
+            path: Path::timed(times, points.clone()),
+            freeze_at: None,
+            stop_epsilon: DEFAULT_STOP_EPSILON,
+        };
+        assert_eq!(r.state(2.0).v, 0.0, "not moving before its first time");
+        assert_eq!(r.position(2.0), Vec2::new(0.0, 0.0));
+        assert_eq!(r.state(3.5).v, 1.0);
+        // Headings 0, π/2, π, 3π/2, 2π, 5π/2: continuous, not wrapped to (−π, π].
+        for (k, t) in [3.5, 4.5, 5.5, 6.5, 7.5, 8.5].iter().enumerate() {
+            assert!(
+                (r.heading(*t) - k as f64 * FRAC_PI_2).abs() < 1e-12,
+                "{t}: {}",
+                r.heading(*t)
+            );
+        }
+        let poly = Reference {
+            path: Path::polyline(points, 1.0),
+            freeze_at: None,
+            stop_epsilon: DEFAULT_STOP_EPSILON,
+        };
+        assert!((poly.heading(5.5) - 5.0 * FRAC_PI_2).abs() < 1e-12);
     }
 
     #[test]

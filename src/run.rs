@@ -31,15 +31,16 @@ pub fn run_with(world: &World, observer: &mut dyn Observer) -> RunOutcome {
 /// `replay --recover`.
 pub fn run_recorded(
     world: &World,
-    (log, file): (crate::record::LogFile, std::fs::File),
+    log: crate::record::LogFile,
     stop: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
 ) -> Result<RunOutcome, crate::record::RecordError> {
-    let file = std::io::BufWriter::new(file);
+    let file = std::io::BufWriter::new(log.writer()?);
     let mut recorder = crate::record::Recorder::new(world, file, stop)?;
     let mut outcome = run_with(world, &mut recorder);
     let (sink, _) = recorder.finish(&outcome.trace, &outcome.report)?;
     // Flush before closing: a BufWriter dropped unflushed would swallow a write error.
     sink.into_inner().map_err(|e| e.into_error())?.sync_all()?;
+    // Renamed with the lock still held (the LogFile keeps it until it is done).
     let path = log.finish()?;
     outcome.report.log = Some(path.display().to_string());
     Ok(outcome)

@@ -81,6 +81,27 @@ fn a_map_walls_scan_matches_the_analytic_ranges_within_a_millimetre() {
 }
 
 #[test]
+fn the_top_row_of_the_image_is_the_top_of_the_map() {
+    let dir = scratch("rows");
+    // Occupied: image rows 0–9, the top 0.5 m of the map (y from 2.0 m to 2.5 m).
+    write_map(&dir, |_, row| row < 10);
+    let world = world_in(&dir, "kinematic", "[map]\nyaml = \"map.yaml\"\n");
+    let scene = tracksim::sim::build_scene(&world);
+    let spec = world.laser.unwrap();
+    let look = |theta: f64| {
+        let base = Pose::new(0.0, 0.0, theta);
+        let scan = Laser::new(spec, 0).scan(scene.as_ref(), base, 0.0);
+        (spec.laser_pose(base), scan.ranges[scan.ranges.len() / 2])
+    };
+    // Straight up: the wall's lower face at y = 2.0 m.
+    let (laser, up) = look(std::f64::consts::FRAC_PI_2);
+    assert!((up - (2.0 - laser.y)).abs() < 1e-3, "{up}");
+    // Straight down: nothing.
+    let (_, down) = look(-std::f64::consts::FRAC_PI_2);
+    assert_eq!(down, spec.range_m);
+}
+
+#[test]
 fn the_physics_robot_hits_a_map_wall_as_it_hits_a_wall_segment() {
     let dir = scratch("hit");
     write_map(&dir, slab);
@@ -105,7 +126,7 @@ fn the_physics_robot_hits_a_map_wall_as_it_hits_a_wall_segment() {
 #[test]
 fn the_physics_robot_drives_freely_through_free_cells() {
     let dir = scratch("gap");
-    // The slab with a 1.2 m gap (rows 38–61, y from −0.55 m to 0.65 m) round the line.
+    // The slab with a 1.2 m gap (rows 38–61, y from −0.60 m to 0.60 m) round the line.
     write_map(&dir, |c, r| slab(c, r) && !(38..62).contains(&r));
     let o = tracksim::run::run(&world_in(&dir, "physics", "[map]\nyaml = \"map.yaml\"\n"));
     assert_eq!(o.report.collisions, 0);

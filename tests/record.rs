@@ -399,6 +399,7 @@ fn runs_started_at_once_in_one_folder_write_distinct_valid_logs() {
                 .args(["run", "line", "--json"])
                 .current_dir(&dir)
                 .stdout(Stdio::piped())
+                .stderr(Stdio::piped())
                 .spawn()
                 .unwrap()
         })
@@ -406,7 +407,12 @@ fn runs_started_at_once_in_one_folder_write_distinct_valid_logs() {
     let mut logs = std::collections::BTreeSet::new();
     for child in children {
         let out = child.wait_with_output().unwrap();
-        assert_eq!(out.status.code(), Some(0));
+        assert_eq!(
+            out.status.code(),
+            Some(0),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
         let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
         assert_eq!(report["tracksim_version"], env!("CARGO_PKG_VERSION"));
         logs.insert(report["log"].as_str().unwrap().to_string());

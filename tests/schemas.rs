@@ -55,9 +55,12 @@ fn every_shipped_world_file_is_valid_against_the_world_schema() {
             .collect();
         assert!(errors.is_empty(), "{}: {errors:#?}", path.display());
     }
-    // And the schema refuses what the loader refuses: an unknown field.
-    let bad = serde_json::json!({"duration": 1.0, "bogus": 1});
-    assert!(!validator.is_valid(&bad));
+    // And the schema refuses what the loader refuses: an unknown field in a valid world.
+    let text = tracksim::world::builtin_text("circle").unwrap();
+    let mut world = serde_json::to_value(toml::from_str::<toml::Value>(text).unwrap()).unwrap();
+    assert!(validator.is_valid(&world));
+    world["tracker"]["bogus"] = serde_json::json!(1.0);
+    assert!(!validator.is_valid(&world));
 }
 
 #[test]

@@ -66,7 +66,7 @@ impl tracksim::sim::Observer for StopOnSignal {
 
 /// logs/<world>-<UTC time>.mcap, the time in the file name only (never in the log), with a
 /// suffix if that is taken; or `--out`, refused if another run is writing it.
-fn claim_log(world: &str, out: Option<&Path>) -> Result<(LogFile, std::fs::File)> {
+fn claim_log(world: &str, out: Option<&Path>) -> Result<LogFile> {
     let dir = out
         .and_then(Path::parent)
         .filter(|d| !d.as_os_str().is_empty())
@@ -110,7 +110,7 @@ pub(crate) fn run(args: RunArgs) -> Result<Outcome> {
         )
     } else {
         let claimed = claim_log(&world.name, args.out.as_deref())?;
-        let part = claimed.0.part().display().to_string();
+        let part = claimed.part().display().to_string();
         let outcome = tracksim::run::run_recorded(&world, claimed, Some(stop.clone()))
             .with_context(|| format!("recording {part}"))?;
         let path = outcome.report.log.clone().map(PathBuf::from);

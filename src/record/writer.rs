@@ -341,15 +341,20 @@ impl<W: Write + Seek> Recorder<W> {
     /// The scene as of `t`: walls and boxes again (a seek shows them), movable boxes where
     /// they are, the path since the last update, and the map if it grew.
     fn write_scene(&mut self, t: u64, state: &SimState) -> Result<(), RecordError> {
-        self.write_proto("/scene", t, &topics::static_scene(&self.world, t))?;
         let poses = state.scene().map(|s| s.obstacle_poses());
         let from = self.path_sent.saturating_sub(1);
-        let update = topics::moving_scene(
-            &self.world,
-            t,
-            poses.as_deref(),
-            self.path_updates,
-            &self.path[from..],
+        // One message: a viewer that seeks shows the latest message of a topic, which
+        // then holds the walls and boxes as well as what moved.
+        let mut update = topics::static_scene(&self.world, t);
+        update.entities.extend(
+            topics::moving_scene(
+                &self.world,
+                t,
+                poses.as_deref(),
+                self.path_updates,
+                &self.path[from..],
+            )
+            .entities,
         );
         self.write_proto("/scene", t, &update)?;
         self.path_updates += 1;

@@ -134,7 +134,7 @@ pub fn parse_in(name: &str, origin: &str, text: &str, base: &Path) -> Result<Wor
         if message.contains("wanted exactly 1 element") {
             field = Some("reference".into());
             message = "give exactly one of [reference.line], [reference.circle], \
-                       [reference.waypoints], [reference.pose]"
+                       [reference.waypoints], [reference.csv], [reference.pose]"
                 .into();
         }
         WorldError::Bad(BadInput {
@@ -190,6 +190,7 @@ fn read_csv_reference(path: &Path) -> Result<Vec<[f64; 3]>, WorldError> {
         })
     };
     let mut rows = Vec::new();
+    let mut seen_first = false;
     for (i, raw) in text.lines().enumerate() {
         let line = raw.trim();
         if line.is_empty() || line.starts_with('#') {
@@ -204,9 +205,11 @@ fn read_csv_reference(path: &Path) -> Result<Vec<[f64; 3]>, WorldError> {
             offset += cell.len() + 1;
         }
         let numbers: Vec<Option<f64>> = cells.iter().map(|(c, _)| c.parse().ok()).collect();
-        if rows.is_empty() && numbers.iter().all(Option::is_none) {
-            continue; // the header
+        if !seen_first && numbers.iter().all(Option::is_none) {
+            seen_first = true;
+            continue; // the header: the first line that is not a comment, if not numbers
         }
+        seen_first = true;
         if cells.len() != 3 {
             return Err(bad(
                 i + 1,
@@ -905,6 +908,12 @@ fn obstacles(file: &WorldFile) -> Result<Vec<Obstacle>, Invalid> {
         let [ox, oy, yaw] = loaded.origin;
         for (k, v) in loaded.origin.iter().enumerate() {
             finite(&format!("map.loaded.origin[{k}]"), *v)?;
+        }
+        if loaded.rects.len() > occupancy::MAX_MAP_RECTS {
+            return Err(invalid(
+                "map.loaded.rects",
+                format!("at most {} rectangles", occupancy::MAX_MAP_RECTS),
+            ));
         }
         let map_pose = Pose::new(ox, oy, yaw);
         for (i, r) in loaded.rects.iter().enumerate() {

@@ -44,6 +44,10 @@ pub struct MapRects {
 /// The most pixels a map may have (a 10 000 × 10 000 map at 5 cm is 500 m on a side).
 pub const MAX_MAP_PIXELS: u64 = 100_000_000;
 
+/// The most rectangles a map may merge into: each is a rapier collider and a cube in the
+/// log's scene. A building's walls are hundreds; a noisy scan of one can be a million.
+pub const MAX_MAP_RECTS: usize = 20_000;
+
 #[derive(Debug, thiserror::Error)]
 pub enum MapError {
     #[error("{path}: {message}")]
@@ -154,6 +158,16 @@ pub fn load(yaml: &Path) -> Result<MapRects, MapError> {
         p > spec.occupied_thresh
     };
     let (rects, count) = merge(w, h, occupied, spec.resolution);
+    if rects.len() > MAX_MAP_RECTS {
+        return Err(field(
+            "image",
+            format!(
+                "its {count} occupied pixels merge into {} rectangles; at most {MAX_MAP_RECTS} \
+                 (clean the map: isolated pixels are rectangles of their own)",
+                rects.len()
+            ),
+        ));
+    }
     Ok(MapRects {
         origin: spec.origin,
         rects,
