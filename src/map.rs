@@ -34,11 +34,11 @@ impl ObstacleMap {
         }
     }
 
-    /// Adds every return of `scan`, taken with base_link at `base_in_odom`. Returns the
-    /// centres of the cells that were new, in the order the beams found them.
-    pub fn add(&mut self, scan: &Scan, spec: &LaserSpec, base_in_odom: Pose) -> Vec<Vec2> {
+    /// Adds every return of `scan`, taken with base_link at `base_in_odom`. Returns how
+    /// many cells were new.
+    pub fn add(&mut self, scan: &Scan, spec: &LaserSpec, base_in_odom: Pose) -> usize {
         let laser = spec.laser_pose(base_in_odom);
-        let mut new = Vec::new();
+        let mut new = 0;
         for (angle, range) in scan.returns() {
             let a = laser.theta + angle;
             let p = Vec2::new(laser.x + range * a.cos(), laser.y + range * a.sin());
@@ -47,7 +47,7 @@ impl ObstacleMap {
                 (p.y / self.cell_m).floor() as i64,
             );
             if self.cells.insert(cell) {
-                new.push(self.centre(cell));
+                new += 1;
             }
         }
         new
@@ -131,7 +131,7 @@ mod tests {
             ranges: vec![1.0, 2.0, 8.0],
         };
         let mut map = ObstacleMap::new(0.05);
-        assert_eq!(map.add(&scan, &spec, Pose::new(0.0, 0.0, 0.0)).len(), 2);
+        assert_eq!(map.add(&scan, &spec, Pose::new(0.0, 0.0, 0.0)), 2);
         // The beam at −90° lands at (0, −1), the one at 0° at (2, 0).
         let pts = map.points();
         assert!(pts
@@ -141,6 +141,6 @@ mod tests {
             .iter()
             .any(|p| (p - Vec2::new(2.025, 0.025)).norm() < 1e-9));
         // The same scan again adds nothing.
-        assert!(map.add(&scan, &spec, Pose::new(0.0, 0.0, 0.0)).is_empty());
+        assert_eq!(map.add(&scan, &spec, Pose::new(0.0, 0.0, 0.0)), 0);
     }
 }

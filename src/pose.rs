@@ -68,6 +68,11 @@ pub fn rotate(theta: f64, v: Vec2) -> Vec2 {
     Vec2::new(c * v.x - s * v.y, s * v.x + c * v.y)
 }
 
+/// The unit vector at heading `theta`.
+pub fn unit(theta: f64) -> Vec2 {
+    Vec2::new(theta.cos(), theta.sin())
+}
+
 /// Maps an angle to (−π, π].
 pub fn wrap_to_pi(angle: f64) -> f64 {
     let wrapped = angle - TAU * (angle / TAU).round();

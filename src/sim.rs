@@ -105,8 +105,8 @@ pub trait Observer {
     /// A sample is complete: its interval to the next one is done (or the run ended), so
     /// its inter-sample error is known.
     fn on_sample_complete(&mut self, _sample: &Sample) {}
-    /// A scan was taken; `new_cells` are the map cells it added (odometry frame).
-    fn on_scan(&mut self, _scan: &Scan, _state: &SimState, _new_cells: &[Vec2]) {}
+    /// A scan was taken (and added to `state.map`).
+    fn on_scan(&mut self, _scan: &Scan, _state: &SimState) {}
     /// A tick has ended; the plant is at `(tick + 1)·dt`.
     fn on_tick(&mut self, _tick: u64, _state: &SimState) {}
     /// The run has ended (every tick taken, or stopped); the state is final.
@@ -283,9 +283,9 @@ pub fn step(world: &World, state: &mut SimState, observer: &mut dyn Observer) {
             // The odometry of the scan's own instant, not the link's delayed SIP pose: ARIA
             // stamps each laser reading with its pose history interpolated to the
             // reading's time.
-            let new_cells = state.map.add(&s, &laser.spec, state.plant.pose_in_odom());
+            state.map.add(&s, &laser.spec, state.plant.pose_in_odom());
             state.scans += 1;
-            observer.on_scan(&s, state, &new_cells);
+            observer.on_scan(&s, state);
             state.scan = Some(s);
         }
     }

@@ -446,24 +446,20 @@ fn a_log_another_run_is_writing_is_refused_and_left_alone() {
     let writer = start_long_run(Some(&out));
     let part = dir.join("x.mcap.part");
     wait_for_data(&part);
-    let o = Command::new(env!("CARGO_BIN_EXE_tracksim"))
-        .args(["run", "line", "--out", out.to_str().unwrap()])
-        .output()
-        .unwrap();
-    assert_eq!(o.status.code(), Some(2));
-    let err = String::from_utf8_lossy(&o.stderr);
+    // Another run onto the same log: refused, with its message.
+    let refused = || {
+        let o = tracksim(&["run", "line", "--out", out.to_str().unwrap()]);
+        assert_eq!(o.status.code(), Some(2));
+        String::from_utf8_lossy(&o.stderr).into_owned()
+    };
+    let err = refused();
     assert!(err.contains("another run is writing this log"), "{err}");
     // Killed, it leaves its .part, which a new run will not overwrite either.
     let mut writer = writer;
     writer.kill().unwrap();
     writer.wait().unwrap();
     let left = std::fs::read(&part).unwrap();
-    let o = Command::new(env!("CARGO_BIN_EXE_tracksim"))
-        .args(["run", "line", "--out", out.to_str().unwrap()])
-        .output()
-        .unwrap();
-    assert_eq!(o.status.code(), Some(2));
-    let err = String::from_utf8_lossy(&o.stderr);
+    let err = refused();
     assert!(
         err.contains("was killed") && err.contains("--recover"),
         "{err}"

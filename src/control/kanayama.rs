@@ -17,8 +17,9 @@
 //! held over To, as every tracker in tracksim is) and the Pioneer's servo lags the command
 //! by τ ≈ 0.15–0.25 s (tests/physics.rs). A loop pole faster than about 1/(τ + To/2) ≈
 //! 3 s⁻¹ then rings: with the paper's gains the physics robot loses the circle at every
-//! Vref (measured, 0.4–3.3 m), with Kx = 10 alone from 0.1 m/s. The defaults keep the
-//! paper's critical damping and put every pole below 2.4 s⁻¹ up to Vref = 0.8 m/s:
+//! Vref (measured, 0.4–3.3 m); with Kx = 10 alone (Ky, Kθ the defaults) it is 0.11–0.82 m
+//! off at 0.1–0.5 m/s and 3.6 m at 0.8 m/s. The defaults keep the paper's critical
+//! damping and put every pole at or below 2.4 s⁻¹ up to Vref = 0.8 m/s:
 //! Kx = 2 s⁻¹, Ky = 9 m⁻², Kθ = 2√Ky = 6 m⁻¹ (double pole −3·vref). The paper's own gains
 //! are one table away: `[tracker.kanayama1990] kx = 10.0, ky = 64.0, ktheta = 16.0`.
 //!

@@ -30,13 +30,13 @@
 //! - a = 0.3 m. The turn command is the lateral correction over a, and the heading
 //!   converges at vref/a: a small a turns hard. At a = 0.15 m the physics robot, starting
 //!   at the circle's centre a quarter-turn off, lost the circle from Vref = 0.4 m/s on
-//!   (measured, 0.5–1.3 m); at 0.3 m it holds it from 0.1 to 0.8 m/s.
+//!   (measured, 0.6–1.3 m); at 0.3 m it holds it from 0.1 to 0.8 m/s.
 
 use super::{
     finish, positive_gain, Diagnostics, GainError, Tracker, TrackerInput, TrackerKind,
     TrackerOutput,
 };
-use crate::pose::{rotate, Vec2};
+use crate::pose::{rotate, unit, Vec2};
 use serde::{Deserialize, Serialize};
 
 /// `[tracker.pointahead]`.
@@ -79,11 +79,6 @@ impl PointAheadTracker {
     pub fn new(gains: PointAheadGains) -> Self {
         Self { gains }
     }
-}
-
-/// The unit vector at angle θ.
-fn unit(theta: f64) -> Vec2 {
-    Vec2::new(theta.cos(), theta.sin())
 }
 
 impl Tracker for PointAheadTracker {

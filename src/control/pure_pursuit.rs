@@ -26,8 +26,8 @@
 //! settling in time ∝ L/v. On a circle of radius R > L the arc through a goal on the path
 //! is the path itself, so a robot on the circle stays on it: no offset in steady state.
 //!
-//! Defaults: L = 0.4 m (tangent-arc error below 1 cm on the paper's 1 m circle; at 0.1 m/s
-//! the lateral time constant L/v is 4 s); ks = 1 s⁻¹ (at 2 s⁻¹ the physics robot, caught
+//! Defaults: L = 0.4 m (inside the paper's 1 m circle's diameter, so the goal is on the
+//! path ahead; at 0.1 m/s the lateral time constant L/v is 4 s); ks = 1 s⁻¹ (at 2 s⁻¹ the physics robot, caught
 //! up after the lab's crate at TransVelMax, ran into the door frame: 3 collisions, seed 0,
 //! measured); the bounds are the Pioneer's TransVelMax and RotVelMax.
 
@@ -165,7 +165,7 @@ impl Tracker for PurePursuitTracker {
         let along_track = match stop {
             Some(s) => s.distance * s.bearing_error.cos(),
             None => {
-                let tangent = Vec2::new(r.heading.cos(), r.heading.sin());
+                let tangent = crate::pose::unit(r.heading);
                 (r.position - pose.position()).dot(&tangent)
             }
         };

@@ -424,7 +424,7 @@ impl<W: Write + Seek> Observer for Recorder<W> {
         self.keep(r);
     }
 
-    fn on_scan(&mut self, scan: &Scan, _state: &SimState, _new_cells: &[Vec2]) {
+    fn on_scan(&mut self, scan: &Scan, _state: &SimState) {
         let t = (scan.t * 1e9).round() as u64;
         let r = self.write_proto("/scan", t, &topics::laser_scan(t, scan));
         self.keep(r);

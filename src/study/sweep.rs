@@ -305,52 +305,48 @@ fn cell(v: Option<f64>) -> String {
     v.map_or_else(|| "—".into(), |x| format!("{x:.4}"))
 }
 
+/// A row's cells, in the tables' column order, numbers written by `number`.
+fn cells(r: &Row, number: impl Fn(Option<f64>) -> String) -> Vec<String> {
+    let mut out = vec![
+        r.tracker.to_string(),
+        r.plant.to_string(),
+        r.to.to_string(),
+        r.vref.to_string(),
+        r.ours.seeds.to_string(),
+        r.ours.failed.to_string(),
+    ];
+    out.extend(
+        [
+            r.ours.mean_mm,
+            r.ours.min_mm,
+            r.ours.max_mm,
+            r.ours.truth_mm,
+            r.inter_sample_mm,
+            r.paper_mm,
+            r.ratio,
+        ]
+        .map(&number),
+    );
+    out
+}
+
 pub fn markdown(rows: &[Row]) -> String {
     let mut s = String::from(
         "| tracker | plant | To (s) | Vref (m/s) | seeds | failed | max error (mm) | min | max | by truth (mm) | inter-sample (mm) | paper (mm) | ours / paper |\n\
          |---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for r in rows {
-        s.push_str(&format!(
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
-            r.tracker,
-            r.plant,
-            r.to,
-            r.vref,
-            r.ours.seeds,
-            r.ours.failed,
-            cell(r.ours.mean_mm),
-            cell(r.ours.min_mm),
-            cell(r.ours.max_mm),
-            cell(r.ours.truth_mm),
-            cell(r.inter_sample_mm),
-            cell(r.paper_mm),
-            cell(r.ratio)
-        ));
+        s.push_str(&format!("| {} |\n", cells(r, cell).join(" | ")));
     }
     s
 }
 
 pub fn csv(rows: &[Row]) -> String {
     let mut s = String::from("tracker,plant,to_s,vref_m_per_s,seeds,failed,max_error_mm,min_mm,max_mm,truth_mm,inter_sample_mm,paper_mm,ratio\n");
-    let c = |v: Option<f64>| v.map_or(String::new(), |x| format!("{x}"));
+    let number = |v: Option<f64>| v.map_or(String::new(), |x| format!("{x}"));
     for r in rows {
-        s.push_str(&format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
-            r.tracker,
-            r.plant,
-            r.to,
-            r.vref,
-            r.ours.seeds,
-            r.ours.failed,
-            c(r.ours.mean_mm),
-            c(r.ours.min_mm),
-            c(r.ours.max_mm),
-            c(r.ours.truth_mm),
-            c(r.inter_sample_mm),
-            c(r.paper_mm),
-            c(r.ratio)
-        ));
+        s.push_str(&cells(r, number).join(","));
+        s.push('\n');
     }
     s
 }
