@@ -24,7 +24,7 @@ fn bench(c: &mut Criterion) {
     let out = std::env::temp_dir().join(format!("tracksim-bench-sweep-{}", std::process::id()));
     let options = sweep::RunOptions {
         jobs: std::thread::available_parallelism().map_or(1, |n| n.get()),
-        logs: false,
+        logs: None,
     };
     let mut group = c.benchmark_group("sweep");
     group.sample_size(10);

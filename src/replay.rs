@@ -7,8 +7,8 @@
 //! and seed give byte-identical files.
 
 use crate::record::control::{SummaryMessage, WheelsMessage};
-use crate::record::read::{read_from, Damage, LogContents};
-use crate::record::Recorder;
+use crate::record::read::{read_from, Damage, LogContents, LoggedMessage};
+use crate::record::LogProfile;
 use crate::run::{judge, RunOutcome};
 use crate::sim::{Sample, Trace};
 use crate::world::{self, World, WorldError};
@@ -67,6 +67,25 @@ pub fn load(path: &Path) -> Result<Replay, ReplayError> {
     from_contents(&p, contents)
 }
 
+/// A telemetry message of `topic`, decoded from its JSON.
+fn telemetry<T: serde::de::DeserializeOwned>(
+    p: &str,
+    contents: &LogContents,
+    topic: &'static str,
+    m: &LoggedMessage,
+) -> Result<T, ReplayError> {
+    let bad = |reason: String| ReplayError::BadMessage {
+        path: p.into(),
+        topic,
+        t_s: secs(m.log_time),
+        reason,
+    };
+    let json = contents
+        .json_of(m)
+        .ok_or_else(|| bad("not a CDR std_msgs/msg/String".into()))?;
+    serde_json::from_slice(json).map_err(|e| bad(e.to_string()))
+}
+
 fn from_contents(p: &str, contents: LogContents) -> Result<Replay, ReplayError> {
     let Some(meta) = contents.metadata("tracksim") else {
         return Err(match contents.damage.clone() {
@@ -88,26 +107,12 @@ fn from_contents(p: &str, contents: LogContents) -> Result<Replay, ReplayError> 
             source,
         }
     })?;
-    let mut samples = Vec::new();
+    let mut samples: Vec<Sample> = Vec::new();
     for m in contents.on("/control") {
-        let sample: Sample =
-            serde_json::from_slice(&m.data).map_err(|e| ReplayError::BadMessage {
-                path: p.into(),
-                topic: "/control",
-                t_s: secs(m.log_time),
-                reason: e.to_string(),
-            })?;
-        samples.push(sample);
+        samples.push(telemetry(p, &contents, "/control", m)?);
     }
     let summary: Option<SummaryMessage> = match contents.on("/run/summary").next() {
-        Some(m) => Some(
-            serde_json::from_slice(&m.data).map_err(|e| ReplayError::BadMessage {
-                path: p.into(),
-                topic: "/run/summary",
-                t_s: secs(m.log_time),
-                reason: e.to_string(),
-            })?,
-        ),
+        Some(m) => Some(telemetry(p, &contents, "/run/summary", m)?),
         None => None,
     };
     let to_ticks = world::whole_ticks(world.to, world.dt).expect("validated world");
@@ -193,7 +198,8 @@ impl Replay {
             let rows: Vec<BTreeMap<String, String>> = self
                 .contents
                 .on(topic)
-                .filter_map(|m| serde_json::from_slice::<serde_json::Value>(&m.data).ok())
+                .filter_map(|m| self.contents.json_of(m))
+                .filter_map(|json| serde_json::from_slice::<serde_json::Value>(json).ok())
                 .map(|v| flatten(&v))
                 .collect();
             if rows.is_empty() {
@@ -227,12 +233,8 @@ impl Replay {
     /// Re-runs the simulation from the log's metadata and compares every message, byte for
     /// byte. `Ok(None)` when identical; otherwise the first difference.
     pub fn verify(&self) -> Result<Option<String>, ReplayError> {
-        let mut recorder = Recorder::new(&self.world, Cursor::new(Vec::new()), None)?;
-        let outcome = crate::run::run_with(&self.world, &mut recorder);
-        let bytes = recorder
-            .finish(&outcome.trace, &outcome.report)?
-            .0
-            .into_inner();
+        let profile = LogProfile::of_header(&self.contents.profile);
+        let bytes = crate::run::record_to_memory(&self.world, profile)?;
         let fresh =
             read_from(Cursor::new(&bytes), bytes.len() as u64).expect("reading memory cannot fail");
         let (a, b) = (&self.contents, &fresh);
@@ -270,7 +272,8 @@ impl Replay {
     pub fn wheels(&self) -> Vec<WheelsMessage> {
         self.contents
             .on("/wheels")
-            .filter_map(|m| serde_json::from_slice(&m.data).ok())
+            .filter_map(|m| self.contents.json_of(m))
+            .filter_map(|json| serde_json::from_slice(json).ok())
             .collect()
     }
 }

@@ -1,6 +1,9 @@
 //! One run, end to end: world → simulation → metrics → report.
 
 use crate::metrics;
+use crate::record::foxglove::Foxglove;
+use crate::record::ros2::Ros2;
+use crate::record::{LogProfile, Profile, Recorder};
 use crate::report::{verdicts, RunReport, Status};
 use crate::sim::{simulate_with, NoObserver, Observer, Trace};
 use crate::world::World;
@@ -25,25 +28,52 @@ pub fn run_with(world: &World, observer: &mut dyn Observer) -> RunOutcome {
     judge(world, trace, wall_time_s)
 }
 
-/// One run recorded to a claimed log (`record::LogFile`): written to its `.part`, finished,
-/// flushed and renamed to its name before this returns, which the report's `log` then
-/// holds. `stop` is the recorder's Ctrl-C flag. On an error the `.part` is left for
-/// `replay --recover`.
+/// One run recorded to a claimed log (`record::LogFile`) in `profile`: written to its
+/// `.part`, finished, flushed and renamed to its name before this returns, which the
+/// report's `log` then holds. `stop` is the recorder's Ctrl-C flag. On an error the
+/// `.part` is left for `replay --recover`.
 pub fn run_recorded(
     world: &World,
     log: crate::record::LogFile,
     stop: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
+    profile: LogProfile,
 ) -> Result<RunOutcome, crate::record::RecordError> {
     let file = std::io::BufWriter::new(log.writer()?);
-    let mut recorder = crate::record::Recorder::new(world, file, stop)?;
-    let mut outcome = run_with(world, &mut recorder);
-    let (sink, _) = recorder.finish(&outcome.trace, &outcome.report)?;
+    let (mut outcome, sink) = match profile {
+        LogProfile::Foxglove => record::<Foxglove, _>(world, file, stop)?,
+        LogProfile::Ros2 => record::<Ros2, _>(world, file, stop)?,
+    };
     // Flush before closing: a BufWriter dropped unflushed would swallow a write error.
     sink.into_inner().map_err(|e| e.into_error())?.sync_all()?;
     // Renamed with the lock still held (the LogFile keeps it until it is done).
     let path = log.finish()?;
     outcome.report.log = Some(path.display().to_string());
     Ok(outcome)
+}
+
+/// One run of `world` recorded in profile `P` onto `sink`; the outcome and the sink.
+fn record<P: Profile, W: std::io::Write + std::io::Seek>(
+    world: &World,
+    sink: W,
+    stop: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
+) -> Result<(RunOutcome, W), crate::record::RecordError> {
+    let mut recorder = Recorder::<W, P>::start(world, sink, stop)?;
+    let outcome = run_with(world, &mut recorder);
+    let (sink, _) = recorder.finish(&outcome.trace, &outcome.report)?;
+    Ok((outcome, sink))
+}
+
+/// A run's log in `profile`, in memory: what `replay --verify` compares a log with.
+pub fn record_to_memory(
+    world: &World,
+    profile: LogProfile,
+) -> Result<Vec<u8>, crate::record::RecordError> {
+    let sink = std::io::Cursor::new(Vec::new());
+    let (_, sink) = match profile {
+        LogProfile::Foxglove => record::<Foxglove, _>(world, sink, None)?,
+        LogProfile::Ros2 => record::<Ros2, _>(world, sink, None)?,
+    };
+    Ok(sink.into_inner())
 }
 
 /// The report of a finished trace: of a run just made, or of one read back from a log.

@@ -4,7 +4,7 @@ use super::{BadInput, Outcome};
 use anyhow::{Context, Result};
 use clap::Args;
 use std::io::Write;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 #[derive(Args)]
 pub(crate) struct ReplayArgs {
@@ -25,6 +25,9 @@ pub(crate) struct ReplayArgs {
     /// Write what is readable into a new, valid log at OUT.
     #[arg(long, value_name = "OUT")]
     recover: Option<PathBuf>,
+    /// Rewrite the (Foxglove-profile) log in the ROS 2 profile at OUT, for ros2 bag.
+    #[arg(long, value_name = "OUT")]
+    export_ros2: Option<PathBuf>,
 }
 
 pub(crate) fn replay(args: ReplayArgs) -> Result<Outcome> {
@@ -38,6 +41,14 @@ pub(crate) fn replay(args: ReplayArgs) -> Result<Outcome> {
             out,
             "recovered {} messages into {}",
             loaded.contents.messages.len(),
+            dest.display()
+        )?;
+    }
+    if let Some(dest) = &args.export_ros2 {
+        let written = export(&loaded, &args.log, dest)?;
+        writeln!(
+            out,
+            "exported {written} messages in the ros2 profile into {}",
             dest.display()
         )?;
     }
@@ -70,4 +81,41 @@ pub(crate) fn replay(args: ReplayArgs) -> Result<Outcome> {
         }
     }
     Ok(Outcome::Pass)
+}
+
+/// `--export-ros2`: the log rewritten in the ROS 2 profile at `dest`, claimed like any log
+/// (never onto one in use, nor onto its own input). Returns the messages written.
+fn export(loaded: &tracksim::replay::Replay, log: &Path, dest: &Path) -> Result<u64> {
+    use tracksim::record::export::{export_ros2, ExportError};
+    if same_file(log, dest) {
+        return Err(BadInput(format!(
+            "--export-ros2 {} is the log being read",
+            dest.display()
+        ))
+        .into());
+    }
+    let claimed = tracksim::record::LogFile::claim(dest).map_err(|e| BadInput(e.to_string()))?;
+    let file = std::io::BufWriter::new(claimed.writer()?);
+    let (file, counts) = match export_ros2(&loaded.contents, &loaded.world, file) {
+        Err(e @ ExportError::AlreadyRos2) | Err(e @ ExportError::BadMessage { .. }) => {
+            return Err(BadInput(format!("{}: {e}", log.display())).into())
+        }
+        other => other.with_context(|| format!("writing {}", dest.display()))?,
+    };
+    file.into_inner()
+        .map_err(|e| e.into_error())?
+        .sync_all()
+        .with_context(|| format!("writing {}", dest.display()))?;
+    claimed
+        .finish()
+        .with_context(|| format!("writing {}", dest.display()))?;
+    Ok(counts.values().sum())
+}
+
+/// Whether `a` and `b` name the same existing file.
+fn same_file(a: &Path, b: &Path) -> bool {
+    match (std::fs::canonicalize(a), std::fs::canonicalize(b)) {
+        (Ok(a), Ok(b)) => a == b,
+        _ => false,
+    }
 }

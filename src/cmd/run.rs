@@ -43,6 +43,9 @@ pub(crate) struct RunArgs {
     /// Do not record the run.
     #[arg(long)]
     no_log: bool,
+    /// The log's profile: foxglove (protobuf, the default) or ros2 (CDR, for ros2 bag).
+    #[arg(long, value_name = "foxglove|ros2", conflicts_with = "no_log")]
+    profile: Option<tracksim::record::LogProfile>,
 }
 
 impl RunArgs {
@@ -111,8 +114,13 @@ pub(crate) fn run(args: RunArgs) -> Result<Outcome> {
     } else {
         let claimed = claim_log(&world.name, args.out.as_deref())?;
         let part = claimed.part().display().to_string();
-        let outcome = tracksim::run::run_recorded(&world, claimed, Some(stop.clone()))
-            .with_context(|| format!("recording {part}"))?;
+        let outcome = tracksim::run::run_recorded(
+            &world,
+            claimed,
+            Some(stop.clone()),
+            args.profile.unwrap_or_default(),
+        )
+        .with_context(|| format!("recording {part}"))?;
         let path = outcome.report.log.clone().map(PathBuf::from);
         (outcome, path)
     };

@@ -55,6 +55,9 @@ pub(crate) struct SweepArgs {
     /// Keep every point's MCAP log in DIR/logs/<id>.mcap.
     #[arg(long)]
     logs: bool,
+    /// The logs' profile: foxglove (protobuf, the default) or ros2 (CDR, for ros2 bag).
+    #[arg(long, value_name = "foxglove|ros2", requires = "logs")]
+    profile: Option<tracksim::record::LogProfile>,
     /// Print the table as JSON rows instead of Markdown.
     #[arg(long)]
     json: bool,
@@ -160,7 +163,7 @@ pub(crate) fn sweep(args: SweepArgs) -> Result<Outcome> {
         .unwrap_or_else(|| Path::new("sweeps").join(&world.name));
     let options = sweep::RunOptions {
         jobs: jobs_or_cores(args.jobs),
-        logs: args.logs,
+        logs: args.logs.then(|| args.profile.unwrap_or_default()),
     };
     if args.budget {
         let mut tables = Vec::new();

@@ -40,3 +40,24 @@ pub fn wheels_schema() -> serde_json::Value {
 pub fn summary_schema() -> serde_json::Value {
     schemars::schema_for!(SummaryMessage).to_value()
 }
+
+/// A telemetry topic: its name, its schema's title, and its JSON Schema.
+pub type Telemetry = (&'static str, &'static str, fn() -> serde_json::Value);
+
+/// The telemetry topics every profile has, with their schemas' titles and JSON Schemas.
+pub const TELEMETRY: [Telemetry; 3] = [
+    ("/control", "tracksim.Control", control_schema),
+    ("/wheels", "tracksim.Wheels", wheels_schema),
+    ("/run/summary", "tracksim.Summary", summary_schema),
+];
+
+/// Declares the telemetry channels as JSON with their JSON Schemas (the Foxglove
+/// profile's way).
+pub fn add_telemetry_channels<W: std::io::Write + std::io::Seek>(
+    sink: &mut super::sink::Sink<W>,
+) -> Result<(), super::RecordError> {
+    for (topic, title, schema) in TELEMETRY {
+        sink.add_json_channel(topic, title, &schema())?;
+    }
+    Ok(())
+}

@@ -1,10 +1,18 @@
-//! Logs: every run recorded to MCAP with Foxglove schemas, and read back safely.
+//! Logs: every run recorded to MCAP, in the Foxglove profile (the default) or the ROS 2
+//! one, and read back safely.
 
 pub mod control;
+pub mod export;
 pub mod file;
+pub mod foxglove;
+pub mod profile;
 pub mod read;
+pub mod ros2;
+pub mod sink;
 pub mod topics;
 pub mod writer;
 
 pub use file::{ClaimError, LogFile};
-pub use writer::{RecordError, Recorder, TOPICS, WHEELS_EVERY_CYCLES};
+pub use foxglove::TOPICS;
+pub use profile::{LogProfile, Profile};
+pub use writer::{RecordError, Recorder, WHEELS_EVERY_CYCLES};

@@ -67,6 +67,8 @@ pub struct LogContents {
     pub metadata: Vec<(String, BTreeMap<String, String>)>,
     pub damage: Option<Damage>,
     pub file_bytes: u64,
+    /// The header's profile: "" for a Foxglove-profile log, "ros2".
+    pub profile: String,
 }
 
 impl LogContents {
@@ -86,6 +88,29 @@ impl LogContents {
             .iter()
             .find(|(n, _)| n == name)
             .map(|(_, m)| m)
+    }
+
+    /// The JSON text of a telemetry message (`/control`, `/wheels`, `/run/summary`): its
+    /// payload, or, in a `cdr` channel (the ros2 profile), the std_msgs/msg/String it is
+    /// wrapped in, unwrapped. `None` if that wrapping is malformed.
+    pub fn json_of<'a>(&self, m: &'a LoggedMessage) -> Option<&'a [u8]> {
+        let cdr = self
+            .channels
+            .get(&m.channel_id)
+            .is_some_and(|c| c.message_encoding == "cdr");
+        if !cdr {
+            return Some(&m.data);
+        }
+        // The encapsulation header (CDR little-endian), then a CDR string: a u32 length
+        // that counts the closing NUL, the bytes, the NUL.
+        let (header, rest) = m.data.split_first_chunk::<4>()?;
+        let (len, text) = rest.split_first_chunk::<4>()?;
+        let len = u32::from_le_bytes(*len) as usize;
+        if *header != crate::record::ros2::cdr::ENCAPSULATION || len == 0 || text.len() < len {
+            return None;
+        }
+        let (text, nul) = text[..len].split_at(len - 1);
+        (nul == [0]).then_some(text)
     }
 
     /// Message counts per topic.
@@ -223,6 +248,7 @@ fn keep(out: &mut LogContents, record: Record<'_>) {
             data: data.into_owned(),
         }),
         Record::Metadata(m) => out.metadata.push((m.name, m.metadata)),
+        Record::Header(h) => out.profile = h.profile,
         _ => {}
     }
 }
@@ -236,6 +262,7 @@ pub fn recover(contents: &LogContents, out: &Path) -> Result<(), mcap::McapError
             "tracksim {} (recovered)",
             env!("CARGO_PKG_VERSION")
         ))
+        .profile(&contents.profile)
         .create(file)?;
     let mut schema_ids = BTreeMap::new();
     for (id, s) in &contents.schemas {

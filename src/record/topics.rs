@@ -58,7 +58,7 @@ fn transform(ns: u64, parent: &str, child: &str, p: Pose) -> FrameTransform {
 
 /// `a ∘ b⁻¹` for planar poses: with a = world_from_base and b = odom_from_base, the
 /// world_from_odom transform.
-fn compose_inverse(a: Pose, b: Pose) -> Pose {
+pub(crate) fn compose_inverse(a: Pose, b: Pose) -> Pose {
     // One rotation, by θa − θb: composing with b's inverse would round twice.
     let theta = a.theta - b.theta;
     let p = a.position() - rotate(theta, b.position());
@@ -93,25 +93,28 @@ pub fn pose_in_frame(ns: u64, frame: &str, p: Pose) -> PoseInFrame {
 /// the map and the avoider use, are not rounded.
 pub const LOGGED_RANGE_STEP_M: f64 = 1.0 / 1024.0;
 
+/// A range as the log keeps it: on the [`LOGGED_RANGE_STEP_M`] grid, or `None` for a beam
+/// with no return. Every profile logs ranges through this, so their scans agree.
+pub fn logged_range(r: f64, range_max: f64) -> Option<f64> {
+    if r >= range_max {
+        return None;
+    }
+    let on_grid = (r / LOGGED_RANGE_STEP_M).round() * LOGGED_RANGE_STEP_M;
+    // A return just short of the maximum stays short of it on the grid.
+    Some(if on_grid >= range_max {
+        ((range_max / LOGGED_RANGE_STEP_M).ceil() - 1.0) * LOGGED_RANGE_STEP_M
+    } else {
+        on_grid
+    })
+}
+
 /// A scan as Foxglove draws it: a beam with no return is NaN, so nothing is drawn for it
 /// (a range at the maximum would be drawn as a phantom arc).
 pub fn laser_scan(ns: u64, scan: &Scan) -> LaserScan {
     let ranges = scan
         .ranges
         .iter()
-        .map(|&r| {
-            if r >= scan.range_max {
-                f64::NAN
-            } else {
-                // A return just short of the maximum stays short of it on the grid.
-                let on_grid = (r / LOGGED_RANGE_STEP_M).round() * LOGGED_RANGE_STEP_M;
-                if on_grid >= scan.range_max {
-                    ((scan.range_max / LOGGED_RANGE_STEP_M).ceil() - 1.0) * LOGGED_RANGE_STEP_M
-                } else {
-                    on_grid
-                }
-            }
-        })
+        .map(|&r| logged_range(r, scan.range_max).unwrap_or(f64::NAN))
         .collect();
     LaserScan {
         timestamp: timestamp(ns),

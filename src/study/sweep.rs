@@ -72,14 +72,17 @@ impl Study {
 
     /// Runs `point`; with `log`, records it there (through its `.part`, so a killed sweep
     /// never leaves a log that looks finished but is not).
-    fn run_point(&self, point: &GridPoint, log: Option<&Path>) -> PointResult {
+    fn run_point(
+        &self,
+        point: &GridPoint,
+        log: Option<(&Path, crate::record::LogProfile)>,
+    ) -> PointResult {
         let outcome = std::panic::catch_unwind(|| {
             let world = self.world(point)?;
             let report = match log {
                 None => crate::run::run(&world).report,
-                Some(path) => {
-                    record_run(&world, path).map_err(|e| format!("{}: {e}", path.display()))?
-                }
+                Some((path, profile)) => record_run(&world, path, profile)
+                    .map_err(|e| format!("{}: {e}", path.display()))?,
             };
             serde_json::to_value(&report).map_err(|e| e.to_string())
         });
@@ -104,10 +107,15 @@ impl Study {
     }
 }
 
-fn record_run(world: &world::World, path: &Path) -> Result<crate::report::RunReport, String> {
+fn record_run(
+    world: &world::World,
+    path: &Path,
+    profile: crate::record::LogProfile,
+) -> Result<crate::report::RunReport, String> {
     // A resumed sweep records a point killed part-way again, from the start.
     let claimed = crate::record::LogFile::claim_over_killed(path).map_err(|e| e.to_string())?;
-    let outcome = crate::run::run_recorded(world, claimed, None).map_err(|e| e.to_string())?;
+    let outcome =
+        crate::run::run_recorded(world, claimed, None, profile).map_err(|e| e.to_string())?;
     Ok(outcome.report)
 }
 
@@ -131,11 +139,11 @@ pub struct SweepCounts {
 }
 
 /// How a sweep runs: threads, and whether each point keeps its MCAP log
-/// (`<out>/logs/<id>.mcap`).
+/// (`<out>/logs/<id>.mcap`), in which profile.
 #[derive(Debug, Clone, Copy)]
 pub struct RunOptions {
     pub jobs: usize,
-    pub logs: bool,
+    pub logs: Option<crate::record::LogProfile>,
 }
 
 /// Runs `points` into `out`, reporting progress through `progress` (one line per point).
@@ -148,7 +156,7 @@ pub fn run(
 ) -> std::io::Result<SweepCounts> {
     let jobs = options.jobs;
     std::fs::create_dir_all(out.join("points"))?;
-    if options.logs {
+    if options.logs.is_some() {
         std::fs::create_dir_all(out.join("logs"))?;
     }
     let todo: Vec<&GridPoint> = points
@@ -167,8 +175,8 @@ pub fn run(
             .map(|p| {
                 let log = options
                     .logs
-                    .then(|| out.join("logs").join(format!("{}.mcap", p.id)));
-                let r = study.run_point(p, log.as_deref());
+                    .map(|profile| (out.join("logs").join(format!("{}.mcap", p.id)), profile));
+                let r = study.run_point(p, log.as_ref().map(|(path, pr)| (path.as_path(), *pr)));
                 let ok = r.status == "done";
                 let json = serde_json::to_vec_pretty(&r).expect("a result serialises");
                 // Write then rename, so a killed sweep never leaves a half-written result.

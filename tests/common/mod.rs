@@ -2,6 +2,8 @@
 // Each test crate uses its own subset.
 #![allow(dead_code)]
 
+pub mod ros2msg;
+
 use std::path::PathBuf;
 use std::process::{Command, Output};
 

@@ -1,0 +1,158 @@
+//! `replay LOG --export-ros2 OUT`: a Foxglove-profile log rewritten in the ROS 2 profile,
+//! from the log alone.
+//!
+//! Each topic is rebuilt from what the log holds: the poses, twists and commands from
+//! `/control` (the samples, logged exactly), the scans from `/scan` (already on the logged
+//! range grid, so both profiles' ranges agree), the map from `/map`, the events from
+//! `/events`, the telemetry as it is; the plan and the static transform from the world in
+//! the metadata. Every topic's messages then equal, byte for byte, those of the same run
+//! recorded with `--profile ros2`; only their interleaving in the file differs, since the
+//! samples (`/control`) are logged a control period after their time.
+
+use super::profile::{Level, Profile};
+use super::read::LogContents;
+use super::ros2::{self, Ros2};
+use super::sink::Sink;
+use super::writer::{open_mcap, RecordError};
+use crate::map::MapGrid;
+use crate::pose::Vec2;
+use crate::sim::Sample;
+use crate::world::World;
+use prost::Message;
+use std::collections::BTreeMap;
+use std::io::{Seek, Write};
+
+/// Why a log cannot be exported.
+#[derive(Debug, thiserror::Error)]
+pub enum ExportError {
+    #[error("already a ros2-profile log: nothing to export")]
+    AlreadyRos2,
+    #[error("{topic} message at {t_s} s does not decode: {reason}")]
+    BadMessage {
+        topic: &'static str,
+        t_s: f64,
+        reason: String,
+    },
+    #[error("{0}")]
+    Record(#[from] RecordError),
+}
+
+/// Writes `contents` (a Foxglove-profile log of `world`) onto `out` in the ROS 2 profile.
+/// Returns the messages written per topic.
+pub fn export_ros2<W: Write + Seek>(
+    contents: &LogContents,
+    world: &World,
+    out: W,
+) -> Result<(W, BTreeMap<&'static str, u64>), ExportError> {
+    if contents.profile == Ros2::MCAP_PROFILE {
+        return Err(ExportError::AlreadyRos2);
+    }
+    let mut sink = Sink::new(open_mcap(out, Ros2::MCAP_PROFILE)?);
+    let mut profile = Ros2::new(world);
+    profile.declare(&mut sink)?;
+    for (name, metadata) in &contents.metadata {
+        let record = mcap::records::Metadata {
+            name: name.clone(),
+            metadata: metadata.clone(),
+        };
+        sink.mcap()
+            .write_metadata(&record)
+            .map_err(RecordError::from)?;
+    }
+    profile.start(&mut sink)?;
+    let dt_ns = (world.dt * 1e9).round() as u64;
+    let clock_ticks = profile.clock_ticks();
+    let mut next_clock = clock_ticks;
+    for m in &contents.messages {
+        let Some(topic) = contents.topic(m.channel_id) else {
+            continue;
+        };
+        let ns = m.log_time;
+        let bad = |topic: &'static str, reason: String| ExportError::BadMessage {
+            topic,
+            t_s: ns as f64 * 1e-9,
+            reason,
+        };
+        // The clock as the live recorder ticks it: every clock period up to this time.
+        while next_clock * dt_ns <= ns {
+            profile.tick(&mut sink, next_clock, next_clock * dt_ns)?;
+            next_clock += clock_ticks;
+        }
+        match topic {
+            "/control" => {
+                let json = contents.json_of(m).unwrap_or(&m.data);
+                let sample: Sample =
+                    serde_json::from_slice(json).map_err(|e| bad("/control", e.to_string()))?;
+                profile.sample(&mut sink, ns, &sample)?;
+                profile.telemetry(&mut sink, "/control", ns, json)?;
+            }
+            "/wheels" | "/run/summary" => {
+                let topic = if topic == "/wheels" {
+                    "/wheels"
+                } else {
+                    "/run/summary"
+                };
+                profile.telemetry(&mut sink, topic, ns, &m.data)?;
+            }
+            "/scan" => {
+                let scan = foxglove::messages::LaserScan::decode(m.data.as_slice())
+                    .map_err(|e| bad("/scan", e.to_string()))?;
+                // Foxglove's NaN (no return) is REP-117's +inf.
+                let ranges = scan
+                    .ranges
+                    .iter()
+                    .map(|&r| if r.is_nan() { f32::INFINITY } else { r as f32 })
+                    .collect();
+                ros2::cdr::write(&mut sink, "/scan", ns, &ros2::laser_scan(ns, world, ranges))?;
+            }
+            "/events" => {
+                let log = foxglove::messages::Log::decode(m.data.as_slice())
+                    .map_err(|e| bad("/events", e.to_string()))?;
+                let level = Level::try_from(log.level).unwrap_or(Level::Info);
+                profile.event(&mut sink, ns, level, log.message)?;
+            }
+            "/map" => {
+                let grid = foxglove::messages::Grid::decode(m.data.as_slice())
+                    .map_err(|e| bad("/map", e.to_string()))?;
+                let grid = map_of_grid(&grid).ok_or_else(|| bad("/map", "malformed".into()))?;
+                Ros2::write_map(&mut sink, ns, &grid)?;
+            }
+            // Rebuilt from the samples (/tf, poses) or Foxglove's alone (/scene).
+            _ => {}
+        }
+    }
+    // The clock to the run's last tick, as the live recorder wrote it.
+    let last_tick = contents
+        .on("/run/summary")
+        .next()
+        .and_then(|m| contents.json_of(m))
+        .and_then(|j| serde_json::from_slice::<super::control::SummaryMessage>(j).ok())
+        .map(|s| s.ticks);
+    if let Some(last) = last_tick {
+        while next_clock <= last {
+            profile.tick(&mut sink, next_clock, next_clock * dt_ns)?;
+            next_clock += clock_ticks;
+        }
+    }
+    Ok(sink.finish()?)
+}
+
+/// The obstacle map back from its Foxglove Grid (one UINT8 cell a byte, row-major).
+fn map_of_grid(grid: &foxglove::messages::Grid) -> Option<MapGrid> {
+    let columns = grid.column_count as usize;
+    let corner = grid.pose.as_ref()?.position.as_ref()?;
+    let cell_m = grid.cell_size.as_ref()?.x;
+    if columns == 0 || grid.cell_stride != 1 || grid.row_stride as usize != columns {
+        return None;
+    }
+    if !grid.data.len().is_multiple_of(columns) {
+        return None;
+    }
+    Some(MapGrid {
+        corner: Vec2::new(corner.x, corner.y),
+        cell_m,
+        columns,
+        rows: grid.data.len() / columns,
+        occupied: grid.data.iter().map(|&v| v != 0).collect(),
+    })
+}

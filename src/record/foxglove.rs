@@ -1,0 +1,195 @@
+//! The Foxglove profile (the default): Foxglove's well-known protobuf messages, which the
+//! Foxglove app draws and the shipped layout (`foxglove/tracksim-layout.json`) names.
+//!
+//! | topic | schema |
+//! |---|---|
+//! | `/tf` | `foxglove.FrameTransforms`: world → odom → base_link → laser |
+//! | `/pose/truth`, `/pose/odom`, `/pose/reference` | `foxglove.PoseInFrame` |
+//! | `/scan` | `foxglove.LaserScan`, no return as NaN |
+//! | `/scene` | `foxglove.SceneUpdate`: walls, boxes, reference, driven path |
+//! | `/map` | `foxglove.Grid`: the obstacle map |
+//! | `/events` | `foxglove.Log` |
+//! | `/control`, `/wheels`, `/run/summary` | JSON telemetry |
+
+use super::profile::{Level, Profile};
+use super::sink::{SchemaSpec, Sink};
+use super::topics;
+use super::writer::RecordError;
+use crate::pose::{Pose, Vec2};
+use crate::sensors::laser::Scan;
+use crate::sim::{Sample, SimState};
+use crate::world::World;
+use foxglove::messages::{FrameTransforms, Grid, LaserScan, Log, PoseInFrame, SceneUpdate};
+use foxglove::Encode;
+use std::collections::BTreeMap;
+use std::io::{Seek, Write};
+
+/// The Foxglove profile's topics, in the order their channels are declared.
+pub const TOPICS: &[&str] = &[
+    "/tf",
+    "/pose/truth",
+    "/pose/odom",
+    "/pose/reference",
+    "/scan",
+    "/scene",
+    "/map",
+    "/control",
+    "/wheels",
+    "/run/summary",
+    "/events",
+];
+
+pub struct Foxglove {
+    world: World,
+    /// The driven path, one point a sample.
+    path: Vec<Vec2>,
+    /// Points of `path` already sent, and path entities sent.
+    path_sent: usize,
+    path_updates: u64,
+    /// Map cells at the last `/map`.
+    map_cells_sent: usize,
+}
+
+fn add_proto<W: Write + Seek>(
+    sink: &mut Sink<W>,
+    topic: &'static str,
+    schema: Option<foxglove::Schema>,
+) -> Result<(), RecordError> {
+    let schema = schema.expect("well-known schemas have one");
+    let spec = SchemaSpec {
+        name: &schema.name,
+        encoding: &schema.encoding,
+        data: &schema.data,
+    };
+    sink.add_channel(topic, spec, "protobuf", &BTreeMap::new())
+}
+
+impl Foxglove {
+    /// The scene as of `ns`: walls and boxes again (a seek shows them), movable boxes
+    /// where they are, the path since the last update, and the map if it grew.
+    fn write_scene<W: Write + Seek>(
+        &mut self,
+        sink: &mut Sink<W>,
+        ns: u64,
+        state: &SimState,
+    ) -> Result<(), RecordError> {
+        let poses = state.scene().map(|s| s.obstacle_poses());
+        let from = self.path_sent.saturating_sub(1);
+        // One message: a viewer that seeks shows the latest message of a topic, which
+        // then holds the walls and boxes as well as what moved.
+        let mut update = topics::static_scene(&self.world, ns);
+        update.entities.extend(
+            topics::moving_scene(
+                &self.world,
+                ns,
+                poses.as_deref(),
+                self.path_updates,
+                &self.path[from..],
+            )
+            .entities,
+        );
+        sink.write_proto("/scene", ns, &update)?;
+        self.path_updates += 1;
+        self.path_sent = self.path.len();
+        if state.map.len() > self.map_cells_sent {
+            if let Some(grid) = state.map.grid() {
+                sink.write_proto("/map", ns, &topics::map_grid(ns, &grid))?;
+            }
+            self.map_cells_sent = state.map.len();
+        }
+        Ok(())
+    }
+}
+
+impl Profile for Foxglove {
+    const MCAP_PROFILE: &'static str = "";
+
+    fn new(world: &World) -> Self {
+        Self {
+            world: world.clone(),
+            path: Vec::new(),
+            path_sent: 0,
+            path_updates: 0,
+            map_cells_sent: 0,
+        }
+    }
+
+    fn declare<W: Write + Seek>(&self, sink: &mut Sink<W>) -> Result<(), RecordError> {
+        add_proto(sink, "/tf", FrameTransforms::get_schema())?;
+        for topic in ["/pose/truth", "/pose/odom", "/pose/reference"] {
+            add_proto(sink, topic, PoseInFrame::get_schema())?;
+        }
+        add_proto(sink, "/scan", LaserScan::get_schema())?;
+        add_proto(sink, "/scene", SceneUpdate::get_schema())?;
+        add_proto(sink, "/map", Grid::get_schema())?;
+        super::control::add_telemetry_channels(sink)?;
+        add_proto(sink, "/events", Log::get_schema())
+    }
+
+    fn start<W: Write + Seek>(&mut self, sink: &mut Sink<W>) -> Result<(), RecordError> {
+        sink.write_proto("/scene", 0, &topics::static_scene(&self.world, 0))
+    }
+
+    fn sample<W: Write + Seek>(
+        &mut self,
+        sink: &mut Sink<W>,
+        ns: u64,
+        s: &Sample,
+    ) -> Result<(), RecordError> {
+        let laser = self.world.laser;
+        sink.write_proto("/tf", ns, &topics::transforms(ns, s, laser.as_ref()))?;
+        sink.write_proto(
+            "/pose/truth",
+            ns,
+            &topics::pose_in_frame(ns, "world", s.pose_in_world),
+        )?;
+        sink.write_proto(
+            "/pose/odom",
+            ns,
+            &topics::pose_in_frame(ns, "odom", s.pose_in_odom),
+        )?;
+        let r = &s.reference;
+        let reference = Pose::new(r.position.x, r.position.y, r.heading);
+        sink.write_proto(
+            "/pose/reference",
+            ns,
+            &topics::pose_in_frame(ns, "world", reference),
+        )?;
+        self.path.push(s.pose_in_world.position());
+        Ok(())
+    }
+
+    fn scan<W: Write + Seek>(
+        &mut self,
+        sink: &mut Sink<W>,
+        ns: u64,
+        scan: &Scan,
+    ) -> Result<(), RecordError> {
+        sink.write_proto("/scan", ns, &topics::laser_scan(ns, scan))
+    }
+
+    fn event<W: Write + Seek>(
+        &mut self,
+        sink: &mut Sink<W>,
+        ns: u64,
+        level: Level,
+        text: String,
+    ) -> Result<(), RecordError> {
+        sink.write_proto("/events", ns, &topics::log(ns, level, text))
+    }
+
+    fn periodic<W: Write + Seek>(
+        &mut self,
+        sink: &mut Sink<W>,
+        ns: u64,
+        state: &SimState,
+        last: bool,
+    ) -> Result<(), RecordError> {
+        // At the end, only what the last whole second did not send: the final sample's
+        // point (taken after the last tick), the last part-second of path and map.
+        if last && self.path.len() <= self.path_sent && state.map.len() <= self.map_cells_sent {
+            return Ok(());
+        }
+        self.write_scene(sink, ns, state)
+    }
+}

@@ -1,0 +1,133 @@
+//! A log's profile: which topics it has and how each message is encoded.
+//!
+//! The [`super::Recorder`] decides *when* something is logged (every sample, scan and
+//! event, the wheels every fourth servo cycle, the scene and map every second); a profile
+//! decides *what* goes out for it. Two profiles:
+//! - [`super::foxglove::Foxglove`] (the default): Foxglove's well-known protobuf schemas,
+//!   for the Foxglove app and the shipped layout;
+//! - [`super::ros2::Ros2`]: ROS 2 messages in CDR with `ros2msg` schemas, for `ros2 bag`.
+//!
+//! Both carry tracksim's own telemetry (`/control`, `/wheels`, `/run/summary`) as JSON, so
+//! `tracksim replay` reads either.
+
+use super::sink::Sink;
+use super::writer::RecordError;
+use crate::sensors::laser::Scan;
+use crate::sim::{Sample, SimState};
+use crate::world::World;
+use std::io::{Seek, Write};
+
+pub use foxglove::messages::log::Level;
+
+/// The profile a user picks: `--profile foxglove|ros2`.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum LogProfile {
+    #[default]
+    Foxglove,
+    Ros2,
+}
+
+impl LogProfile {
+    pub const NAMES: &'static str = "foxglove, ros2";
+
+    pub fn name(self) -> &'static str {
+        match self {
+            LogProfile::Foxglove => "foxglove",
+            LogProfile::Ros2 => "ros2",
+        }
+    }
+
+    /// The profile of a log, from its MCAP header's profile field.
+    pub fn of_header(profile: &str) -> Self {
+        if profile == "ros2" {
+            LogProfile::Ros2
+        } else {
+            LogProfile::Foxglove
+        }
+    }
+}
+
+impl std::str::FromStr for LogProfile {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "foxglove" => Ok(LogProfile::Foxglove),
+            "ros2" => Ok(LogProfile::Ros2),
+            other => Err(format!(
+                "unknown profile `{other}` (known: {})",
+                Self::NAMES
+            )),
+        }
+    }
+}
+
+/// What a profile writes for each thing the recorder logs. Every method but `declare`
+/// writes messages; the defaults write nothing.
+pub trait Profile: Sized {
+    /// The MCAP header's profile field: "" (none) or "ros2".
+    const MCAP_PROFILE: &'static str;
+
+    fn new(world: &World) -> Self;
+
+    /// Declares every channel, the telemetry's among them.
+    fn declare<W: Write + Seek>(&self, sink: &mut Sink<W>) -> Result<(), RecordError>;
+
+    /// At t = 0, before any sample.
+    fn start<W: Write + Seek>(&mut self, sink: &mut Sink<W>) -> Result<(), RecordError>;
+
+    /// A control sample at its time `ns`.
+    fn sample<W: Write + Seek>(
+        &mut self,
+        sink: &mut Sink<W>,
+        ns: u64,
+        sample: &Sample,
+    ) -> Result<(), RecordError>;
+
+    fn scan<W: Write + Seek>(
+        &mut self,
+        sink: &mut Sink<W>,
+        ns: u64,
+        scan: &Scan,
+    ) -> Result<(), RecordError>;
+
+    /// A line for the run's event log.
+    fn event<W: Write + Seek>(
+        &mut self,
+        sink: &mut Sink<W>,
+        ns: u64,
+        level: Level,
+        text: String,
+    ) -> Result<(), RecordError>;
+
+    /// tracksim's JSON telemetry on `topic` (`/control`, `/wheels`, `/run/summary`):
+    /// `json` is the message's JSON text. As it is, unless the profile must wrap it.
+    fn telemetry<W: Write + Seek>(
+        &mut self,
+        sink: &mut Sink<W>,
+        topic: &'static str,
+        ns: u64,
+        json: &[u8],
+    ) -> Result<(), RecordError> {
+        sink.write_raw(topic, ns, json)
+    }
+
+    /// After tick `now` − 1, at `ns` = now · dt.
+    fn tick<W: Write + Seek>(
+        &mut self,
+        _sink: &mut Sink<W>,
+        _now: u64,
+        _ns: u64,
+    ) -> Result<(), RecordError> {
+        Ok(())
+    }
+
+    /// Every simulated second, and once more at the end: what changes slowly (the scene,
+    /// the obstacle map). `last` is the end-of-run call.
+    fn periodic<W: Write + Seek>(
+        &mut self,
+        sink: &mut Sink<W>,
+        ns: u64,
+        state: &SimState,
+        last: bool,
+    ) -> Result<(), RecordError>;
+}

@@ -1,0 +1,427 @@
+//! The ROS 2 profile: an MCAP file as `ros2 bag` writes one (header profile `ros2`,
+//! `ros2msg` schemas, CDR payloads), so ROS 2 tools play it.
+//!
+//! | topic | type | what |
+//! |---|---|---|
+//! | `/tf` | tf2_msgs/msg/TFMessage | map → odom (odometry's drift), odom → base_link, each sample |
+//! | `/tf_static` | tf2_msgs/msg/TFMessage | base_link → laser, once, latched |
+//! | `/odom` | nav_msgs/msg/Odometry | the pose by odometry, in odom |
+//! | `/ground_truth` | nav_msgs/msg/Odometry | the true pose, in map |
+//! | `/scan` | sensor_msgs/msg/LaserScan | no return is +inf (REP-117) |
+//! | `/cmd_vel` | geometry_msgs/msg/Twist | what was sent to the robot |
+//! | `/map` | nav_msgs/msg/OccupancyGrid | the obstacle map, in odom, when it grows |
+//! | `/plan` | nav_msgs/msg/Path | the reference at every nTo, once, latched |
+//! | `/clock` | rosgraph_msgs/msg/Clock | simulated time, at 100 Hz |
+//! | `/rosout` | rcl_interfaces/msg/Log | the run's events and verdicts |
+//! | `/control`, `/wheels`, `/run/summary` | std_msgs/msg/String | tracksim's JSON telemetry |
+//!
+//! Frames follow REP-105: `map` is the world (truth), `odom` where odometry began, and
+//! map → odom is the transform that carries odometry's drift (a localiser's job on a real
+//! robot; here, the truth). Twists are the mean over the last control period (the arc
+//! that joins the two poses), as an encoder odometry node computes them, in base_link; covariances are zero (not
+//! estimated). Time stamps are simulated time from 0: play with `use_sim_time`.
+
+pub mod cdr;
+pub mod definitions;
+pub mod msg;
+
+use super::profile::{Level, Profile};
+use super::sink::{SchemaSpec, Sink};
+use super::topics::logged_range;
+use super::writer::RecordError;
+use crate::map::MapGrid;
+use crate::pose::{rotate, wrap_to_pi, Pose};
+use crate::sensors::laser::Scan;
+use crate::sim::{Sample, SimState};
+use crate::world::World;
+use msg::{Header, Time};
+use std::collections::BTreeMap;
+use std::io::{Seek, Write};
+
+/// The ROS 2 profile's topics and their types, in the order their channels are declared
+/// (the JSON telemetry follows them).
+pub const TOPICS: &[(&str, &str)] = &[
+    ("/tf", "tf2_msgs/msg/TFMessage"),
+    ("/tf_static", "tf2_msgs/msg/TFMessage"),
+    ("/odom", "nav_msgs/msg/Odometry"),
+    ("/ground_truth", "nav_msgs/msg/Odometry"),
+    ("/scan", "sensor_msgs/msg/LaserScan"),
+    ("/cmd_vel", "geometry_msgs/msg/Twist"),
+    ("/map", "nav_msgs/msg/OccupancyGrid"),
+    ("/plan", "nav_msgs/msg/Path"),
+    ("/clock", "rosgraph_msgs/msg/Clock"),
+    ("/rosout", "rcl_interfaces/msg/Log"),
+];
+
+/// The type that carries the JSON telemetry.
+pub const STRING_TYPE: &str = "std_msgs/msg/String";
+
+/// The telemetry channels' metadata key for their messages' JSON Schema.
+pub const JSON_SCHEMA_KEY: &str = "json_schema";
+
+/// Topics published once and latched (transient local), so a late subscriber, RViz
+/// opened after `ros2 bag play` started, still gets them.
+const LATCHED: &[&str] = &["/tf_static", "/plan", "/map"];
+
+/// `/clock` every 10 ms of simulated time: finer than any other topic of the log.
+pub const CLOCK_PERIOD_S: f64 = 0.01;
+
+/// At most this many poses in `/plan`: a long run's reference is strided to fit.
+pub const PLAN_MAX_POSES: usize = 5000;
+
+pub struct Ros2 {
+    world: World,
+    clock_ticks: u64,
+    /// The previous sample's time and poses (odometry, truth), for the twists.
+    previous: Option<(f64, Pose, Pose)>,
+    map_cells_sent: usize,
+}
+
+impl Ros2 {
+    /// Ticks between `/clock` messages.
+    pub fn clock_ticks(&self) -> u64 {
+        self.clock_ticks
+    }
+
+    fn odometry(ns: u64, frame: &str, pose: Pose, twist: msg::Twist) -> msg::Odometry {
+        msg::Odometry {
+            header: Header::new(ns, frame),
+            child_frame_id: "base_link".into(),
+            pose: msg::PoseWithCovariance {
+                pose: msg::Pose::planar(pose),
+                covariance: msg::Covariance([0.0; 36]),
+            },
+            twist: msg::TwistWithCovariance {
+                twist,
+                covariance: msg::Covariance([0.0; 36]),
+            },
+        }
+    }
+
+    /// The obstacle map as an OccupancyGrid in odom: 100 where a return fell, −1
+    /// (unknown) elsewhere, since the map records hits, not free space.
+    pub fn write_map<W: Write + Seek>(
+        sink: &mut Sink<W>,
+        ns: u64,
+        grid: &MapGrid,
+    ) -> Result<(), RecordError> {
+        let message = msg::OccupancyGrid {
+            header: Header::new(ns, "odom"),
+            info: msg::MapMetaData {
+                map_load_time: Time::from_ns(ns),
+                resolution: grid.cell_m as f32,
+                width: grid.columns as u32,
+                height: grid.rows as u32,
+                origin: msg::Pose::planar(Pose::new(grid.corner.x, grid.corner.y, 0.0)),
+            },
+            data: grid
+                .occupied
+                .iter()
+                .map(|&o| if o { 100 } else { -1 })
+                .collect(),
+        };
+        cdr::write(sink, "/map", ns, &message)
+    }
+}
+
+/// Twist of base_link between two poses `dt` apart: the arc of constant curvature that
+/// joins them (what a unicycle drives under a constant command), its length over dt and
+/// its turn over dt. The chord lies along the mean heading, and is the arc shortened by
+/// sinc(Δθ/2).
+fn mean_twist(from: Pose, to: Pose, dt: f64) -> msg::Twist {
+    let dtheta = wrap_to_pi(to.theta - from.theta);
+    let half = dtheta / 2.0;
+    let chord = rotate(-(from.theta + half), to.position() - from.position());
+    let sinc = if half.abs() < 1e-9 {
+        1.0
+    } else {
+        half.sin() / half
+    };
+    msg::Twist::planar(chord.x / sinc / dt, dtheta / dt)
+}
+
+/// `offered_qos_profiles` as rosbag2 writes it for a topic: reliable, keep-last, and
+/// volatile or (latched) transient local.
+fn offered_qos(latched: bool) -> String {
+    definitions::qos_yaml(latched)
+}
+
+impl Profile for Ros2 {
+    const MCAP_PROFILE: &'static str = "ros2";
+
+    fn new(world: &World) -> Self {
+        Self {
+            world: world.clone(),
+            clock_ticks: ((CLOCK_PERIOD_S / world.dt).round() as u64).max(1),
+            previous: None,
+            map_cells_sent: 0,
+        }
+    }
+
+    fn declare<W: Write + Seek>(&self, sink: &mut Sink<W>) -> Result<(), RecordError> {
+        for &(topic, type_name) in TOPICS {
+            let text = definitions::schema_text(type_name);
+            let mut metadata = BTreeMap::new();
+            metadata.insert(
+                "offered_qos_profiles".to_string(),
+                offered_qos(LATCHED.contains(&topic)),
+            );
+            let spec = SchemaSpec {
+                name: type_name,
+                encoding: "ros2msg",
+                data: text.as_bytes(),
+            };
+            sink.add_channel(topic, spec, "cdr", &metadata)?;
+        }
+        // tracksim's telemetry as JSON text in std_msgs/msg/String: rosbag2 refuses a bag
+        // whose channels mix serialisation formats (sequential_reader.cpp,
+        // check_topics_serialization_formats), so a `json` channel would keep the whole
+        // file from playing. The JSON Schema rides in the channel's metadata.
+        let text = definitions::schema_text(STRING_TYPE);
+        for (topic, _, schema) in super::control::TELEMETRY {
+            let mut metadata = BTreeMap::new();
+            metadata.insert("offered_qos_profiles".to_string(), offered_qos(false));
+            metadata.insert(
+                JSON_SCHEMA_KEY.to_string(),
+                serde_json::to_string(&schema()).expect("a schema serialises"),
+            );
+            let spec = SchemaSpec {
+                name: STRING_TYPE,
+                encoding: "ros2msg",
+                data: text.as_bytes(),
+            };
+            sink.add_channel(topic, spec, "cdr", &metadata)?;
+        }
+        Ok(())
+    }
+
+    fn telemetry<W: Write + Seek>(
+        &mut self,
+        sink: &mut Sink<W>,
+        topic: &'static str,
+        ns: u64,
+        json: &[u8],
+    ) -> Result<(), RecordError> {
+        let data = std::str::from_utf8(json).expect("serde_json writes UTF-8");
+        cdr::write(sink, topic, ns, &msg::Text { data })
+    }
+
+    fn start<W: Write + Seek>(&mut self, sink: &mut Sink<W>) -> Result<(), RecordError> {
+        if let Some(laser) = &self.world.laser {
+            let [x, y, theta] = laser.mount;
+            let tf = msg::TfMessage {
+                transforms: vec![transform(0, "base_link", "laser", Pose::new(x, y, theta))],
+            };
+            cdr::write(sink, "/tf_static", 0, &tf)?;
+        }
+        cdr::write(sink, "/plan", 0, &plan(&self.world))?;
+        cdr::write(
+            sink,
+            "/clock",
+            0,
+            &msg::Clock {
+                clock: Time::from_ns(0),
+            },
+        )
+    }
+
+    fn sample<W: Write + Seek>(
+        &mut self,
+        sink: &mut Sink<W>,
+        ns: u64,
+        s: &Sample,
+    ) -> Result<(), RecordError> {
+        let map_from_odom = super::topics::compose_inverse(s.pose_in_world, s.pose_in_odom);
+        let tf = msg::TfMessage {
+            transforms: vec![
+                transform(ns, "map", "odom", map_from_odom),
+                transform(ns, "odom", "base_link", s.pose_in_odom),
+            ],
+        };
+        cdr::write(sink, "/tf", ns, &tf)?;
+        let (odom_twist, truth_twist) = match self.previous {
+            Some((t, odom, truth)) if s.t > t => (
+                mean_twist(odom, s.pose_in_odom, s.t - t),
+                mean_twist(truth, s.pose_in_world, s.t - t),
+            ),
+            _ => (msg::Twist::planar(0.0, 0.0), msg::Twist::planar(0.0, 0.0)),
+        };
+        self.previous = Some((s.t, s.pose_in_odom, s.pose_in_world));
+        cdr::write(
+            sink,
+            "/odom",
+            ns,
+            &Self::odometry(ns, "odom", s.pose_in_odom, odom_twist),
+        )?;
+        cdr::write(
+            sink,
+            "/ground_truth",
+            ns,
+            &Self::odometry(ns, "map", s.pose_in_world, truth_twist),
+        )?;
+        cdr::write(sink, "/cmd_vel", ns, &msg::Twist::planar(s.v_out, s.w_out))
+    }
+
+    fn scan<W: Write + Seek>(
+        &mut self,
+        sink: &mut Sink<W>,
+        ns: u64,
+        scan: &Scan,
+    ) -> Result<(), RecordError> {
+        let ranges = scan
+            .ranges
+            .iter()
+            .map(|&r| logged_range(r, scan.range_max).map_or(f32::INFINITY, |r| r as f32))
+            .collect();
+        cdr::write(sink, "/scan", ns, &laser_scan(ns, &self.world, ranges))
+    }
+
+    fn event<W: Write + Seek>(
+        &mut self,
+        sink: &mut Sink<W>,
+        ns: u64,
+        level: Level,
+        text: String,
+    ) -> Result<(), RecordError> {
+        cdr::write(sink, "/rosout", ns, &log(ns, level, text))
+    }
+
+    fn tick<W: Write + Seek>(
+        &mut self,
+        sink: &mut Sink<W>,
+        now: u64,
+        ns: u64,
+    ) -> Result<(), RecordError> {
+        if now.is_multiple_of(self.clock_ticks) {
+            cdr::write(
+                sink,
+                "/clock",
+                ns,
+                &msg::Clock {
+                    clock: Time::from_ns(ns),
+                },
+            )?;
+        }
+        Ok(())
+    }
+
+    fn periodic<W: Write + Seek>(
+        &mut self,
+        sink: &mut Sink<W>,
+        ns: u64,
+        state: &SimState,
+        _last: bool,
+    ) -> Result<(), RecordError> {
+        if state.map.len() > self.map_cells_sent {
+            if let Some(grid) = state.map.grid() {
+                Self::write_map(sink, ns, &grid)?;
+            }
+            self.map_cells_sent = state.map.len();
+        }
+        Ok(())
+    }
+}
+
+fn transform(ns: u64, parent: &str, child: &str, p: Pose) -> msg::TransformStamped {
+    msg::TransformStamped {
+        header: Header::new(ns, parent),
+        child_frame_id: child.into(),
+        transform: msg::Transform {
+            translation: msg::Vector3 {
+                x: p.x,
+                y: p.y,
+                z: 0.0,
+            },
+            rotation: msg::Quaternion::yaw(p.theta),
+        },
+    }
+}
+
+/// A scan of `ranges` (already as logged: on the range grid, +inf for no return) from the
+/// world's laser. The simulated scan is instantaneous, so `time_increment` is 0; the
+/// model has no near dead zone, so `range_min` is 0 and no beam reads −inf.
+pub fn laser_scan(ns: u64, world: &World, ranges: Vec<f32>) -> msg::LaserScan {
+    let spec = world.laser.unwrap_or_default();
+    let n = ranges.len().max(1) as f64;
+    msg::LaserScan {
+        header: Header::new(ns, "laser"),
+        angle_min: spec.angle_min() as f32,
+        angle_max: (spec.angle_min() + spec.angle_increment() * (n - 1.0)) as f32,
+        angle_increment: spec.angle_increment() as f32,
+        time_increment: 0.0,
+        scan_time: (1.0 / spec.rate_hz) as f32,
+        range_min: 0.0,
+        range_max: spec.range_m as f32,
+        ranges,
+        intensities: Vec::new(),
+    }
+}
+
+pub fn log(ns: u64, level: Level, text: String) -> msg::Log {
+    let level = match level {
+        Level::Warning => msg::log_level::WARN,
+        Level::Error | Level::Fatal => msg::log_level::ERROR,
+        _ => msg::log_level::INFO,
+    };
+    msg::Log {
+        stamp: Time::from_ns(ns),
+        level,
+        name: "tracksim".into(),
+        msg: text,
+        file: String::new(),
+        function: String::new(),
+        line: 0,
+    }
+}
+
+/// The reference (xref, yref, θref) at every nTo until it stops (or the run ends), in
+/// map, each pose stamped with its time; strided to [`PLAN_MAX_POSES`].
+pub fn plan(world: &World) -> msg::Path {
+    let end = world
+        .reference
+        .stops_at()
+        .unwrap_or(world.duration)
+        .min(world.duration);
+    let steps = (end / world.to).floor().max(0.0) as usize;
+    let stride = steps / PLAN_MAX_POSES + 1;
+    let poses = (0..=steps)
+        .step_by(stride)
+        .map(|n| {
+            let t = n as f64 * world.to;
+            let r = world.reference.state(t);
+            let ns = (t * 1e9).round() as u64;
+            msg::PoseStamped {
+                header: Header::new(ns, "map"),
+                pose: msg::Pose::planar(Pose::new(r.position.x, r.position.y, r.heading)),
+            }
+        })
+        .collect();
+    msg::Path {
+        header: Header::new(0, "map"),
+        poses,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_mean_twist_of_an_arc_is_its_speed_and_turn_rate() {
+        // Along a circle of radius 2 m at v = 0.5 m/s for 0.4 s, from heading 1 rad.
+        let (v, r, dt, theta0) = (0.5, 2.0, 0.4, 1.0);
+        let w = v / r;
+        let centre = crate::pose::Vec2::new(-r * f64::sin(theta0), r * f64::cos(theta0));
+        let at = |theta: f64| {
+            Pose::new(
+                centre.x + r * theta.sin(),
+                centre.y - r * theta.cos(),
+                theta,
+            )
+        };
+        let twist = mean_twist(at(theta0), at(theta0 + w * dt), dt);
+        assert!((twist.linear.x - v).abs() < 1e-12);
+        assert!((twist.angular.z - w).abs() < 1e-12);
+        assert_eq!(twist.linear.y, 0.0);
+    }
+}

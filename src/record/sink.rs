@@ -1,0 +1,139 @@
+//! The open log: an MCAP writer, its channels by topic, and the messages written to each.
+//!
+//! A profile declares its channels here and writes encoded messages by topic; the sink
+//! numbers them, counts them, and reuses one buffer for every encoding.
+
+use super::writer::RecordError;
+use mcap::records::MessageHeader;
+use std::collections::BTreeMap;
+use std::io::{Seek, Write};
+
+/// A schema as MCAP stores it: its name, its encoding (`protobuf`, `jsonschema`,
+/// `ros2msg`) and its text or bytes.
+pub struct SchemaSpec<'a> {
+    pub name: &'a str,
+    pub encoding: &'a str,
+    pub data: &'a [u8],
+}
+
+pub struct Sink<W: Write + Seek> {
+    writer: Option<mcap::Writer<W>>,
+    ids: BTreeMap<&'static str, u16>,
+    sequence: u32,
+    /// Messages written per topic.
+    pub counts: BTreeMap<&'static str, u64>,
+    buffer: Vec<u8>,
+}
+
+impl<W: Write + Seek> Sink<W> {
+    pub fn new(writer: mcap::Writer<W>) -> Self {
+        Self {
+            writer: Some(writer),
+            ids: BTreeMap::new(),
+            sequence: 0,
+            counts: BTreeMap::new(),
+            buffer: Vec::with_capacity(4096),
+        }
+    }
+
+    pub fn mcap(&mut self) -> &mut mcap::Writer<W> {
+        self.writer
+            .as_mut()
+            .expect("a sink is written before it is finished")
+    }
+
+    /// Declares `topic` with its schema, message encoding and channel metadata.
+    pub fn add_channel(
+        &mut self,
+        topic: &'static str,
+        schema: SchemaSpec<'_>,
+        message_encoding: &str,
+        metadata: &BTreeMap<String, String>,
+    ) -> Result<(), RecordError> {
+        let w = self.mcap();
+        let sid = w.add_schema(schema.name, schema.encoding, schema.data)?;
+        let id = w.add_channel(sid, topic, message_encoding, metadata)?;
+        self.ids.insert(topic, id);
+        self.counts.insert(topic, 0);
+        Ok(())
+    }
+
+    /// Declares a JSON channel whose schema is `schema` (a JSON Schema).
+    pub fn add_json_channel(
+        &mut self,
+        topic: &'static str,
+        title: &str,
+        schema: &serde_json::Value,
+    ) -> Result<(), RecordError> {
+        let data = serde_json::to_vec(schema).expect("a schema serialises");
+        let spec = SchemaSpec {
+            name: title,
+            encoding: "jsonschema",
+            data: &data,
+        };
+        self.add_channel(topic, spec, "json", &BTreeMap::new())
+    }
+
+    /// Writes one message of `topic` at simulated time `time_ns` (log and publish time).
+    pub fn write_raw(
+        &mut self,
+        topic: &'static str,
+        time_ns: u64,
+        data: &[u8],
+    ) -> Result<(), RecordError> {
+        let channel_id = self.ids[topic];
+        self.sequence += 1;
+        let header = MessageHeader {
+            channel_id,
+            sequence: self.sequence,
+            log_time: time_ns,
+            publish_time: time_ns,
+        };
+        if let Some(w) = self.writer.as_mut() {
+            w.write_to_known_channel(&header, data)?;
+        }
+        *self.counts.get_mut(topic).expect("declared topic") += 1;
+        Ok(())
+    }
+
+    /// Encodes into the reused buffer with `encode`, then writes it.
+    pub fn write_with(
+        &mut self,
+        topic: &'static str,
+        time_ns: u64,
+        encode: impl FnOnce(&mut Vec<u8>),
+    ) -> Result<(), RecordError> {
+        let mut buf = std::mem::take(&mut self.buffer);
+        buf.clear();
+        encode(&mut buf);
+        let result = self.write_raw(topic, time_ns, &buf);
+        self.buffer = buf;
+        result
+    }
+
+    pub fn write_proto(
+        &mut self,
+        topic: &'static str,
+        time_ns: u64,
+        message: &impl foxglove::Encode,
+    ) -> Result<(), RecordError> {
+        self.write_with(topic, time_ns, |buf| {
+            message.encode(buf).expect("a Vec grows as needed")
+        })
+    }
+
+    /// Closes the open chunk and writes it, so a killed run keeps what came before.
+    pub fn flush(&mut self) -> Result<(), RecordError> {
+        if let Some(w) = self.writer.as_mut() {
+            w.flush()?;
+        }
+        Ok(())
+    }
+
+    /// Ends the file: the summary section and the footer. Returns the sink's writer.
+    pub fn finish(mut self) -> Result<(W, BTreeMap<&'static str, u64>), RecordError> {
+        let mut writer = self.writer.take().expect("finished once");
+        writer.finish()?;
+        Ok((writer.into_inner(), self.counts))
+    }
+}
