@@ -18,6 +18,11 @@ fn scratch(name: &str) -> PathBuf {
 /// A 5 m × 5 m map at 5 cm (100 × 100 px) centred on the origin, occupied where `wall`
 /// says, written as map.pgm and map.yaml in `dir`.
 fn write_map(dir: &Path, wall: impl Fn(u32, u32) -> bool) {
+    write_map_at(dir, "[-2.5, -2.5, 0.0]", wall);
+}
+
+/// The same with its lower-left corner at `origin` ("[x, y, yaw]").
+fn write_map_at(dir: &Path, origin: &str, wall: impl Fn(u32, u32) -> bool) {
     let (w, h) = (100u32, 100u32);
     let mut pgm = format!("P5\n{w} {h}\n255\n").into_bytes();
     for row in 0..h {
@@ -28,8 +33,10 @@ fn write_map(dir: &Path, wall: impl Fn(u32, u32) -> bool) {
     std::fs::write(dir.join("map.pgm"), pgm).unwrap();
     std::fs::write(
         dir.join("map.yaml"),
-        "image: map.pgm\nresolution: 0.05\norigin: [-2.5, -2.5, 0.0]\nnegate: 0\n\
-         occupied_thresh: 0.65\nfree_thresh: 0.196\n",
+        format!(
+            "image: map.pgm\nresolution: 0.05\norigin: {origin}\nnegate: 0\n\
+             occupied_thresh: 0.65\nfree_thresh: 0.196\n"
+        ),
     )
     .unwrap();
 }
@@ -72,6 +79,37 @@ fn a_map_walls_scan_matches_the_analytic_ranges_within_a_millimetre() {
         let d = (1.5 - laser.x) / a.cos();
         let y = laser.y + d * a.sin();
         if y.abs() > 2.4 {
+            continue;
+        }
+        assert!((range - d).abs() < 1e-3, "beam {i}: {range} vs {d}");
+        checked += 1;
+    }
+    assert!(checked > 100, "{checked} beams checked");
+}
+
+#[test]
+fn a_map_turned_by_its_origin_yaw_is_scanned_where_it_turned_to() {
+    // Turned a quarter turn about its lower-left corner, put at (2.5, -2.5): the map's x
+    // runs along the world's y, so the slab (map x 4.0–4.5 m) lies across the world at
+    // y = 1.5–2.0 m, for x from -2.5 to 2.5 m.
+    let dir = scratch("yaw");
+    write_map_at(&dir, "[2.5, -2.5, 1.5707963267948966]", slab);
+    let world = world_in(&dir, "kinematic", "[map]\nyaml = \"map.yaml\"\n");
+    let scene = tracksim::sim::build_scene(&world);
+    let spec = world.laser.unwrap();
+    let base = Pose::new(0.3, 0.5, std::f64::consts::FRAC_PI_2 + 0.2);
+    let scan = Laser::new(spec, 0).scan(scene.as_ref(), base, 0.0);
+    let laser = spec.laser_pose(base);
+    let mut checked = 0;
+    for (i, &range) in scan.ranges.iter().enumerate() {
+        let a = laser.theta + scan.angle_min + i as f64 * scan.angle_increment;
+        if a.sin() < 0.2 {
+            continue;
+        }
+        // The slab's face y = 1.5 m, reached at x within the map's ±2.5 m.
+        let d = (1.5 - laser.y) / a.sin();
+        let x = laser.x + d * a.cos();
+        if x.abs() > 2.4 || d > spec.range_m {
             continue;
         }
         assert!((range - d).abs() < 1e-3, "beam {i}: {range} vs {d}");
