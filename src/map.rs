@@ -54,7 +54,8 @@ impl ObstacleMap {
     }
 
     /// The map as a dense grid over the occupied cells' bounding box (odometry frame), or
-    /// `None` while it is empty: what Foxglove's Grid and ROS's OccupancyGrid draw.
+    /// `None` while it is empty, or when its box passes `MAX_GRID_CELLS`: what Foxglove's
+    /// Grid and ROS's OccupancyGrid draw.
     pub fn grid(&self) -> Option<MapGrid> {
         let (i0, i1) = (
             self.cells.iter().map(|c| c.0).min()?,
@@ -65,6 +66,11 @@ impl ObstacleMap {
             self.cells.iter().map(|c| c.1).max()?,
         );
         let (columns, rows) = ((i1 - i0 + 1) as usize, (j1 - j0 + 1) as usize);
+        // A map spread over more than a log should hold (cells far apart on a long run)
+        // is not gridded: its bounding box would be mostly empty, and huge.
+        if columns.saturating_mul(rows) > crate::world::limits::MAX_GRID_CELLS {
+            return None;
+        }
         let mut occupied = vec![false; columns * rows];
         for &(i, j) in &self.cells {
             occupied[(j - j0) as usize * columns + (i - i0) as usize] = true;

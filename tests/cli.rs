@@ -236,7 +236,7 @@ fn physics_bad_values_name_their_field() {
             "[robot]\nmass_kg = -9.0\n",
             "robot.mass_kg",
             11,
-            "must be > 0",
+            "must be in [0.1, 10000] kg",
         ),
         (
             "mu",
@@ -250,7 +250,7 @@ fn physics_bad_values_name_their_field() {
             "[robot]\nwheel_radius_m = 0.0\n",
             "robot.wheel_radius_m",
             18,
-            "must be > 0",
+            "must be in [0.005, 2] m",
         ),
         (
             "pid",

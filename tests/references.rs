@@ -57,11 +57,12 @@ fn a_waypoint_list_must_have_two_distinct_points_in_a_row() {
     let base = world::builtin_text("waypoints").unwrap();
     let bad = base.replace(
         "points = [[0.0, 0.0], [2.0, 0.0],",
-        "points = [[0.0, 0.0], [0.0, 0.0],",
+        "points = [[0.0, 0.0], [0.0, 0.0005],",
     );
     let err = world::parse("w", "w.toml", &bad).unwrap_err().to_string();
     assert!(
-        err.contains("reference.waypoints.points[1]") && err.contains("repeats the point"),
+        err.contains("reference.waypoints.points[1]")
+            && err.contains("within 0.001 m of the point before it"),
         "{err}"
     );
     let one = base.replace(

@@ -29,6 +29,7 @@ pub struct LaserSpec {
     /// Mount on the chassis, (x, y, θ) in base_link, m and rad. The LMS200 sits on the
     /// Pioneer's top plate near the front; 0.13 m ahead of the axle is an estimate from
     /// the chassis outline.
+    #[serde(deserialize_with = "crate::spec::exact::array")]
     pub mount: [f64; 3],
     /// Standard deviation of the range noise, m.
     pub noise_m: f64,

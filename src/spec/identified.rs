@@ -70,6 +70,7 @@ impl IdentifiedSet {
 pub struct IdentifiedSpec {
     pub set: IdentifiedSet,
     /// θ1…θ6 for `set = "custom"` (refused with a published set).
+    #[serde(deserialize_with = "crate::spec::exact::option_array")]
     pub theta: Option<[f64; 6]>,
     /// Bound the model's acceleration by the firmware's TransAcc/RotAcc (module docs).
     pub accel_bound: bool,

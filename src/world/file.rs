@@ -88,8 +88,10 @@ pub struct StartFile {
 pub enum ReferenceFile {
     Line {
         /// Start point A, m.
+        #[serde(deserialize_with = "crate::spec::exact::array")]
         a: [f64; 2],
         /// End point B, m.
+        #[serde(deserialize_with = "crate::spec::exact::array")]
         b: [f64; 2],
         /// Vref, m/s.
         vref: f64,
@@ -101,6 +103,7 @@ pub enum ReferenceFile {
     /// A polyline through the points at constant speed; corners are not rounded.
     Waypoints {
         /// At least two, m; no two in a row equal.
+        #[serde(deserialize_with = "crate::spec::exact::arrays")]
         points: Vec<[f64; 2]>,
         /// Vref, m/s, along the path.
         vref: f64,
@@ -115,12 +118,17 @@ pub enum ReferenceFile {
         file: String,
         /// The rows, read from `file` when the world loads and kept here, so that the
         /// resolved world (a log's metadata, a sweep's points) needs no file.
-        #[serde(default, skip_serializing_if = "Option::is_none")]
+        #[serde(
+            default,
+            skip_serializing_if = "Option::is_none",
+            deserialize_with = "crate::spec::exact::option_arrays"
+        )]
         samples: Option<Vec<[f64; 3]>>,
         #[serde(default = "stop_epsilon")]
         epsilon: f64,
     },
     Circle {
+        #[serde(deserialize_with = "crate::spec::exact::array")]
         center: [f64; 2],
         radius: f64,
         vref: f64,
@@ -316,7 +324,7 @@ fn default_dt() -> f64 {
     0.001
 }
 
-fn default_rigid_body_dt() -> f64 {
+pub(super) fn default_rigid_body_dt() -> f64 {
     0.005
 }
 

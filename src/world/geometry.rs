@@ -16,7 +16,9 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct WallSpec {
+    #[serde(deserialize_with = "crate::spec::exact::array")]
     pub from: [f64; 2],
+    #[serde(deserialize_with = "crate::spec::exact::array")]
     pub to: [f64; 2],
     #[serde(default = "default_thickness")]
     pub thickness: f64,
@@ -30,8 +32,10 @@ fn default_thickness() -> f64 {
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct BoxSpec {
+    #[serde(deserialize_with = "crate::spec::exact::array")]
     pub center: [f64; 2],
     /// Side lengths along the box's own x and y, m.
+    #[serde(deserialize_with = "crate::spec::exact::array")]
     pub size: [f64; 2],
     #[serde(default)]
     pub angle: f64,

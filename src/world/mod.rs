@@ -7,6 +7,7 @@ mod builtin;
 mod error;
 pub mod file;
 pub mod geometry;
+pub mod limits;
 pub mod occupancy;
 mod span;
 
@@ -22,6 +23,7 @@ use crate::scene::Obstacle;
 use crate::spec::identified::{IdentifiedSet, IdentifiedSpec};
 use crate::spec::link::{Link, LinkMode, LinkSpec, BAUD_RATES};
 use file::{ReferenceFile, TrackerFile};
+use limits::{range, within};
 use span::{key_on_line, line_col, SpanIndex};
 use std::path::Path;
 
@@ -81,10 +83,11 @@ pub struct Overrides {
 pub fn load(name_or_path: &str) -> Result<World, WorldError> {
     let path = Path::new(name_or_path);
     if path.is_file() {
-        let text = std::fs::read_to_string(path).map_err(|source| WorldError::Read {
+        let bytes = std::fs::read(path).map_err(|source| WorldError::Read {
             path: path.to_owned(),
             source,
         })?;
+        let text = utf8(path, bytes)?;
         let name = path
             .file_stem()
             .map_or_else(|| name_or_path.to_string(), |s| s.to_string_lossy().into());
@@ -111,6 +114,20 @@ pub fn load(name_or_path: &str) -> Result<World, WorldError> {
     })
 }
 
+/// A world file's text, or where it stops being UTF-8 (TOML is UTF-8).
+fn utf8(path: &Path, bytes: Vec<u8>) -> Result<String, WorldError> {
+    String::from_utf8(bytes).map_err(|e| {
+        let at = e.utf8_error().valid_up_to();
+        let valid = std::str::from_utf8(&e.as_bytes()[..at]).unwrap_or_default();
+        WorldError::Bad(BadInput {
+            origin: path.display().to_string(),
+            location: Some(line_col(valid, at)),
+            field: None,
+            message: format!("not UTF-8 text (byte {at}); a world file is TOML, which is UTF-8"),
+        })
+    })
+}
+
 /// Parses and checks world text; `origin` is how messages name it. Files it names (a
 /// CSV reference) are read relative to the working directory.
 pub fn parse(name: &str, origin: &str, text: &str) -> Result<World, WorldError> {
@@ -122,7 +139,14 @@ pub fn parse_in(name: &str, origin: &str, text: &str, base: &Path) -> Result<Wor
     let index = SpanIndex::new(text);
     let mut file: WorldFile = toml::from_str(text).map_err(|e| {
         let offset = e.span().map(|s| s.start);
-        let mut field = offset.and_then(|o| index.path_at(o).or_else(|| key_on_line(text, o)));
+        // An empty span at 0, or one over the whole file, is the top-level table: no key
+        // names it (toml gives 0..0 for a missing top-level field).
+        let whole_file = e
+            .span()
+            .is_some_and(|s| s.start == 0 && (s.end == 0 || s.end >= text.len()));
+        let mut field = offset
+            .filter(|_| !whole_file)
+            .and_then(|o| index.path_at(o).or_else(|| key_on_line(text, o)));
         // "missing field `kx`" points at the table; name the field itself.
         if let Some(missing) = backticked(e.message(), "missing field `") {
             field = Some(match field {
@@ -309,10 +333,24 @@ fn open_unit(field: &str, value: f64) -> Result<f64, Invalid> {
 }
 
 fn point(field: &str, p: [f64; 2]) -> Result<Vec2, Invalid> {
-    finite(&format!("{field}[0]"), p[0])?;
-    finite(&format!("{field}[1]"), p[1])?;
+    coordinate(&format!("{field}[0]"), p[0])?;
+    coordinate(&format!("{field}[1]"), p[1])?;
     Ok(Vec2::new(p[0], p[1]))
 }
+
+/// A position's x or y: finite and within [`limits::MAX_COORDINATE_M`] of the origin.
+fn coordinate(field: &str, v: f64) -> Result<f64, Invalid> {
+    let max = limits::MAX_COORDINATE_M;
+    within(field, v, (-max, max), "m")
+}
+
+/// A reference's speed, m/s.
+fn speed(field: &str, v: f64) -> Result<f64, Invalid> {
+    within(field, v, range::SPEED_M_S, "m/s")
+}
+
+/// Shorter than this, a segment has no heading to speak of, m.
+const MIN_SEGMENT_M: f64 = 1e-3;
 
 /// The most waypoints a reference may have (a map of a building is a few hundred).
 pub const MAX_WAYPOINTS: usize = 100_000;
@@ -329,22 +367,29 @@ impl World {
         let duration = positive("duration", file.duration)?;
         let s = file.start;
         let start = Pose::new(
-            finite("start.x", s.x)?,
-            finite("start.y", s.y)?,
+            coordinate("start.x", s.x)?,
+            coordinate("start.y", s.y)?,
             finite("start.theta", s.theta)?,
         );
         let reference = reference(&file.reference)?;
         let dt = positive("sim.dt", file.sim.dt)?;
         let to = positive("tracker.to", file.tracker.to)?;
+        limits::check_periods(duration, dt, to)?;
         ticks_of("tracker.to", to, dt)?;
         let gains = gains(&file.tracker)?;
         let criteria = criteria(&file.criteria)?;
         let settle = settle_rule(&file.metrics)?;
         let rigid_body_dt = positive("sim.rigid_body_dt", file.sim.rigid_body_dt)?;
-        let rigid_body_ticks = ticks_of("sim.rigid_body_dt", rigid_body_dt, dt)?;
+        let rigid_body_ticks = ticks_of("sim.rigid_body_dt", rigid_body_dt, dt).map_err(|e| {
+            if rigid_body_dt == file::default_rigid_body_dt() {
+                blame_dt("sim.rigid_body_dt", rigid_body_dt, dt)
+            } else {
+                e
+            }
+        })?;
         let robot = robot(&file.robot)?;
         let dynamics = dynamics(&file.dynamics)?;
-        let pid_ticks = ticks_of("dynamics.pid_period_s", dynamics.pid_period_s, dt)?;
+        let pid_ticks = servo_ticks(&dynamics, dt, file.plant.kind)?;
         // Checked on every plant, so a world's [link] is good whichever plant runs it.
         let resolved_link = link(&file.link, to, dt)?;
         let link = if file.plant.kind.has_firmware() {
@@ -364,6 +409,7 @@ impl World {
             })?,
             None => 0,
         };
+        limits::check_scene(duration, laser.as_ref(), obstacles.len())?;
         let avoid = file.avoid.map(|a| avoid(&a)).transpose()?;
         if avoid.is_some() && laser.is_none() {
             return Err(invalid("avoid", "the avoider needs a [laser]"));
@@ -512,16 +558,22 @@ fn reference(r: &ReferenceFile) -> Result<Reference, Invalid> {
             let mut checked: Vec<Vec2> = Vec::with_capacity(points.len());
             for (i, &p) in points.iter().enumerate() {
                 let p = point(&format!("{field}[{i}]"), p)?;
-                if checked.last() == Some(&p) {
+                if checked
+                    .last()
+                    .is_some_and(|q| (p - q).norm() < MIN_SEGMENT_M)
+                {
                     return Err(invalid(
                         format!("{field}[{i}]"),
-                        "repeats the point before it (a segment needs a length)",
+                        format!(
+                            "is within {MIN_SEGMENT_M} m of the point before it (a segment \
+                             needs a length)"
+                        ),
                     ));
                 }
                 checked.push(p);
             }
             Reference {
-                path: RefPath::polyline(checked, positive("reference.waypoints.vref", vref)?),
+                path: RefPath::polyline(checked, speed("reference.waypoints.vref", vref)?),
                 freeze_at: freeze("reference.waypoints.freeze_at", freeze_at)?,
                 stop_epsilon: positive("reference.waypoints.epsilon", epsilon)?,
             }
@@ -534,14 +586,17 @@ fn reference(r: &ReferenceFile) -> Result<Reference, Invalid> {
             epsilon,
         } => {
             let (a, b) = (point("reference.line.a", a)?, point("reference.line.b", b)?);
-            if a == b {
-                return Err(invalid("reference.line.b", "must differ from a"));
+            if (b - a).norm() < MIN_SEGMENT_M {
+                return Err(invalid(
+                    "reference.line.b",
+                    format!("must be at least {MIN_SEGMENT_M} m from a"),
+                ));
             }
             Reference {
                 path: RefPath::Line {
                     a,
                     b,
-                    vref: positive("reference.line.vref", vref)?,
+                    vref: speed("reference.line.vref", vref)?,
                 },
                 freeze_at: freeze("reference.line.freeze_at", freeze_at)?,
                 stop_epsilon: positive("reference.line.epsilon", epsilon)?,
@@ -558,8 +613,8 @@ fn reference(r: &ReferenceFile) -> Result<Reference, Invalid> {
         } => Reference {
             path: RefPath::Circle {
                 center: point("reference.circle.center", center)?,
-                radius: positive("reference.circle.radius", radius)?,
-                vref: positive("reference.circle.vref", vref)?,
+                radius: within("reference.circle.radius", radius, range::EXTENT_M, "m")?,
+                vref: speed("reference.circle.vref", vref)?,
                 start_angle: finite("reference.circle.start_angle", start_angle)?,
                 direction,
             },
@@ -574,8 +629,8 @@ fn reference(r: &ReferenceFile) -> Result<Reference, Invalid> {
         } => Reference {
             path: RefPath::PoseTarget {
                 target: Vec2::new(
-                    finite("reference.pose.x", x)?,
-                    finite("reference.pose.y", y)?,
+                    coordinate("reference.pose.x", x)?,
+                    coordinate("reference.pose.y", y)?,
                 ),
                 theta_f: finite("reference.pose.theta_f", theta_f)?,
                 epsilon: positive("reference.pose.epsilon", epsilon)?,
@@ -593,6 +648,29 @@ fn ticks_of(field: &str, period: f64, dt: f64) -> Result<u64, Invalid> {
             format!("must be a whole number of physics ticks (sim.dt = {dt} s), got {period}"),
         )
     })
+}
+
+/// Ticks per servo cycle. A period the world sets is checked on every plant (a world is
+/// good whichever plant runs it); the default, which the user never wrote, only where
+/// there is a servo.
+fn servo_ticks(d: &DynamicsSpec, dt: f64, plant: PlantKind) -> Result<u64, Invalid> {
+    let period = d.pid_period_s;
+    let default = period == DynamicsSpec::default().pid_period_s;
+    match ticks_of("dynamics.pid_period_s", period, dt) {
+        Ok(n) => Ok(n),
+        Err(_) if default && !plant.has_firmware() => Ok(((period / dt).round() as u64).max(1)),
+        Err(_) if default => Err(blame_dt("dynamics.pid_period_s", period, dt)),
+        Err(e) => Err(e),
+    }
+}
+
+/// A `sim.dt` that does not divide a default period: the error names `sim.dt`, the value
+/// the user wrote, rather than the default they never saw.
+fn blame_dt(field: &str, period: f64, dt: f64) -> Invalid {
+    invalid(
+        "sim.dt",
+        format!("must divide {field} ({period} s, the default), got {dt}"),
+    )
 }
 
 /// Longest delay of the link a world may ask for, s: far beyond any robot's, and short
@@ -778,17 +856,27 @@ fn identified(i: &IdentifiedSpec, d: &DynamicsSpec) -> Result<IdentifiedSpec, In
 }
 
 fn robot(r: &RobotSpec) -> Result<RobotSpec, Invalid> {
-    positive("robot.mass_kg", r.mass_kg)?;
+    within("robot.mass_kg", r.mass_kg, range::MASS_KG, "kg")?;
     if let Some(i) = r.inertia_kg_m2 {
-        positive("robot.inertia_kg_m2", i)?;
+        within("robot.inertia_kg_m2", i, range::INERTIA_KG_M2, "kg·m²")?;
     }
-    positive("robot.length_m", r.length_m)?;
-    positive("robot.width_m", r.width_m)?;
-    finite("robot.body_offset_x_m", r.body_offset_x_m)?;
-    finite("robot.com_x_m", r.com_x_m)?;
-    positive("robot.wheel_radius_m", r.wheel_radius_m)?;
-    positive("robot.track_m", r.track_m)?;
-    if finite("robot.caster_x_m", r.caster_x_m)? >= 0.0 {
+    within("robot.length_m", r.length_m, range::BODY_M, "m")?;
+    within("robot.width_m", r.width_m, range::BODY_M, "m")?;
+    within(
+        "robot.body_offset_x_m",
+        r.body_offset_x_m,
+        range::OFFSET_M,
+        "m",
+    )?;
+    within("robot.com_x_m", r.com_x_m, range::OFFSET_M, "m")?;
+    within(
+        "robot.wheel_radius_m",
+        r.wheel_radius_m,
+        range::WHEEL_RADIUS_M,
+        "m",
+    )?;
+    within("robot.track_m", r.track_m, range::BODY_M, "m")?;
+    if within("robot.caster_x_m", r.caster_x_m, range::OFFSET_M, "m")? >= 0.0 {
         return Err(invalid(
             "robot.caster_x_m",
             "the rear caster must be behind the axle (< 0)",
@@ -800,7 +888,12 @@ fn robot(r: &RobotSpec) -> Result<RobotSpec, Invalid> {
             "the centre of mass must lie between the caster and the axle",
         ));
     }
-    non_negative("robot.wheel_inertia_kg_m2", r.wheel_inertia_kg_m2)?;
+    within(
+        "robot.wheel_inertia_kg_m2",
+        r.wheel_inertia_kg_m2,
+        range::WHEEL_INERTIA_KG_M2,
+        "kg·m²",
+    )?;
     if r.encoder_ticks_per_rev == 0 {
         return Err(invalid("robot.encoder_ticks_per_rev", "must be at least 1"));
     }
@@ -867,10 +960,15 @@ fn laser(
             format!("must be at most 2π, got {fov}"),
         ));
     }
-    positive("laser.range_m", l.range_m)?;
+    within("laser.range_m", l.range_m, range::RANGE_M, "m")?;
     positive("laser.rate_hz", l.rate_hz)?;
     for (i, m) in l.mount.iter().enumerate() {
-        finite(&format!("laser.mount[{i}]"), *m)?;
+        within(
+            &format!("laser.mount[{i}]"),
+            *m,
+            range::OFFSET_M,
+            "m or rad",
+        )?;
     }
     non_negative("laser.noise_m", l.noise_m)?;
     Ok(*l)
@@ -898,16 +996,19 @@ fn obstacles(file: &WorldFile) -> Result<Vec<Obstacle>, Invalid> {
     for (i, w) in file.walls.iter().enumerate() {
         let field = |name: &str| format!("walls[{i}].{name}");
         let (a, b) = (point(&field("from"), w.from)?, point(&field("to"), w.to)?);
-        if a == b {
-            return Err(invalid(field("to"), "must differ from `from`"));
+        if (b - a).norm() < MIN_SEGMENT_M {
+            return Err(invalid(
+                field("to"),
+                format!("must be at least {MIN_SEGMENT_M} m from `from`"),
+            ));
         }
-        positive(&field("thickness"), w.thickness)?;
+        within(&field("thickness"), w.thickness, range::EXTENT_M, "m")?;
         out.push(w.obstacle(i));
     }
     if let Some(loaded) = file.map.as_ref().and_then(|m| m.loaded.as_ref()) {
         let [ox, oy, yaw] = loaded.origin;
         for (k, v) in loaded.origin.iter().enumerate() {
-            finite(&format!("map.loaded.origin[{k}]"), *v)?;
+            coordinate(&format!("map.loaded.origin[{k}]"), *v)?;
         }
         if loaded.rects.len() > occupancy::MAX_MAP_RECTS {
             return Err(invalid(
@@ -938,10 +1039,12 @@ fn obstacles(file: &WorldFile) -> Result<Vec<Obstacle>, Invalid> {
     for (i, b) in file.boxes.iter().enumerate() {
         let field = |name: &str| format!("boxes[{i}].{name}");
         point(&field("center"), b.center)?;
-        positive(&format!("{}[0]", field("size")), b.size[0])?;
-        positive(&format!("{}[1]", field("size")), b.size[1])?;
+        for k in 0..2 {
+            let size = format!("{}[{k}]", field("size"));
+            within(&size, b.size[k], range::EXTENT_M, "m")?;
+        }
         finite(&field("angle"), b.angle)?;
-        positive(&field("mass_kg"), b.mass_kg)?;
+        within(&field("mass_kg"), b.mass_kg, range::BOX_MASS_KG, "kg")?;
         non_negative(&field("friction"), b.friction)?;
         out.push(b.obstacle(i));
     }

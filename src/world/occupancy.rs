@@ -17,6 +17,7 @@ use std::path::Path;
 pub struct MapYaml {
     pub image: String,
     pub resolution: f64,
+    #[serde(deserialize_with = "crate::spec::exact::array")]
     pub origin: [f64; 3],
     #[serde(default)]
     pub negate: u8,
@@ -32,8 +33,10 @@ pub struct MapYaml {
 #[serde(deny_unknown_fields)]
 pub struct MapRects {
     /// [x, y, yaw] of the map frame in the world, m, m, rad.
+    #[serde(deserialize_with = "crate::spec::exact::array")]
     pub origin: [f64; 3],
     /// [x_min, y_min, x_max, y_max] in the map frame, m.
+    #[serde(deserialize_with = "crate::spec::exact::arrays")]
     pub rects: Vec<[f64; 4]>,
     /// Cells and occupied cells, for the record.
     pub width: u32,

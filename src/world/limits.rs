@@ -1,0 +1,154 @@
+//! What a world may ask for: resource limits, and the ranges in which its geometry and
+//! masses mean something physically. Both are checked when the world loads, before the
+//! run allocates anything, and a refusal names the field and the limit.
+//!
+//! The limits are far beyond any experiment in the paper or the examples (the lab is
+//! 50 000 ticks, 501 samples, 501 scans of 181 beams), and low enough that a run fits in
+//! memory and ends in minutes. The trace keeps every control sample (the metrics and the
+//! figures need them all), so a run's memory grows with its samples: at most
+//! [`MAX_SAMPLES`] of them, each [`crate::sim::Sample`] 344 bytes inline (a test holds
+//! the total under 150 MB) and the tracker's few named diagnostics on the heap, about
+//! 100 MB in all; plus the obstacle map, of which a log grids at most [`MAX_GRID_CELLS`].
+
+use super::Invalid;
+
+/// Physics ticks per run: 10⁸, a day and more at the default 1 ms.
+pub const MAX_TICKS: u64 = 100_000_000;
+/// The shortest physics tick, s: rapier and the firmware are not meant for less.
+pub const MIN_DT_S: f64 = 1e-5;
+/// Control samples per run (each kept in the trace): 2·10⁵, 5.5 h at To = 0.1 s.
+pub const MAX_SAMPLES: u64 = 200_000;
+/// Beams per scan: 0.05° over 180° (the LMS200 has 181 or 361).
+pub const MAX_BEAMS: u32 = 3_601;
+/// Scans per run.
+pub const MAX_SCANS: u64 = 200_000;
+/// Beams cast per run, scans × beams: 5·10⁷ (the lab casts 90 681).
+pub const MAX_RAYS: u64 = 50_000_000;
+/// Colliders in the scene: walls, boxes and a map's rectangles.
+pub const MAX_BODIES: usize = 25_000;
+/// Cells of the obstacle map's grid a log stores (its bounding box: 2 000 × 2 000 cells,
+/// 100 m square at 5 cm). A larger map is still used by the avoider, but not logged.
+pub const MAX_GRID_CELLS: usize = 4_000_000;
+/// How far from the origin anything may be, m: 100 km.
+pub const MAX_COORDINATE_M: f64 = 1e5;
+
+/// The run's ticks and samples, from its periods: refused past either limit (checked
+/// first, before anything is derived from them).
+pub(super) fn check_periods(duration: f64, dt: f64, to: f64) -> Result<(), Invalid> {
+    if dt < MIN_DT_S {
+        return Err(super::invalid(
+            "sim.dt",
+            format!("must be at least {MIN_DT_S} s, got {dt}"),
+        ));
+    }
+    if duration < to {
+        return Err(super::invalid(
+            "duration",
+            format!("must be at least one sample time To ({to} s), got {duration}"),
+        ));
+    }
+    let ticks = duration / dt;
+    if ticks > MAX_TICKS as f64 {
+        return Err(super::invalid(
+            "duration",
+            format!(
+                "{duration} s at sim.dt = {dt} s is {ticks:.3e} ticks; at most {MAX_TICKS:.0e}"
+            ),
+        ));
+    }
+    let samples = duration / to;
+    if samples > MAX_SAMPLES as f64 {
+        return Err(super::invalid(
+            "tracker.to",
+            format!(
+                "{duration} s at To = {to} s is {samples:.3e} control samples; at most \
+                 {MAX_SAMPLES} (the trace keeps each)"
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// The scans, beams and bodies of a run of `duration`: refused past any limit.
+pub(super) fn check_scene(
+    duration: f64,
+    laser: Option<&crate::sensors::laser::LaserSpec>,
+    bodies: usize,
+) -> Result<(), Invalid> {
+    if let Some(l) = laser {
+        if l.beams > MAX_BEAMS {
+            return Err(super::invalid(
+                "laser.beams",
+                format!("at most {MAX_BEAMS}, got {}", l.beams),
+            ));
+        }
+        let scans = duration * l.rate_hz;
+        if scans > MAX_SCANS as f64 {
+            return Err(super::invalid(
+                "laser.rate_hz",
+                format!(
+                    "{duration} s at {} Hz is {scans:.3e} scans; at most {MAX_SCANS}",
+                    l.rate_hz
+                ),
+            ));
+        }
+        let rays = scans * f64::from(l.beams);
+        if rays > MAX_RAYS as f64 {
+            return Err(super::invalid(
+                "laser.beams",
+                format!(
+                    "{scans:.0} scans of {} beams is {rays:.3e} rays; at most {MAX_RAYS:.0e}",
+                    l.beams
+                ),
+            ));
+        }
+    }
+    if bodies > MAX_BODIES {
+        return Err(super::invalid(
+            "boxes",
+            format!("{bodies} walls, boxes and map rectangles; at most {MAX_BODIES}"),
+        ));
+    }
+    Ok(())
+}
+
+/// `value` in [lo, hi] (in `unit`), or a message that says the range and why.
+pub(super) fn within(
+    field: &str,
+    value: f64,
+    (lo, hi): (f64, f64),
+    unit: &str,
+) -> Result<f64, Invalid> {
+    super::finite(field, value)?;
+    if (lo..=hi).contains(&value) {
+        Ok(value)
+    } else {
+        Err(super::invalid(
+            field,
+            format!("must be in [{lo}, {hi}] {unit} to be physically meaningful, got {value}"),
+        ))
+    }
+}
+
+/// Ranges for a robot and the things around it: from a toy to a truck, a coin to a room.
+pub(super) mod range {
+    pub const MASS_KG: (f64, f64) = (0.1, 10_000.0);
+    pub const INERTIA_KG_M2: (f64, f64) = (1e-4, 1e5);
+    pub const BODY_M: (f64, f64) = (0.01, 20.0);
+    pub const WHEEL_RADIUS_M: (f64, f64) = (0.005, 2.0);
+    pub const WHEEL_INERTIA_KG_M2: (f64, f64) = (0.0, 100.0);
+    pub const OFFSET_M: (f64, f64) = (-20.0, 20.0);
+    pub const BOX_MASS_KG: (f64, f64) = (1e-3, 1e5);
+    pub const EXTENT_M: (f64, f64) = (1e-3, 1e4);
+    pub const SPEED_M_S: (f64, f64) = (1e-6, 100.0);
+    pub const RANGE_M: (f64, f64) = (1e-3, 1e4);
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn a_full_trace_fits_in_the_stated_bound() {
+        let bytes = std::mem::size_of::<crate::sim::Sample>() as u64 * super::MAX_SAMPLES;
+        assert!(bytes < 150_000_000, "{bytes} bytes");
+    }
+}

@@ -1,0 +1,173 @@
+//! Hostile worlds: what used to exhaust memory, run for minutes, compute NaN or be read
+//! wrongly is refused when the world loads, with exit 2 and one message naming the field
+//! and the limit, before the run allocates anything.
+
+mod common;
+
+use common::{scratch, tracksim};
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+/// `base` (a built-in) with `edit` applied, written to a scratch file.
+fn world(name: &str, base: &str, edit: impl Fn(&str) -> String) -> PathBuf {
+    let dir = scratch("hardening", name);
+    let path = dir.join(format!("{name}.toml"));
+    let text = tracksim::world::builtin_text(base).unwrap();
+    std::fs::write(&path, edit(text)).unwrap();
+    path
+}
+
+/// The world at `path` is refused: exit 2, one line naming `field` and saying `says`,
+/// nothing on stdout, and quickly (nothing ran).
+fn refused(path: &Path, field: &str, says: &str) {
+    let started = Instant::now();
+    let out = tracksim(&["run", path.to_str().unwrap(), "--no-log"]);
+    let elapsed = started.elapsed();
+    let err = String::from_utf8_lossy(&out.stderr).to_string();
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(out.stdout.is_empty());
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    assert!(err.contains(&format!(": {field}: ")), "{err}");
+    assert!(err.contains(says), "{err}");
+    // Generous: a refusal reads a file; a run that started would take far longer.
+    assert!(elapsed < Duration::from_secs(20), "{elapsed:?}");
+}
+
+#[test]
+fn a_tick_of_a_microsecond_is_refused() {
+    let p = world("dt", "circle", |t| {
+        t.replace("to = 0.1", "to = 1e-6") + "\n[sim]\ndt = 1e-6\nrigid_body_dt = 1e-6\n"
+    });
+    refused(&p, "sim.dt", "must be at least 0.00001 s");
+}
+
+#[test]
+fn too_many_samples_are_refused_with_the_limit() {
+    let p = world("samples", "circle", |t| {
+        t.replace("to = 0.1", "to = 0.001")
+            .replace("duration = 35.0", "duration = 1000.0")
+    });
+    refused(&p, "tracker.to", "at most 200000");
+}
+
+#[test]
+fn a_billion_seconds_is_refused() {
+    let p = world("duration", "circle", |t| {
+        t.replace("duration = 35.0", "duration = 1e9")
+    });
+    refused(&p, "duration", "at most 1e8");
+}
+
+#[test]
+fn a_million_beams_are_refused() {
+    let p = world("beams", "lab", |t| {
+        t.replace("beams = 181", "beams = 1000000")
+    });
+    refused(&p, "laser.beams", "at most 3601");
+}
+
+#[test]
+fn a_run_of_no_sample_is_refused() {
+    let p = world("short", "circle", |t| {
+        t.replace("duration = 35.0", "duration = 1e-9")
+    });
+    refused(&p, "duration", "at least one sample time");
+}
+
+#[test]
+fn a_line_of_no_length_is_refused() {
+    let p = world("line", "line", |t| {
+        let a = t.lines().find(|l| l.starts_with("a = ")).unwrap();
+        let b = t.lines().find(|l| l.starts_with("b = ")).unwrap();
+        t.replace(b, &a.replacen("a = ", "b = ", 1).replace(']', " ]"))
+            .replace("b = [-2.0", "b = [-1.9999999999999998")
+    });
+    refused(&p, "reference.line.b", "at least 0.001 m from a");
+}
+
+#[test]
+fn masses_and_sizes_out_of_physical_range_are_refused() {
+    for (name, extra, field, says) in [
+        (
+            "inertia",
+            "[robot]\ninertia_kg_m2 = 1e-300\n",
+            "robot.inertia_kg_m2",
+            "must be in [0.0001, 100000] kg·m²",
+        ),
+        (
+            "mass",
+            "[robot]\nmass_kg = 1e30\n",
+            "robot.mass_kg",
+            "physically meaningful",
+        ),
+        (
+            "box",
+            "[[boxes]]\ncenter = [3.0, 3.0]\nsize = [1e300, 1.0]\n",
+            "boxes[0].size[0]",
+            "must be in [0.001, 10000] m",
+        ),
+    ] {
+        let p = world(name, "circle", |t| format!("{t}\n{extra}"));
+        refused(&p, field, says);
+    }
+    let p = world("radius", "circle", |t| {
+        t.replace("radius = 1.0", "radius = 1e300")
+    });
+    refused(&p, "reference.circle.radius", "must be in [0.001, 10000] m");
+    let p = world("far", "circle", |t| t.replace("x = 0.0", "x = 1e12"));
+    refused(&p, "start.x", "must be in [-100000, 100000] m");
+}
+
+#[test]
+fn an_array_longer_than_its_type_is_refused_at_its_place() {
+    let p = world("array", "circle", |t| {
+        t.replace("center = [0.0, 0.0]", "center = [0.0, 0.0, 5.0]")
+    });
+    refused(
+        &p,
+        "reference.circle.center",
+        "invalid length 3, expected exactly 2",
+    );
+    let p = world("mount", "lab", |t| {
+        t.replace("[laser]\n", "[laser]\nmount = [0.13, 0.0]\n")
+    });
+    refused(&p, "laser.mount", "invalid length 2, expected exactly 3");
+}
+
+#[test]
+fn a_file_that_is_not_utf8_is_refused_where_it_stops_being_text() {
+    let dir = scratch("hardening", "utf8");
+    let path = dir.join("latin1.toml");
+    let mut bytes = b"duration = 35.0\n# caf".to_vec();
+    bytes.push(0xE9); // é in Latin-1
+    bytes.extend_from_slice(b"\n");
+    std::fs::write(&path, bytes).unwrap();
+    let out = tracksim(&["run", path.to_str().unwrap(), "--no-log"]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains(&format!("{}:2:6: not UTF-8", path.display())),
+        "{err}"
+    );
+}
+
+#[test]
+fn a_tick_that_does_not_divide_a_default_period_blames_the_tick() {
+    // The user wrote sim.dt, not the 5 ms rapier step they never saw.
+    let p = world("rigid", "circle", |t| format!("{t}\n[sim]\ndt = 0.01\n"));
+    refused(
+        &p,
+        "sim.dt",
+        "must divide sim.rigid_body_dt (0.005 s, the default)",
+    );
+    // A missing top-level field is named as itself, not after the first key in the file.
+    let p = world("missing", "circle", |t| {
+        t.replacen("duration = 35.0\n", "", 1)
+    });
+    let out = tracksim(&["run", p.to_str().unwrap(), "--no-log"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains(": duration: missing field `duration`"),
+        "{err}"
+    );
+}
