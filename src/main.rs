@@ -58,6 +58,15 @@ fn completions(shell: clap_complete::Shell) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// Whether `err` is stdout closed under us (`tracksim replay LOG | head`): not a failure
+/// of tracksim's, so nothing is said and the exit is 0, as other filters do.
+fn closed_pipe(err: &anyhow::Error) -> bool {
+    err.chain().any(|e| {
+        e.downcast_ref::<std::io::Error>()
+            .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
+    })
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
@@ -75,6 +84,7 @@ fn main() -> ExitCode {
         Ok(Outcome::Fail) => ExitCode::from(1),
         Ok(Outcome::Damaged) => ExitCode::from(2),
         Ok(Outcome::Interrupted) => ExitCode::from(130),
+        Err(err) if closed_pipe(&err) => ExitCode::SUCCESS,
         Err(err) => {
             eprintln!("error: {err:#}");
             let bad_input = err.downcast_ref::<WorldError>().is_some()

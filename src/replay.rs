@@ -83,7 +83,7 @@ fn telemetry<T: serde::de::DeserializeOwned>(
     let json = contents
         .json_of(m)
         .ok_or_else(|| bad("not a CDR std_msgs/msg/String".into()))?;
-    serde_json::from_slice(json).map_err(|e| bad(e.to_string()))
+    serde_json::from_slice(&json).map_err(|e| bad(e.to_string()))
 }
 
 fn from_contents(p: &str, contents: LogContents) -> Result<Replay, ReplayError> {
@@ -199,7 +199,7 @@ impl Replay {
                 .contents
                 .on(topic)
                 .filter_map(|m| self.contents.json_of(m))
-                .filter_map(|json| serde_json::from_slice::<serde_json::Value>(json).ok())
+                .filter_map(|json| serde_json::from_slice::<serde_json::Value>(&json).ok())
                 .map(|v| flatten(&v))
                 .collect();
             if rows.is_empty() {
@@ -237,35 +237,49 @@ impl Replay {
         let bytes = crate::run::record_to_memory(&self.world, profile)?;
         let fresh =
             read_from(Cursor::new(&bytes), bytes.len() as u64).expect("reading memory cannot fail");
-        let (a, b) = (&self.contents, &fresh);
-        for (i, (x, y)) in a.messages.iter().zip(&b.messages).enumerate() {
-            let (tx, ty) = (a.topic(x.channel_id), b.topic(y.channel_id));
-            if tx != ty || x.log_time != y.log_time || x.data != y.data {
-                return Ok(Some(format!(
-                    "message {i} differs: {} at {:.3} s in the log, {} at {:.3} s re-run",
-                    tx.unwrap_or("?"),
-                    secs(x.log_time),
-                    ty.unwrap_or("?"),
-                    secs(y.log_time)
-                )));
+        // Topic by topic, each message in order (time and bytes): what a re-run and an
+        // exported log guarantee; how topics interleave in the file is not compared.
+        let (logged, rerun) = (per_topic(&self.contents), per_topic(&fresh));
+        // The earliest difference over all topics: (time, what).
+        let mut first: Option<(u64, String)> = None;
+        let mut note = |t: u64, what: String| {
+            if first.as_ref().is_none_or(|(t0, _)| t < *t0) {
+                first = Some((t, what));
+            }
+        };
+        let topics: std::collections::BTreeSet<&String> =
+            logged.keys().chain(rerun.keys()).collect();
+        for topic in topics {
+            let (x, y) = (
+                logged.get(topic).map_or(&[][..], Vec::as_slice),
+                rerun.get(topic).map_or(&[][..], Vec::as_slice),
+            );
+            if let Some(k) = (0..x.len().min(y.len()))
+                .find(|&k| x[k].log_time != y[k].log_time || x[k].data != y[k].data)
+            {
+                note(
+                    x[k].log_time.min(y[k].log_time),
+                    format!(
+                        "{topic} message {k} differs: at {:.3} s in the log, {:.3} s re-run",
+                        secs(x[k].log_time),
+                        secs(y[k].log_time)
+                    ),
+                );
+            } else if x.len() != y.len() {
+                let extra = x.get(y.len()).or(y.get(x.len())).expect("one is longer");
+                note(
+                    extra.log_time,
+                    format!(
+                        "{topic}: the log has {} messages, the re-run {}; first unmatched at \
+                         {:.3} s",
+                        x.len(),
+                        y.len(),
+                        secs(extra.log_time)
+                    ),
+                );
             }
         }
-        if a.messages.len() != b.messages.len() {
-            let (longer, k) = if a.messages.len() > b.messages.len() {
-                (a, b.messages.len())
-            } else {
-                (b, a.messages.len())
-            };
-            let extra = &longer.messages[k];
-            return Ok(Some(format!(
-                "the log has {} messages, the re-run {}; first unmatched: {} at {:.3} s",
-                a.messages.len(),
-                b.messages.len(),
-                longer.topic(extra.channel_id).unwrap_or("?"),
-                secs(extra.log_time)
-            )));
-        }
-        Ok(None)
+        Ok(first.map(|(_, what)| what))
     }
 
     /// The samples and wheel messages, decoded, for the figures.
@@ -273,9 +287,19 @@ impl Replay {
         self.contents
             .on("/wheels")
             .filter_map(|m| self.contents.json_of(m))
-            .filter_map(|json| serde_json::from_slice(json).ok())
+            .filter_map(|json| serde_json::from_slice(&json).ok())
             .collect()
     }
+}
+
+/// A log's messages by topic, in order.
+fn per_topic(c: &LogContents) -> BTreeMap<String, Vec<&LoggedMessage>> {
+    let mut topics: BTreeMap<String, Vec<&LoggedMessage>> = BTreeMap::new();
+    for m in &c.messages {
+        let topic = c.topic(m.channel_id).unwrap_or("?").to_string();
+        topics.entry(topic).or_default().push(m);
+    }
+    topics
 }
 
 /// `{"a": 1, "b": {"c": 2}, "p": [3, 4]}` → `a = 1, b.c = 2, p.0 = 3, p.1 = 4`, as CSV

@@ -136,7 +136,9 @@ fn verify_passes_on_a_fresh_log_and_names_the_first_difference_otherwise() {
     assert_eq!(o.status.code(), Some(1));
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(
-        err.contains("differs: /") && err.contains(" s in the log"),
+        err.starts_with("verify: /")
+            && err.contains("differs: at ")
+            && err.contains(" s in the log"),
         "{err}"
     );
 }

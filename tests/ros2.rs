@@ -7,6 +7,7 @@ use common::ros2msg::{self, Value};
 use common::{assert_exit, scratch, tracksim};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
 use tracksim::record::read::{read_log, LogContents};
 
 fn dir(name: &str) -> PathBuf {
@@ -271,6 +272,9 @@ fn an_exported_log_equals_the_run_recorded_in_the_ros2_profile() {
     assert_eq!(channels(&exported), channels(&live));
     assert_eq!(exported.metadata, live.metadata);
     decode_all(&exported);
+    // And it verifies against a re-run, topic by topic.
+    let e = d.join("e.mcap");
+    assert_exit(&tracksim(&["replay", e.to_str().unwrap(), "--verify"]), 0);
 }
 
 #[test]
@@ -319,7 +323,7 @@ fn export_refuses_a_ros2_log_and_its_own_input() {
     ]);
     assert_exit(&out, 2);
     assert!(String::from_utf8_lossy(&out.stderr).contains("already a ros2-profile log"));
-    assert!(!d.join("x.mcap").exists());
+    assert!(!d.join("x.mcap").exists() && !d.join("x.mcap.part").exists());
     let foxglove = d.join("f.mcap");
     record("circle", "kinematic", &foxglove, &[]);
     let before = std::fs::read(&foxglove).unwrap();
@@ -361,4 +365,123 @@ fn a_sweep_keeps_ros2_logs_when_asked() {
     let contents = read_log(&logs[0]).unwrap();
     assert_eq!(contents.profile, "ros2");
     decode_all(&contents);
+}
+
+/// A copy of the Foxglove log at `from`, as `to`, with `alter` applied to its messages.
+fn altered(from: &Path, to: &Path, alter: impl Fn(&mut LogContents)) {
+    let mut contents = read_log(from).unwrap();
+    alter(&mut contents);
+    tracksim::record::read::recover(&contents, to).unwrap();
+}
+
+#[test]
+fn export_refuses_damaged_or_altered_logs_and_leaves_nothing_behind() {
+    let d = dir("altered");
+    let good = d.join("good.mcap");
+    record("lab", "physics", &good, &[]);
+    // (name, topic, alteration of that topic's first message)
+    let cases = [
+        ("wheels", "/wheels", "not JSON"),
+        ("far_future", "/events", "at 2^62 ns"),
+        ("scan", "/scan", "cut to 7 bytes"),
+    ];
+    for (name, topic, how) in cases {
+        let bad = d.join(format!("{name}.mcap"));
+        altered(&good, &bad, |c| {
+            let k = (0..c.messages.len())
+                .find(|&k| c.topic(c.messages[k].channel_id) == Some(topic))
+                .unwrap();
+            let m = &mut c.messages[k];
+            match name {
+                "wheels" => m.data = vec![0xff],
+                "far_future" => m.log_time = 1 << 62,
+                _ => m.data.truncate(7),
+            }
+        });
+        let out_path = d.join(format!("{name}-ros2.mcap"));
+        let started = Instant::now();
+        let out = tracksim(&[
+            "replay",
+            bad.to_str().unwrap(),
+            "--export-ros2",
+            out_path.to_str().unwrap(),
+        ]);
+        let what = format!("{topic} {how}");
+        assert_exit(&out, 2);
+        assert!(started.elapsed() < Duration::from_secs(30), "{what}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!err.contains("panicked"), "{what}: {err}");
+        let part = out_path.with_extension("mcap.part");
+        assert!(!out_path.exists() && !part.exists(), "{what} left a file");
+    }
+    // A truncated log is refused too (recover it first), and so is an existing OUT.
+    let bytes = std::fs::read(&good).unwrap();
+    let cut = d.join("cut.mcap");
+    std::fs::write(&cut, &bytes[..bytes.len() / 2]).unwrap();
+    let out_path = d.join("cut-ros2.mcap");
+    let out = tracksim(&[
+        "replay",
+        cut.to_str().unwrap(),
+        "--export-ros2",
+        out_path.to_str().unwrap(),
+    ]);
+    assert_exit(&out, 2);
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--recover OUT"));
+    assert!(!out_path.exists());
+    let other = d.join("other.mcap");
+    std::fs::write(&other, b"a log of someone's").unwrap();
+    let o = other.to_str().unwrap();
+    let out = tracksim(&["replay", good.to_str().unwrap(), "--export-ros2", o]);
+    assert_exit(&out, 2);
+    assert_eq!(std::fs::read(&other).unwrap(), b"a log of someone's");
+    let out = tracksim(&["replay", cut.to_str().unwrap(), "--recover", o]);
+    assert_exit(&out, 2);
+    assert_eq!(std::fs::read(&other).unwrap(), b"a log of someone's");
+    let same = d.join("same.mcap");
+    let sm = same.to_str().unwrap();
+    let out = tracksim(&[
+        "replay",
+        cut.to_str().unwrap(),
+        "--recover",
+        sm,
+        "--export-ros2",
+        sm,
+    ]);
+    assert_exit(&out, 2);
+    assert!(!same.exists());
+}
+
+#[test]
+fn a_sweep_resumed_in_another_profile_records_its_logs_again() {
+    let d = dir("resume");
+    let args = |extra: &[&'static str]| {
+        let mut a = vec![
+            "sweep",
+            "line",
+            "--vref",
+            "0.3",
+            "--to",
+            "0.1",
+            "--plant",
+            "kinematic",
+            "--logs",
+        ];
+        a.extend_from_slice(extra);
+        a
+    };
+    let out_dir = d.to_str().unwrap().to_string();
+    let run = |extra: &[&'static str]| {
+        let mut a = args(extra);
+        a.extend_from_slice(&["--out", &out_dir]);
+        assert_exit(&tracksim(&a), 0);
+    };
+    run(&[]);
+    run(&["--profile", "ros2"]);
+    let logs: Vec<PathBuf> = std::fs::read_dir(d.join("logs"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "mcap"))
+        .collect();
+    assert_eq!(logs.len(), 1);
+    assert_eq!(read_log(&logs[0]).unwrap().profile, "ros2");
 }

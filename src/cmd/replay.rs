@@ -34,7 +34,17 @@ pub(crate) fn replay(args: ReplayArgs) -> Result<Outcome> {
     // A log that cannot be read or understood is bad input, like a bad world file.
     let loaded = tracksim::replay::load(&args.log).map_err(|e| BadInput(e.to_string()))?;
     let mut out = std::io::stdout().lock();
+    if let (Some(a), Some(b)) = (&args.recover, &args.export_ros2) {
+        if a == b {
+            return Err(BadInput(format!(
+                "--recover and --export-ros2 both name {}",
+                a.display()
+            ))
+            .into());
+        }
+    }
     if let Some(dest) = &args.recover {
+        refuse_existing("--recover", dest)?;
         tracksim::record::read::recover(&loaded.contents, dest)
             .with_context(|| format!("writing {}", dest.display()))?;
         writeln!(
@@ -83,28 +93,22 @@ pub(crate) fn replay(args: ReplayArgs) -> Result<Outcome> {
     Ok(Outcome::Pass)
 }
 
-/// `--export-ros2`: the log rewritten in the ROS 2 profile at `dest`, claimed like any log
-/// (never onto one in use, nor onto its own input). Returns the messages written.
+/// `--export-ros2`: the log rewritten in the ROS 2 profile at `dest`, built in memory and
+/// written only once it is whole, under a name no log has (never over one, nor over its
+/// own input). Returns the messages written.
 fn export(loaded: &tracksim::replay::Replay, log: &Path, dest: &Path) -> Result<u64> {
     use tracksim::record::export::{export_ros2, ExportError};
-    if same_file(log, dest) {
-        return Err(BadInput(format!(
-            "--export-ros2 {} is the log being read",
-            dest.display()
-        ))
-        .into());
-    }
-    let claimed = tracksim::record::LogFile::claim(dest).map_err(|e| BadInput(e.to_string()))?;
-    let file = std::io::BufWriter::new(claimed.writer()?);
-    let (file, counts) = match export_ros2(&loaded.contents, &loaded.world, file) {
-        Err(e @ ExportError::AlreadyRos2) | Err(e @ ExportError::BadMessage { .. }) => {
-            return Err(BadInput(format!("{}: {e}", log.display())).into())
-        }
-        other => other.with_context(|| format!("writing {}", dest.display()))?,
+    refuse_existing("--export-ros2", dest)?;
+    let memory = std::io::Cursor::new(Vec::new());
+    let (memory, counts) = match export_ros2(&loaded.contents, &loaded.world, memory) {
+        Err(e @ ExportError::Record(_)) => return Err(e.into()),
+        Err(e) => return Err(BadInput(format!("{}: {e}", log.display())).into()),
+        Ok(done) => done,
     };
-    file.into_inner()
-        .map_err(|e| e.into_error())?
-        .sync_all()
+    let claimed = tracksim::record::LogFile::claim(dest).map_err(|e| BadInput(e.to_string()))?;
+    let mut file = claimed.writer()?;
+    std::io::Write::write_all(&mut file, &memory.into_inner())
+        .and_then(|()| file.sync_all())
         .with_context(|| format!("writing {}", dest.display()))?;
     claimed
         .finish()
@@ -112,10 +116,15 @@ fn export(loaded: &tracksim::replay::Replay, log: &Path, dest: &Path) -> Result<
     Ok(counts.values().sum())
 }
 
-/// Whether `a` and `b` name the same existing file.
-fn same_file(a: &Path, b: &Path) -> bool {
-    match (std::fs::canonicalize(a), std::fs::canonicalize(b)) {
-        (Ok(a), Ok(b)) => a == b,
-        _ => false,
+/// A log is never written over: `dest` (of `flag`) must not exist.
+fn refuse_existing(flag: &str, dest: &Path) -> Result<()> {
+    if dest.exists() {
+        return Err(BadInput(format!(
+            "{flag} {}: the file exists; a log is never written over (remove it, or pick \
+             another name)",
+            dest.display()
+        ))
+        .into());
     }
+    Ok(())
 }

@@ -9,8 +9,9 @@
 //! recorded with `--profile ros2`; only their interleaving in the file differs, since the
 //! samples (`/control`) are logged a control period after their time.
 
+use super::control::{SummaryMessage, WheelsMessage};
 use super::profile::{Level, Profile};
-use super::read::LogContents;
+use super::read::{LogContents, LoggedMessage};
 use super::ros2::{self, Ros2};
 use super::sink::Sink;
 use super::writer::{open_mcap, RecordError};
@@ -27,6 +28,8 @@ use std::io::{Seek, Write};
 pub enum ExportError {
     #[error("already a ros2-profile log: nothing to export")]
     AlreadyRos2,
+    #[error("{0}; export a whole log (`--recover OUT` first keeps what is readable)")]
+    Damaged(super::read::Damage),
     #[error("{topic} message at {t_s} s does not decode: {reason}")]
     BadMessage {
         topic: &'static str,
@@ -37,8 +40,8 @@ pub enum ExportError {
     Record(#[from] RecordError),
 }
 
-/// Writes `contents` (a Foxglove-profile log of `world`) onto `out` in the ROS 2 profile.
-/// Returns the messages written per topic.
+/// Writes `contents` (a whole Foxglove-profile log of `world`) onto `out` in the ROS 2
+/// profile. Returns the sink and the messages written per topic.
 pub fn export_ros2<W: Write + Seek>(
     contents: &LogContents,
     world: &World,
@@ -46,6 +49,9 @@ pub fn export_ros2<W: Write + Seek>(
 ) -> Result<(W, BTreeMap<&'static str, u64>), ExportError> {
     if contents.profile == Ros2::MCAP_PROFILE {
         return Err(ExportError::AlreadyRos2);
+    }
+    if let Some(damage) = &contents.damage {
+        return Err(ExportError::Damaged(damage.clone()));
     }
     let mut sink = Sink::new(open_mcap(out, Ros2::MCAP_PROFILE)?);
     let mut profile = Ros2::new(world);
@@ -61,6 +67,9 @@ pub fn export_ros2<W: Write + Seek>(
     }
     profile.start(&mut sink)?;
     let dt_ns = (world.dt * 1e9).round() as u64;
+    // The run's last tick: no message of the log may come after it, and the clock stops
+    // there, however the log's times were altered.
+    let last_tick = (world.duration / world.dt).round() as u64;
     let clock_ticks = profile.clock_ticks();
     let mut next_clock = clock_ticks;
     for m in &contents.messages {
@@ -73,26 +82,28 @@ pub fn export_ros2<W: Write + Seek>(
             t_s: ns as f64 * 1e-9,
             reason,
         };
+        if ns > last_tick * dt_ns {
+            return Err(bad("log time", "after the run's end".into()));
+        }
         // The clock as the live recorder ticks it: every clock period up to this time.
-        while next_clock * dt_ns <= ns {
+        while next_clock <= last_tick && next_clock * dt_ns <= ns {
             profile.tick(&mut sink, next_clock, next_clock * dt_ns)?;
             next_clock += clock_ticks;
         }
         match topic {
             "/control" => {
-                let json = contents.json_of(m).unwrap_or(&m.data);
-                let sample: Sample =
-                    serde_json::from_slice(json).map_err(|e| bad("/control", e.to_string()))?;
+                let sample: Sample = telemetry(m, "/control", &bad)?;
                 profile.sample(&mut sink, ns, &sample)?;
-                profile.telemetry(&mut sink, "/control", ns, json)?;
+                profile.telemetry(&mut sink, "/control", ns, utf8(m, "/control", &bad)?)?;
             }
-            "/wheels" | "/run/summary" => {
-                let topic = if topic == "/wheels" {
-                    "/wheels"
-                } else {
-                    "/run/summary"
-                };
-                profile.telemetry(&mut sink, topic, ns, &m.data)?;
+            "/wheels" => {
+                telemetry::<WheelsMessage>(m, "/wheels", &bad)?;
+                profile.telemetry(&mut sink, "/wheels", ns, utf8(m, "/wheels", &bad)?)?;
+            }
+            "/run/summary" => {
+                telemetry::<SummaryMessage>(m, "/run/summary", &bad)?;
+                let json = utf8(m, "/run/summary", &bad)?;
+                profile.telemetry(&mut sink, "/run/summary", ns, json)?;
             }
             "/scan" => {
                 let scan = foxglove::messages::LaserScan::decode(m.data.as_slice())
@@ -115,26 +126,40 @@ pub fn export_ros2<W: Write + Seek>(
                 let grid = foxglove::messages::Grid::decode(m.data.as_slice())
                     .map_err(|e| bad("/map", e.to_string()))?;
                 let grid = map_of_grid(&grid).ok_or_else(|| bad("/map", "malformed".into()))?;
-                Ros2::write_map(&mut sink, ns, &grid)?;
+                profile.map(&mut sink, ns, &grid)?;
             }
             // Rebuilt from the samples (/tf, poses) or Foxglove's alone (/scene).
             _ => {}
         }
     }
     // The clock to the run's last tick, as the live recorder wrote it.
-    let last_tick = contents
+    let ticks = contents
         .on("/run/summary")
         .next()
-        .and_then(|m| contents.json_of(m))
-        .and_then(|j| serde_json::from_slice::<super::control::SummaryMessage>(j).ok())
-        .map(|s| s.ticks);
-    if let Some(last) = last_tick {
-        while next_clock <= last {
-            profile.tick(&mut sink, next_clock, next_clock * dt_ns)?;
-            next_clock += clock_ticks;
-        }
+        .and_then(|m| serde_json::from_slice::<SummaryMessage>(&m.data).ok())
+        .map_or(0, |s| s.ticks.min(last_tick));
+    while next_clock <= ticks {
+        profile.tick(&mut sink, next_clock, next_clock * dt_ns)?;
+        next_clock += clock_ticks;
     }
     Ok(sink.finish()?)
+}
+
+/// A telemetry message of the log decoded as a `T`, to refuse one that is not.
+fn telemetry<T: serde::de::DeserializeOwned>(
+    m: &LoggedMessage,
+    topic: &'static str,
+    bad: &impl Fn(&'static str, String) -> ExportError,
+) -> Result<T, ExportError> {
+    serde_json::from_slice(&m.data).map_err(|e| bad(topic, e.to_string()))
+}
+
+fn utf8<'a>(
+    m: &'a LoggedMessage,
+    topic: &'static str,
+    bad: &impl Fn(&'static str, String) -> ExportError,
+) -> Result<&'a str, ExportError> {
+    std::str::from_utf8(&m.data).map_err(|e| bad(topic, e.to_string()))
 }
 
 /// The obstacle map back from its Foxglove Grid (one UINT8 cell a byte, row-major).

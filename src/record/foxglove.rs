@@ -15,6 +15,7 @@ use super::profile::{Level, Profile};
 use super::sink::{SchemaSpec, Sink};
 use super::topics;
 use super::writer::RecordError;
+use crate::map::MapGrid;
 use crate::pose::{Pose, Vec2};
 use crate::sensors::laser::Scan;
 use crate::sim::{Sample, SimState};
@@ -46,8 +47,6 @@ pub struct Foxglove {
     /// Points of `path` already sent, and path entities sent.
     path_sent: usize,
     path_updates: u64,
-    /// Map cells at the last `/map`.
-    map_cells_sent: usize,
 }
 
 fn add_proto<W: Write + Seek>(
@@ -66,7 +65,7 @@ fn add_proto<W: Write + Seek>(
 
 impl Foxglove {
     /// The scene as of `ns`: walls and boxes again (a seek shows them), movable boxes
-    /// where they are, the path since the last update, and the map if it grew.
+    /// where they are, and the path since the last update.
     fn write_scene<W: Write + Seek>(
         &mut self,
         sink: &mut Sink<W>,
@@ -91,12 +90,6 @@ impl Foxglove {
         sink.write_proto("/scene", ns, &update)?;
         self.path_updates += 1;
         self.path_sent = self.path.len();
-        if state.map.len() > self.map_cells_sent {
-            if let Some(grid) = state.map.grid() {
-                sink.write_proto("/map", ns, &topics::map_grid(ns, &grid))?;
-            }
-            self.map_cells_sent = state.map.len();
-        }
         Ok(())
     }
 }
@@ -110,7 +103,6 @@ impl Profile for Foxglove {
             path: Vec::new(),
             path_sent: 0,
             path_updates: 0,
-            map_cells_sent: 0,
         }
     }
 
@@ -178,16 +170,26 @@ impl Profile for Foxglove {
         sink.write_proto("/events", ns, &topics::log(ns, level, text))
     }
 
+    fn map<W: Write + Seek>(
+        &mut self,
+        sink: &mut Sink<W>,
+        ns: u64,
+        grid: &MapGrid,
+    ) -> Result<(), RecordError> {
+        sink.write_proto("/map", ns, &topics::map_grid(ns, grid))
+    }
+
     fn periodic<W: Write + Seek>(
         &mut self,
         sink: &mut Sink<W>,
         ns: u64,
         state: &SimState,
         last: bool,
+        map_grew: bool,
     ) -> Result<(), RecordError> {
         // At the end, only what the last whole second did not send: the final sample's
         // point (taken after the last tick), the last part-second of path and map.
-        if last && self.path.len() <= self.path_sent && state.map.len() <= self.map_cells_sent {
+        if last && self.path.len() <= self.path_sent && !map_grew {
             return Ok(());
         }
         self.write_scene(sink, ns, state)

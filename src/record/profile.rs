@@ -12,6 +12,7 @@
 
 use super::sink::Sink;
 use super::writer::RecordError;
+use crate::map::MapGrid;
 use crate::sensors::laser::Scan;
 use crate::sim::{Sample, SimState};
 use crate::world::World;
@@ -62,7 +63,8 @@ impl std::str::FromStr for LogProfile {
 }
 
 /// What a profile writes for each thing the recorder logs. Every method but `declare`
-/// writes messages; the defaults write nothing.
+/// writes messages; the default `tick` and `periodic` write nothing, the default
+/// `telemetry` the JSON as it is.
 pub trait Profile: Sized {
     /// The MCAP header's profile field: "" (none) or "ros2".
     const MCAP_PROFILE: &'static str;
@@ -106,10 +108,18 @@ pub trait Profile: Sized {
         sink: &mut Sink<W>,
         topic: &'static str,
         ns: u64,
-        json: &[u8],
+        json: &str,
     ) -> Result<(), RecordError> {
-        sink.write_raw(topic, ns, json)
+        sink.write_raw(topic, ns, json.as_bytes())
     }
+
+    /// The obstacle map, each second it grew and at the end if it grew since.
+    fn map<W: Write + Seek>(
+        &mut self,
+        sink: &mut Sink<W>,
+        ns: u64,
+        grid: &MapGrid,
+    ) -> Result<(), RecordError>;
 
     /// After tick `now` − 1, at `ns` = now · dt.
     fn tick<W: Write + Seek>(
@@ -121,13 +131,16 @@ pub trait Profile: Sized {
         Ok(())
     }
 
-    /// Every simulated second, and once more at the end: what changes slowly (the scene,
-    /// the obstacle map). `last` is the end-of-run call.
+    /// Every simulated second, and once more at the end (`last`): what changes slowly,
+    /// such as a scene. `map_grew`: whether the obstacle map grew since the last call.
     fn periodic<W: Write + Seek>(
         &mut self,
-        sink: &mut Sink<W>,
-        ns: u64,
-        state: &SimState,
-        last: bool,
-    ) -> Result<(), RecordError>;
+        _sink: &mut Sink<W>,
+        _ns: u64,
+        _state: &SimState,
+        _last: bool,
+        _map_grew: bool,
+    ) -> Result<(), RecordError> {
+        Ok(())
+    }
 }

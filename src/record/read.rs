@@ -93,24 +93,17 @@ impl LogContents {
     /// The JSON text of a telemetry message (`/control`, `/wheels`, `/run/summary`): its
     /// payload, or, in a `cdr` channel (the ros2 profile), the std_msgs/msg/String it is
     /// wrapped in, unwrapped. `None` if that wrapping is malformed.
-    pub fn json_of<'a>(&self, m: &'a LoggedMessage) -> Option<&'a [u8]> {
+    pub fn json_of<'a>(&self, m: &'a LoggedMessage) -> Option<std::borrow::Cow<'a, [u8]>> {
+        use crate::record::ros2::{cdr, msg::TextOwned};
         let cdr = self
             .channels
             .get(&m.channel_id)
             .is_some_and(|c| c.message_encoding == "cdr");
         if !cdr {
-            return Some(&m.data);
+            return Some(std::borrow::Cow::Borrowed(&m.data));
         }
-        // The encapsulation header (CDR little-endian), then a CDR string: a u32 length
-        // that counts the closing NUL, the bytes, the NUL.
-        let (header, rest) = m.data.split_first_chunk::<4>()?;
-        let (len, text) = rest.split_first_chunk::<4>()?;
-        let len = u32::from_le_bytes(*len) as usize;
-        if *header != crate::record::ros2::cdr::ENCAPSULATION || len == 0 || text.len() < len {
-            return None;
-        }
-        let (text, nul) = text[..len].split_at(len - 1);
-        (nul == [0]).then_some(text)
+        let text: TextOwned = cdr::decode(&m.data)?;
+        Some(std::borrow::Cow::Owned(text.data.into_bytes()))
     }
 
     /// Message counts per topic.
@@ -143,6 +136,22 @@ pub fn read_log(path: &Path) -> std::io::Result<LogContents> {
         });
     }
     Ok(contents)
+}
+
+/// The profile in the header of the MCAP file at `path` ("" or "ros2"), or `None` if it
+/// does not start as an MCAP file does: the magic, then the header record (opcode 1, a
+/// u64 length, the profile as a u32-length string).
+pub fn header_profile(path: &Path) -> Option<String> {
+    let mut head = [0u8; 8 + 1 + 8 + 4];
+    let mut f = std::fs::File::open(path).ok()?;
+    f.read_exact(&mut head).ok()?;
+    if head[..8] != MAGIC || head[8] != 0x01 {
+        return None;
+    }
+    let len = u32::from_le_bytes(head[17..21].try_into().ok()?) as usize;
+    let mut profile = vec![0u8; len.min(64)];
+    f.read_exact(&mut profile).ok()?;
+    String::from_utf8(profile).ok()
 }
 
 /// Whether the file ends with the MCAP magic, as every finished log does.

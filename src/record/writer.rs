@@ -37,6 +37,8 @@ pub struct Recorder<W: Write + Seek, P: Profile = Foxglove> {
     dt_ns: u64,
     flush_ticks: u64,
     collisions_logged: usize,
+    /// Map cells at the last map sent.
+    map_cells_sent: usize,
     goal_logged: bool,
     freeze_logged: bool,
     stop: Option<Arc<AtomicBool>>,
@@ -77,6 +79,7 @@ impl<W: Write + Seek, P: Profile> Recorder<W, P> {
             dt_ns: (world.dt * 1e9).round() as u64,
             flush_ticks: (1.0 / world.dt).round() as u64,
             collisions_logged: 0,
+            map_cells_sent: 0,
             goal_logged: false,
             freeze_logged: false,
             stop,
@@ -98,8 +101,8 @@ impl<W: Write + Seek, P: Profile> Recorder<W, P> {
     ) -> Result<(), RecordError> {
         self.json.clear();
         serde_json::to_writer(&mut self.json, message).expect("telemetry serialises");
-        self.profile
-            .telemetry(&mut self.sink, topic, ns, &self.json)
+        let json = std::str::from_utf8(&self.json).expect("serde_json writes UTF-8");
+        self.profile.telemetry(&mut self.sink, topic, ns, json)
     }
 
     fn event(&mut self, ns: u64, level: Level, text: String) -> Result<(), RecordError> {
@@ -169,8 +172,22 @@ impl<W: Write + Seek, P: Profile> Recorder<W, P> {
         }
         self.profile.tick(&mut self.sink, now, t)?;
         if now.is_multiple_of(self.flush_ticks) {
-            self.profile.periodic(&mut self.sink, t, state, false)?;
+            self.periodic(t, state, false)?;
             self.sink.flush()?;
+        }
+        Ok(())
+    }
+
+    /// The profile's slow things, then the obstacle map if it grew.
+    fn periodic(&mut self, ns: u64, state: &SimState, last: bool) -> Result<(), RecordError> {
+        let map_grew = state.map.len() > self.map_cells_sent;
+        self.profile
+            .periodic(&mut self.sink, ns, state, last, map_grew)?;
+        if map_grew {
+            if let Some(grid) = state.map.grid() {
+                self.profile.map(&mut self.sink, ns, &grid)?;
+            }
+            self.map_cells_sent = state.map.len();
         }
         Ok(())
     }
@@ -277,9 +294,7 @@ impl<W: Write + Seek, P: Profile> Observer for Recorder<W, P> {
         let now = state
             .tick
             .min((self.world.duration / self.world.dt).round() as u64);
-        let r = self
-            .profile
-            .periodic(&mut self.sink, log_time(now, self.dt_ns), state, true);
+        let r = self.periodic(log_time(now, self.dt_ns), state, true);
         self.keep(r);
     }
 

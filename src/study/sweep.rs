@@ -123,11 +123,19 @@ fn point_path(out: &Path, id: &str) -> PathBuf {
     out.join("points").join(format!("{id}.json"))
 }
 
-fn already_done(out: &Path, id: &str) -> bool {
-    std::fs::read(point_path(out, id))
+/// Whether a resumed sweep may skip point `id`: it is done, and, when logs are kept, its
+/// log is there in the profile asked for (a sweep resumed with `--logs` or another
+/// `--profile` records the points it lacks logs for).
+fn already_done(out: &Path, id: &str, logs: Option<crate::record::LogProfile>) -> bool {
+    let done = std::fs::read(point_path(out, id))
         .ok()
         .and_then(|b| serde_json::from_slice::<PointResult>(&b).ok())
-        .is_some_and(|r| r.status == "done")
+        .is_some_and(|r| r.status == "done");
+    done && logs.is_none_or(|profile| {
+        let log = out.join("logs").join(format!("{id}.mcap"));
+        crate::record::read::header_profile(&log)
+            .is_some_and(|p| crate::record::LogProfile::of_header(&p) == profile)
+    })
 }
 
 /// What a sweep did.
@@ -161,7 +169,7 @@ pub fn run(
     }
     let todo: Vec<&GridPoint> = points
         .iter()
-        .filter(|p| !already_done(out, &p.id))
+        .filter(|p| !already_done(out, &p.id, options.logs))
         .collect();
     let skipped = points.len() - todo.len();
     let pool = rayon::ThreadPoolBuilder::new()

@@ -19,6 +19,14 @@ pub fn encode_into(buf: &mut Vec<u8>, message: &impl serde::Serialize) {
         .expect("the ROS 2 messages serialise to CDR");
 }
 
+/// A ROS 2 CDR payload (little-endian, the encapsulation header first) decoded, if it is
+/// one and holds exactly a `T`.
+pub fn decode<T: serde::de::DeserializeOwned>(payload: &[u8]) -> Option<T> {
+    let body = payload.strip_prefix(&ENCAPSULATION)?;
+    let (value, used) = cdr_encoding::from_bytes::<T, LittleEndian>(body).ok()?;
+    (used == body.len()).then_some(value)
+}
+
 pub fn write<W: Write + Seek>(
     sink: &mut Sink<W>,
     topic: &'static str,

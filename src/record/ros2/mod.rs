@@ -4,14 +4,14 @@
 //! | topic | type | what |
 //! |---|---|---|
 //! | `/tf` | tf2_msgs/msg/TFMessage | map → odom (odometry's drift), odom → base_link, each sample |
-//! | `/tf_static` | tf2_msgs/msg/TFMessage | base_link → laser, once, latched |
+//! | `/tf_static` | tf2_msgs/msg/TFMessage | base_link → laser, once (with a laser), latched |
 //! | `/odom` | nav_msgs/msg/Odometry | the pose by odometry, in odom |
 //! | `/ground_truth` | nav_msgs/msg/Odometry | the true pose, in map |
 //! | `/scan` | sensor_msgs/msg/LaserScan | no return is +inf (REP-117) |
 //! | `/cmd_vel` | geometry_msgs/msg/Twist | what was sent to the robot |
 //! | `/map` | nav_msgs/msg/OccupancyGrid | the obstacle map, in odom, when it grows |
 //! | `/plan` | nav_msgs/msg/Path | the reference at every nTo, once, latched |
-//! | `/clock` | rosgraph_msgs/msg/Clock | simulated time, at 100 Hz |
+//! | `/clock` | rosgraph_msgs/msg/Clock | simulated time, every 10 ms (nearest whole tick) |
 //! | `/rosout` | rcl_interfaces/msg/Log | the run's events and verdicts |
 //! | `/control`, `/wheels`, `/run/summary` | std_msgs/msg/String | tracksim's JSON telemetry |
 //!
@@ -32,7 +32,7 @@ use super::writer::RecordError;
 use crate::map::MapGrid;
 use crate::pose::{rotate, wrap_to_pi, Pose};
 use crate::sensors::laser::Scan;
-use crate::sim::{Sample, SimState};
+use crate::sim::Sample;
 use crate::world::World;
 use msg::{Header, Time};
 use std::collections::BTreeMap;
@@ -63,7 +63,8 @@ pub const JSON_SCHEMA_KEY: &str = "json_schema";
 /// opened after `ros2 bag play` started, still gets them.
 const LATCHED: &[&str] = &["/tf_static", "/plan", "/map"];
 
-/// `/clock` every 10 ms of simulated time: finer than any other topic of the log.
+/// `/clock` every 10 ms of simulated time (the nearest whole number of ticks, at least
+/// one): finer than any other topic of the log.
 pub const CLOCK_PERIOD_S: f64 = 0.01;
 
 /// At most this many poses in `/plan`: a long run's reference is strided to fit.
@@ -74,7 +75,6 @@ pub struct Ros2 {
     clock_ticks: u64,
     /// The previous sample's time and poses (odometry, truth), for the twists.
     previous: Option<(f64, Pose, Pose)>,
-    map_cells_sent: usize,
 }
 
 impl Ros2 {
@@ -97,15 +97,13 @@ impl Ros2 {
             },
         }
     }
+}
 
-    /// The obstacle map as an OccupancyGrid in odom: 100 where a return fell, −1
-    /// (unknown) elsewhere, since the map records hits, not free space.
-    pub fn write_map<W: Write + Seek>(
-        sink: &mut Sink<W>,
-        ns: u64,
-        grid: &MapGrid,
-    ) -> Result<(), RecordError> {
-        let message = msg::OccupancyGrid {
+/// The obstacle map as an OccupancyGrid in odom: 100 where a return fell, −1 (unknown)
+/// elsewhere, since the map records hits, not free space.
+fn occupancy_grid(ns: u64, grid: &MapGrid) -> msg::OccupancyGrid {
+    {
+        msg::OccupancyGrid {
             header: Header::new(ns, "odom"),
             info: msg::MapMetaData {
                 map_load_time: Time::from_ns(ns),
@@ -119,8 +117,7 @@ impl Ros2 {
                 .iter()
                 .map(|&o| if o { 100 } else { -1 })
                 .collect(),
-        };
-        cdr::write(sink, "/map", ns, &message)
+        }
     }
 }
 
@@ -140,12 +137,6 @@ fn mean_twist(from: Pose, to: Pose, dt: f64) -> msg::Twist {
     msg::Twist::planar(chord.x / sinc / dt, dtheta / dt)
 }
 
-/// `offered_qos_profiles` as rosbag2 writes it for a topic: reliable, keep-last, and
-/// volatile or (latched) transient local.
-fn offered_qos(latched: bool) -> String {
-    definitions::qos_yaml(latched)
-}
-
 impl Profile for Ros2 {
     const MCAP_PROFILE: &'static str = "ros2";
 
@@ -154,7 +145,6 @@ impl Profile for Ros2 {
             world: world.clone(),
             clock_ticks: ((CLOCK_PERIOD_S / world.dt).round() as u64).max(1),
             previous: None,
-            map_cells_sent: 0,
         }
     }
 
@@ -164,7 +154,7 @@ impl Profile for Ros2 {
             let mut metadata = BTreeMap::new();
             metadata.insert(
                 "offered_qos_profiles".to_string(),
-                offered_qos(LATCHED.contains(&topic)),
+                definitions::qos_yaml(LATCHED.contains(&topic)),
             );
             let spec = SchemaSpec {
                 name: type_name,
@@ -180,7 +170,10 @@ impl Profile for Ros2 {
         let text = definitions::schema_text(STRING_TYPE);
         for (topic, _, schema) in super::control::TELEMETRY {
             let mut metadata = BTreeMap::new();
-            metadata.insert("offered_qos_profiles".to_string(), offered_qos(false));
+            metadata.insert(
+                "offered_qos_profiles".to_string(),
+                definitions::qos_yaml(false),
+            );
             metadata.insert(
                 JSON_SCHEMA_KEY.to_string(),
                 serde_json::to_string(&schema()).expect("a schema serialises"),
@@ -200,10 +193,9 @@ impl Profile for Ros2 {
         sink: &mut Sink<W>,
         topic: &'static str,
         ns: u64,
-        json: &[u8],
+        json: &str,
     ) -> Result<(), RecordError> {
-        let data = std::str::from_utf8(json).expect("serde_json writes UTF-8");
-        cdr::write(sink, topic, ns, &msg::Text { data })
+        cdr::write(sink, topic, ns, &msg::Text { data: json })
     }
 
     fn start<W: Write + Seek>(&mut self, sink: &mut Sink<W>) -> Result<(), RecordError> {
@@ -305,20 +297,13 @@ impl Profile for Ros2 {
         Ok(())
     }
 
-    fn periodic<W: Write + Seek>(
+    fn map<W: Write + Seek>(
         &mut self,
         sink: &mut Sink<W>,
         ns: u64,
-        state: &SimState,
-        _last: bool,
+        grid: &MapGrid,
     ) -> Result<(), RecordError> {
-        if state.map.len() > self.map_cells_sent {
-            if let Some(grid) = state.map.grid() {
-                Self::write_map(sink, ns, &grid)?;
-            }
-            self.map_cells_sent = state.map.len();
-        }
-        Ok(())
+        cdr::write(sink, "/map", ns, &occupancy_grid(ns, grid))
     }
 }
 
@@ -384,8 +369,11 @@ pub fn plan(world: &World) -> msg::Path {
         .min(world.duration);
     let steps = (end / world.to).floor().max(0.0) as usize;
     let stride = steps / PLAN_MAX_POSES + 1;
+    // Every stride-th sample, and the last one always: the goal is never dropped.
+    let last = (!steps.is_multiple_of(stride)).then_some(steps);
     let poses = (0..=steps)
         .step_by(stride)
+        .chain(last)
         .map(|n| {
             let t = n as f64 * world.to;
             let r = world.reference.state(t);
@@ -405,6 +393,24 @@ pub fn plan(world: &World) -> msg::Path {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_strided_plan_keeps_its_last_pose() {
+        // 5 001 samples of a circle that never stops: strided by 2, which leaves the last.
+        let text = crate::world::builtin_text("circle")
+            .unwrap()
+            .replace("freeze_at = 27.3\n", "")
+            .replace("duration = 35.0", "duration = 500.1");
+        let world = crate::world::parse("circle", "circle", &text).unwrap();
+        let end = world.reference.stops_at().unwrap_or(world.duration);
+        let steps = (end / world.to).floor() as usize;
+        assert_ne!(steps % (steps / PLAN_MAX_POSES + 1), 0, "the case to test");
+        let plan = plan(&world);
+        assert!(plan.poses.len() <= PLAN_MAX_POSES + 1);
+        let goal = world.reference.state(steps as f64 * world.to).position;
+        let last = plan.poses.last().unwrap().pose.position;
+        assert_eq!((last.x, last.y), (goal.x, goal.y));
+    }
 
     #[test]
     fn the_mean_twist_of_an_arc_is_its_speed_and_turn_rate() {

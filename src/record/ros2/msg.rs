@@ -251,3 +251,9 @@ pub mod log_level {
 pub struct Text<'a> {
     pub data: &'a str,
 }
+
+/// std_msgs/msg/String as read back.
+#[derive(Debug, Clone, PartialEq, serde::Deserialize)]
+pub struct TextOwned {
+    pub data: String,
+}
