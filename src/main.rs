@@ -1,8 +1,10 @@
 //! The `tracksim` command line: parse arguments, call the library, map outcomes to exit
 //! codes. Errors are reported here, once; each subcommand lives in `cmd/`.
 //!
-//! Exit codes: 0 pass (or a clean replay), 1 criteria failed (or `--verify` found a
-//! difference), 2 bad input or a damaged log, 130 interrupted by Ctrl-C.
+//! Exit codes, for every command: 0 pass (or a clean replay), 1 a criterion failed (or
+//! `--verify` found a difference), 2 bad input (a world, a flag, a damaged log, an output
+//! path that must not be written), 74 an I/O error (a file that could not be written or
+//! read, sysexits' EX_IOERR), 130 interrupted by Ctrl-C.
 
 use clap::{Parser, Subcommand};
 use cmd::{BadInput, Outcome};
@@ -83,13 +85,15 @@ fn main() -> ExitCode {
         Ok(Outcome::Pass) => ExitCode::SUCCESS,
         Ok(Outcome::Fail) => ExitCode::from(1),
         Ok(Outcome::Damaged) => ExitCode::from(2),
+        Ok(Outcome::IoError) => ExitCode::from(74),
         Ok(Outcome::Interrupted) => ExitCode::from(130),
         Err(err) if closed_pipe(&err) => ExitCode::SUCCESS,
         Err(err) => {
             eprintln!("error: {err:#}");
             let bad_input = err.downcast_ref::<WorldError>().is_some()
                 || err.downcast_ref::<BadInput>().is_some();
-            ExitCode::from(if bad_input { 2 } else { 1 })
+            // Anything else is the system failing us: a file not written or read.
+            ExitCode::from(if bad_input { 2 } else { 74 })
         }
     }
 }

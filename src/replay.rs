@@ -25,6 +25,10 @@ pub enum ReplayError {
     },
     #[error("{path}: {damage}; nothing readable before it")]
     Unreadable { path: String, damage: Damage },
+    #[error(
+        "{path}: not a regular file (a pipe, a device or a folder): a log is read from a file"
+    )]
+    NotAFile { path: String },
     #[error("{path}: no `tracksim` metadata: not a tracksim log")]
     NotTracksim { path: String },
     #[error("{path}: the world in the log's metadata does not load: {source}")]
@@ -60,6 +64,10 @@ fn secs(ns: u64) -> f64 {
 /// (of what came before it); see `contents.damage`.
 pub fn load(path: &Path) -> Result<Replay, ReplayError> {
     let p = path.display().to_string();
+    // Opening a FIFO with no writer would block for ever; a device could be endless.
+    if std::fs::metadata(path).is_ok_and(|m| !m.is_file()) {
+        return Err(ReplayError::NotAFile { path: p });
+    }
     let contents = crate::record::read::read_log(path).map_err(|source| ReplayError::Io {
         path: p.clone(),
         source,

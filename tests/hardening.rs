@@ -171,3 +171,87 @@ fn a_tick_that_does_not_divide_a_default_period_blames_the_tick() {
         "{err}"
     );
 }
+
+#[test]
+fn io_failures_exit_74_and_never_1() {
+    let dir = scratch("hardening", "io");
+    let file = dir.join("a_file");
+    std::fs::write(&file, "not a folder").unwrap();
+    // A log that cannot be written (its folder is a file).
+    let inside = file.join("x.mcap");
+    let out = tracksim(&["run", "circle", "--out", inside.to_str().unwrap()]);
+    assert_eq!(
+        out.status.code(),
+        Some(74),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    // CSV into a "folder" that is a file.
+    let log = dir.join("c.mcap");
+    let l = log.to_str().unwrap();
+    assert_eq!(
+        tracksim(&["run", "circle", "--out", l]).status.code(),
+        Some(0)
+    );
+    let csv = file.join("csv");
+    let out = tracksim(&["replay", l, "--csv", csv.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(74));
+    // Calibration refuses an --out it cannot write before it fits anything.
+    let started = Instant::now();
+    let dest = file.join("dynamics.toml");
+    let out = tracksim(&["calibrate", "--out", dest.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(74));
+    assert!(
+        started.elapsed() < Duration::from_secs(20),
+        "it fitted first"
+    );
+}
+
+#[test]
+fn empty_study_arguments_are_bad_input() {
+    for args in [
+        &["calibrate", "--iters", "0"][..],
+        &["calibrate", "--seeds", "0"][..],
+        &["sweep", "circle", "--seeds", "0"][..],
+    ] {
+        let out = tracksim(args);
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+    }
+}
+
+#[test]
+fn a_log_is_never_renamed_over_a_device_a_pipe_or_a_folder() {
+    // (A run's finished .part is renamed onto its name: onto /dev/full as root, that
+    // replaced the device. A FIFO and a folder stand in for it here.)
+    let dir = scratch("hardening", "not_a_file");
+    let fifo = dir.join("fifo");
+    let made = std::process::Command::new("mkfifo").arg(&fifo).status();
+    let folder = dir.join("folder.mcap");
+    std::fs::create_dir(&folder).unwrap();
+    assert!(
+        made.is_ok_and(|s| s.success()),
+        "mkfifo (coreutils) makes the pipe"
+    );
+    for target in [folder, fifo] {
+        let out = tracksim(&["run", "circle", "--out", target.to_str().unwrap()]);
+        assert_eq!(out.status.code(), Some(2), "{}", target.display());
+        assert!(String::from_utf8_lossy(&out.stderr).contains("not a regular file"));
+        assert!(!std::fs::symlink_metadata(&target).unwrap().is_file());
+    }
+}
+
+#[test]
+fn replay_refuses_a_pipe_rather_than_wait_for_a_writer() {
+    let dir = scratch("hardening", "fifo_replay");
+    let fifo = dir.join("log.mcap");
+    let made = std::process::Command::new("mkfifo").arg(&fifo).status();
+    assert!(
+        made.is_ok_and(|s| s.success()),
+        "mkfifo (coreutils) makes the pipe"
+    );
+    let started = Instant::now();
+    let out = tracksim(&["replay", fifo.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("not a regular file"));
+    assert!(started.elapsed() < Duration::from_secs(20));
+}

@@ -158,35 +158,57 @@ fn a_sweep_tabulates_only_its_own_points() {
 }
 
 #[test]
-fn a_broken_point_is_failed_and_the_others_finish() {
-    let dir = scratch("broken");
-    // 0.0015 s is not a whole number of 1 ms ticks: those points fail to load.
-    let o = sweep_of(
-        "circle",
-        &dir,
-        &[
-            "--vref",
-            "0.2,0.5",
-            "--to",
-            "0.1,0.0015",
-            "--plant",
-            "kinematic",
-        ],
-    );
-    assert_eq!(o.status.code(), Some(1));
+fn a_bad_point_is_refused_before_any_runs() {
+    let dir = scratch("bad_point");
+    // 0.0015 s is not a whole number of 1 ms ticks: bad input, found before anything runs.
+    let args = [
+        "--vref",
+        "0.2,0.5",
+        "--to",
+        "0.1,0.0015",
+        "--plant",
+        "kinematic",
+    ];
+    let o = sweep_of("circle", &dir, &args);
+    assert_eq!(o.status.code(), Some(2));
     let err = String::from_utf8_lossy(&o.stderr);
-    assert!(err.contains("2 done, 2 failed"), "{err}");
-    assert!(err.contains("whole number of physics ticks"), "{err}");
-    let table = std::fs::read_to_string(dir.join("table.csv")).unwrap();
-    let failed: Vec<&str> = table
-        .lines()
-        .filter(|l| l.starts_with("scaglia2010,kinematic,0.0015,"))
+    assert!(err.contains("sweep point ") && err.contains("whole number of physics ticks"));
+    assert!(!dir.join("points").exists(), "no point ran");
+    for bad in [&["--set", "dynamics.mu=-1"][..], &["--seeds", "0"][..]] {
+        let o = sweep_of("circle", &dir, &[&["--plant", "physics"][..], bad].concat());
+        assert_eq!(o.status.code(), Some(2), "{bad:?}");
+    }
+    let o = tracksim(&["sweep", "merge", "/nonexistent/sweep"]);
+    assert_eq!(o.status.code(), Some(2));
+}
+
+#[test]
+fn a_point_that_cannot_be_recorded_is_failed_and_the_others_finish() {
+    let dir = scratch("broken");
+    let args = ["--vref", "0.2,0.5", "--to", "0.1", "--plant", "kinematic"];
+    // The points' ids, from a first sweep; then one point's log path taken by a folder.
+    let first = scratch("broken_ids");
+    assert_eq!(sweep_of("circle", &first, &args).status.code(), Some(0));
+    let mut ids: Vec<String> = std::fs::read_dir(first.join("points"))
+        .unwrap()
+        .map(|e| {
+            e.unwrap()
+                .path()
+                .file_stem()
+                .unwrap()
+                .to_string_lossy()
+                .into()
+        })
         .collect();
-    assert_eq!(failed.len(), 2);
-    assert!(
-        failed.iter().all(|l| l.split(',').nth(5) == Some("1")),
-        "{table}"
-    );
+    ids.sort();
+    std::fs::create_dir_all(dir.join("logs").join(format!("{}.mcap", ids[0]))).unwrap();
+    let o = sweep_of("circle", &dir, &[&args[..], &["--logs"]].concat());
+    // Not a criterion failing, nor bad input: the system could not write a log.
+    assert_eq!(o.status.code(), Some(74));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("1 done, 1 failed"), "{err}");
+    let table = std::fs::read_to_string(dir.join("table.csv")).unwrap();
+    assert!(table.lines().count() >= 3, "{table}");
 }
 
 #[test]

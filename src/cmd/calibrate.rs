@@ -22,14 +22,14 @@ pub(crate) struct CalibrateArgs {
     sets: Vec<String>,
     /// Seeds per Vref (the cost uses their mean; with fewer, one seed's outlier moves
     /// the cost more than the parameters do).
-    #[arg(long, default_value_t = 10)]
+    #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u64).range(1..))]
     seeds: u64,
     /// Levels per parameter of the coarse grid tried before Nelder–Mead (N^k points for k
     /// parameters; 0: start from the world's values only).
     #[arg(long, default_value_t = 4)]
     grid: u32,
     /// Nelder–Mead iterations at most.
-    #[arg(long, default_value_t = 40)]
+    #[arg(long, default_value_t = 40, value_parser = clap::value_parser!(u64).range(1..))]
     iters: u64,
     /// Parallel runs (default: the machine's cores).
     #[arg(long)]
@@ -57,6 +57,7 @@ pub(crate) fn calibrate(args: CalibrateArgs) -> Result<Outcome> {
         .map(|s| tracksim::study::grid::parse_set(s))
         .collect::<Result<Vec<_>, _>>()
         .map_err(|e| BadInput(e.to_string()))?;
+    writable(&args.out)?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(jobs_or_cores(args.jobs))
         .build()?;
@@ -103,4 +104,22 @@ pub(crate) fn calibrate(args: CalibrateArgs) -> Result<Outcome> {
         eprintln!("calibrate: not every Vref is within ±20 % of Table 1");
         Outcome::Fail
     })
+}
+
+/// Whether `out` can be written, found before the fit rather than after it: its folder
+/// made, the file opened for writing without changing it (or made, then removed).
+fn writable(out: &std::path::Path) -> Result<()> {
+    if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    }
+    let existed = out.exists();
+    std::fs::OpenOptions::new()
+        .append(true)
+        .create(true)
+        .open(out)
+        .with_context(|| format!("--out {}: cannot be written", out.display()))?;
+    if !existed {
+        let _ = std::fs::remove_file(out);
+    }
+    Ok(())
 }

@@ -15,6 +15,9 @@ pub(crate) enum Outcome {
     Pass,
     Fail,
     Damaged,
+    /// Work that could not be done for the system's sake (a sweep point whose log could
+    /// not be written): exit 74, like an I/O error.
+    IoError,
     Interrupted,
 }
 

@@ -85,7 +85,9 @@ fn claim_log(world: &str, out: Option<&Path>) -> Result<LogFile> {
         }
     };
     claimed.map_err(|e| match e {
-        ClaimError::InUse { .. } | ClaimError::Stale { .. } => BadInput(e.to_string()).into(),
+        ClaimError::InUse { .. } | ClaimError::Stale { .. } | ClaimError::NotAFile { .. } => {
+            BadInput(e.to_string()).into()
+        }
         other => anyhow::Error::new(other),
     })
 }

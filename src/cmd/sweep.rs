@@ -38,7 +38,7 @@ pub(crate) struct SweepArgs {
     #[arg(long = "set", value_name = "TABLE.NAME=VALUE")]
     sets: Vec<String>,
     /// Seeds per point: 0 … N−1.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..))]
     seeds: u64,
     /// Parallel runs (default: the machine's cores).
     #[arg(long)]
@@ -96,6 +96,15 @@ fn print_table(rows: &[tracksim::study::sweep::Row], json: bool) -> Result<()> {
 pub(crate) fn sweep(args: SweepArgs) -> Result<Outcome> {
     use tracksim::study::{grid, sweep};
     if let Some(SweepCommand::Merge { dirs, out, json }) = args.command {
+        for dir in &dirs {
+            if !dir.join("points").is_dir() {
+                return Err(BadInput(format!(
+                    "{}: not a sweep's result directory (it has no points/)",
+                    dir.display()
+                ))
+                .into());
+            }
+        }
         let out = out.unwrap_or_else(|| dirs[0].clone());
         let rows = sweep::write_tables(&dirs, &out, None)
             .with_context(|| format!("writing tables in {}", out.display()))?;
@@ -165,6 +174,11 @@ pub(crate) fn sweep(args: SweepArgs) -> Result<Outcome> {
         jobs: jobs_or_cores(args.jobs),
         logs: args.logs.then(|| args.profile.unwrap_or_default()),
     };
+    // Every point's world checked before any runs: a bad --to or --set is bad input, not
+    // a sweep of failed points.
+    let check = |study: &sweep::Study, points: &[grid::GridPoint]| -> Result<()> {
+        study.check(points).map_err(|e| BadInput(e).into())
+    };
     if args.budget {
         let mut tables = Vec::new();
         let mut failed = 0;
@@ -179,6 +193,7 @@ pub(crate) fn sweep(args: SweepArgs) -> Result<Outcome> {
                 world_text: world_text.clone(),
                 sets: sets.iter().cloned().chain(variant_sets).collect(),
             };
+            check(&study, &physics)?;
             let dir = out.join("budget").join(name.replace(' ', "_"));
             let bar = progress::Progress::bar(&name, physics.len() as u64);
             failed += sweep::run(&study, &physics, &dir, options, &|l: &str| bar.step(l))?.failed;
@@ -190,7 +205,7 @@ pub(crate) fn sweep(args: SweepArgs) -> Result<Outcome> {
         std::fs::write(out.join("budget.md"), &text)?;
         print!("{text}");
         return Ok(if failed > 0 {
-            Outcome::Fail
+            Outcome::IoError
         } else {
             Outcome::Pass
         });
@@ -200,6 +215,7 @@ pub(crate) fn sweep(args: SweepArgs) -> Result<Outcome> {
         world_text,
         sets,
     };
+    check(&study, &points)?;
     let bar = progress::Progress::bar("sweep", points.len() as u64);
     let counts = sweep::run(&study, &points, &out, options, &|line: &str| bar.step(line))
         .with_context(|| format!("writing results in {}", out.display()))?;
@@ -214,8 +230,9 @@ pub(crate) fn sweep(args: SweepArgs) -> Result<Outcome> {
     let rows = sweep::write_tables(std::slice::from_ref(&out), &out, Some(&points))?;
     tracksim::plot::write_sweep_figures(&rows, &out)?;
     print_table(&rows, args.json)?;
+    // The worlds were checked: a point that failed could not be run or recorded.
     Ok(if counts.failed > 0 {
-        Outcome::Fail
+        Outcome::IoError
     } else {
         Outcome::Pass
     })

@@ -32,6 +32,11 @@ pub enum ClaimError {
     },
     #[error("{dir}: no free log name for `{stem}` after {MAX_SUFFIX} tries")]
     NoFreeName { dir: String, stem: String },
+    #[error(
+        "{path}: not a regular file (a device, a pipe or a folder); a log is written beside \
+         it and renamed over it, which would replace it"
+    )]
+    NotAFile { path: String },
 }
 
 /// A log claimed for writing: its `.part`, open and locked until [`LogFile::finish`].
@@ -86,6 +91,13 @@ impl LogFile {
     }
 
     fn claim_attempt(path: &Path, over_killed: bool, attempts: u32) -> Result<Self, ClaimError> {
+        // Renaming the finished `.part` onto a device (`--out /dev/full`) or a FIFO would
+        // replace the node itself; onto a folder it fails only at the end of the run.
+        if std::fs::symlink_metadata(path).is_ok_and(|m| !m.file_type().is_file()) {
+            return Err(ClaimError::NotAFile {
+                path: path.display().to_string(),
+            });
+        }
         static PRIVATE: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
         let part = part_of(path);
         let names = || (path.display().to_string(), part.display().to_string());

@@ -70,6 +70,20 @@ impl Study {
             .map_err(|e| e.to_string())
     }
 
+    /// Checks the world of every point (one per tracker, plant, To and Vref: the seed
+    /// changes no check) before any runs. The first bad one, named by its point.
+    pub fn check(&self, points: &[GridPoint]) -> Result<(), String> {
+        let mut seen = std::collections::BTreeSet::new();
+        for p in points {
+            let key = (p.tracker, p.plant, p.to.to_bits(), p.vref.to_bits());
+            if seen.insert(key) {
+                self.world(p)
+                    .map_err(|e| format!("sweep point {}: {e}", p.id))?;
+            }
+        }
+        Ok(())
+    }
+
     /// Runs `point`; with `log`, records it there (through its `.part`, so a killed sweep
     /// never leaves a log that looks finished but is not).
     fn run_point(
