@@ -23,8 +23,8 @@ pub enum ReplayError {
         path: String,
         source: std::io::Error,
     },
-    #[error("{path}: {damage}; nothing readable before it")]
-    Unreadable { path: String, damage: Damage },
+    #[error("{path}: {damage}; nothing of a tracksim run is readable")]
+    Unreadable { path: String, damage: String },
     #[error(
         "{path}: not a regular file (a pipe, a device or a folder): a log is read from a file"
     )]
@@ -96,7 +96,7 @@ fn telemetry<T: serde::de::DeserializeOwned>(
 
 fn from_contents(p: &str, contents: LogContents) -> Result<Replay, ReplayError> {
     let Some(meta) = contents.metadata("tracksim") else {
-        return Err(match contents.damage.clone() {
+        return Err(match contents.damage_text() {
             Some(damage) => ReplayError::Unreadable {
                 path: p.into(),
                 damage,
@@ -142,8 +142,11 @@ fn from_contents(p: &str, contents: LogContents) -> Result<Replay, ReplayError> 
     if samples.is_empty() {
         return Err(ReplayError::Unreadable {
             path: p.into(),
-            damage: contents.damage.clone().unwrap_or(Damage::Truncated {
-                at_byte: contents.file_bytes,
+            damage: contents.damage_text().unwrap_or_else(|| {
+                Damage::Truncated {
+                    at_byte: contents.file_bytes,
+                }
+                .to_string()
             }),
         });
     }
@@ -179,10 +182,8 @@ impl Replay {
             secs(last),
             c.messages.len()
         );
-        if let Some(d) = &c.damage {
-            s.push_str(&format!(
-                "DAMAGED: {d}; what follows is what came before it\n"
-            ));
+        if let Some(d) = c.damage_text() {
+            s.push_str(&format!("DAMAGED: {d}; what follows is what is intact\n"));
         }
         for (topic, n) in c.counts() {
             s.push_str(&format!("  {topic:<18} {n:>8}\n"));

@@ -140,7 +140,7 @@ fn a_sweep_with_logs_keeps_a_log_per_point_that_replays_to_its_result() {
         let id = result["point"]["id"].as_str().unwrap();
         let log = dir.join("logs").join(format!("{id}.mcap"));
         let replay = tracksim::replay::load(&log).unwrap();
-        assert!(replay.contents.damage.is_none());
+        assert!(replay.contents.damage.is_empty());
         assert_eq!(
             replay.outcome.report.metrics.max_error_m,
             result["report"]["max_error_m"].as_f64(),

@@ -71,7 +71,7 @@ fn a_run_replays_to_the_same_report_and_counts() {
     let world = lab_physics();
     let (outcome, counts) = record(&world, &path);
     let replay = tracksim::replay::load(&path).unwrap();
-    assert!(replay.contents.damage.is_none());
+    assert!(replay.contents.damage.is_empty());
     // Equal in every field; the wall time is not in the log (it would break byte identity),
     // and the replay's `log` is the file it read.
     let mut printed = outcome.report.clone();
@@ -220,7 +220,7 @@ fn a_run_killed_part_way_keeps_what_it_recorded() {
     ]);
     assert_eq!(o.status.code(), Some(2), "the original is still damaged");
     let again = read_log(&recovered).unwrap();
-    assert!(again.damage.is_none());
+    assert!(again.damage.is_empty());
     assert_eq!(again.messages, contents.messages);
     let o = tracksim(&["replay", recovered.to_str().unwrap(), "--json"]);
     assert_eq!(o.status.code(), Some(0));
@@ -240,7 +240,7 @@ fn ctrl_c_finishes_the_log_and_exits_130() {
     assert_exit(&out, 130);
     assert!(String::from_utf8_lossy(&out.stdout).contains("INTERRUPTED"));
     let contents = read_log(&path).unwrap();
-    assert!(contents.damage.is_none(), "{:?}", contents.damage);
+    assert!(contents.damage.is_empty(), "{:?}", contents.damage);
     assert!(!dir.join("interrupted.mcap.part").exists());
     let replay = tracksim::replay::load(&path).unwrap();
     assert_eq!(
@@ -279,7 +279,7 @@ fn a_file_truncated_anywhere_is_summarised_up_to_the_cut() {
         let at = bytes.len() * k / 60;
         std::fs::write(&cut_path, &bytes[..at]).unwrap();
         let c = read_log(&cut_path).unwrap();
-        assert!(c.damage.is_some(), "cut at {at} went unnoticed");
+        assert!(c.is_damaged(), "cut at {at} went unnoticed");
         // What survives is a prefix of the whole, and never shrinks as the cut moves on.
         assert_eq!(&full.messages[..c.messages.len()], &c.messages[..]);
         assert!(c.messages.len() >= previous);
@@ -289,7 +289,7 @@ fn a_file_truncated_anywhere_is_summarised_up_to_the_cut() {
         assert!(!String::from_utf8_lossy(&o.stderr).contains("panicked"));
         let recovered = dir.join("cut-recovered.mcap");
         recover(&c, &recovered).unwrap();
-        assert!(read_log(&recovered).unwrap().damage.is_none());
+        assert!(read_log(&recovered).unwrap().damage.is_empty());
     }
 }
 

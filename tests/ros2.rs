@@ -27,7 +27,7 @@ fn record(world: &str, plant: &str, out: &Path, extra: &[&str]) -> LogContents {
     args.extend_from_slice(extra);
     assert_exit(&tracksim(&args), 0);
     let contents = read_log(out).unwrap();
-    assert_eq!(contents.damage, None);
+    assert!(contents.damage.is_empty(), "{:?}", contents.damage);
     contents
 }
 
@@ -246,7 +246,7 @@ fn an_exported_log_equals_the_run_recorded_in_the_ros2_profile() {
     ]);
     assert_exit(&out, 0);
     let exported = read_log(&exported).unwrap();
-    assert_eq!(exported.damage, None);
+    assert!(exported.damage.is_empty());
     assert_eq!(exported.profile, "ros2");
     // Every topic's messages byte for byte, and every channel with the same schema.
     assert_eq!(streams(&exported), streams(&live));

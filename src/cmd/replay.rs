@@ -77,7 +77,7 @@ pub(crate) fn replay(args: ReplayArgs) -> Result<Outcome> {
             writeln!(out, "wrote {f}")?;
         }
     }
-    if let Some(damage) = &loaded.contents.damage {
+    if let Some(damage) = loaded.contents.damage_text() {
         eprintln!("error: {}: {damage}", args.log.display());
         return Ok(Outcome::Damaged);
     }

@@ -29,7 +29,7 @@ pub enum ExportError {
     #[error("already a ros2-profile log: nothing to export")]
     AlreadyRos2,
     #[error("{0}; export a whole log (`--recover OUT` first keeps what is readable)")]
-    Damaged(super::read::Damage),
+    Damaged(String),
     #[error("{topic} message at {t_s} s does not decode: {reason}")]
     BadMessage {
         topic: &'static str,
@@ -50,8 +50,8 @@ pub fn export_ros2<W: Write + Seek>(
     if contents.profile == Ros2::MCAP_PROFILE {
         return Err(ExportError::AlreadyRos2);
     }
-    if let Some(damage) = &contents.damage {
-        return Err(ExportError::Damaged(damage.clone()));
+    if let Some(damage) = contents.damage_text() {
+        return Err(ExportError::Damaged(damage));
     }
     let mut sink = Sink::new(open_mcap(out, Ros2::MCAP_PROFILE)?);
     let mut profile = Ros2::new(world);

@@ -1,9 +1,16 @@
-//! Reading a log safely: CRCs checked, record lengths capped, and damage reported with
-//! everything readable before it kept.
+//! Reading a log safely: CRCs checked, record lengths capped, damage named, and every
+//! intact chunk kept.
 //!
-//! A chunk's messages are handed out only after the chunk's CRC has been checked, so a
-//! corrupt chunk contributes nothing, and no length field can make the reader allocate
-//! more than [`RECORD_LENGTH_LIMIT`].
+//! The file is walked record by record at the top level. A chunk's messages are kept only
+//! once its CRC has been checked, so a corrupt chunk contributes nothing, and the walk
+//! goes on after it: the chunk's length still frames it. A record whose length cannot be
+//! right (it runs past the end of a finished file) is corrupt framing; the walk then
+//! resynchronises on the next chunk whose CRC holds, as `mcap recover` does. No length
+//! field can make the reader allocate more than [`RECORD_LENGTH_LIMIT`].
+//!
+//! What is wrong is classified ([`Damage`]), and all of it is reported: not an MCAP file
+//! at all; truncated (a run killed part-way, a partial copy); corrupt at a byte; data
+//! after the end (two logs concatenated, say).
 
 use mcap::records::Record;
 use mcap::sans_io::linear_reader::{LinearReadEvent, LinearReader, LinearReaderOptions};
@@ -38,21 +45,45 @@ pub struct LoggedMessage {
     pub data: Vec<u8>,
 }
 
-/// How a log ends, if not cleanly.
+/// What is wrong with a log. A log can have more than one.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum Damage {
+    /// It does not start with the MCAP magic: not an MCAP file at all.
+    NotMcap,
     /// The file stops mid-record: a run killed part-way, or a partial copy.
     Truncated { at_byte: u64 },
-    /// A CRC mismatch or a malformed record.
+    /// A CRC mismatch or a malformed record; what it held is lost, what follows is kept.
     Corrupt { at_byte: u64, reason: String },
+    /// Bytes after the end of the log (its footer and closing magic).
+    TrailingData {
+        at_byte: u64,
+        bytes: u64,
+        /// They start as an MCAP file does: two logs concatenated.
+        another_log: bool,
+    },
 }
 
 impl std::fmt::Display for Damage {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
+            Damage::NotMcap => write!(f, "not an MCAP file (no MCAP magic at its start)"),
             Damage::Truncated { at_byte } => write!(f, "truncated at byte {at_byte}"),
             Damage::Corrupt { at_byte, reason } => {
-                write!(f, "corrupt near byte {at_byte}: {reason}")
+                write!(f, "corrupt at byte {at_byte}: {reason}")
+            }
+            Damage::TrailingData {
+                at_byte,
+                bytes,
+                another_log,
+            } => {
+                write!(
+                    f,
+                    "{bytes} bytes of trailing data after the end, at byte {at_byte}"
+                )?;
+                if *another_log {
+                    write!(f, " (another MCAP file: two logs concatenated?)")?;
+                }
+                Ok(())
             }
         }
     }
@@ -65,13 +96,29 @@ pub struct LogContents {
     pub channels: BTreeMap<u16, LoggedChannel>,
     pub messages: Vec<LoggedMessage>,
     pub metadata: Vec<(String, BTreeMap<String, String>)>,
-    pub damage: Option<Damage>,
+    /// Everything wrong with the file, in file order; empty for a clean log.
+    pub damage: Vec<Damage>,
     pub file_bytes: u64,
     /// The header's profile: "" for a Foxglove-profile log, "ros2".
     pub profile: String,
 }
 
 impl LogContents {
+    pub fn is_damaged(&self) -> bool {
+        !self.damage.is_empty()
+    }
+
+    /// All the damage, in one line: "truncated at byte 9; corrupt at byte 3: …".
+    pub fn damage_text(&self) -> Option<String> {
+        self.is_damaged().then(|| {
+            self.damage
+                .iter()
+                .map(ToString::to_string)
+                .collect::<Vec<_>>()
+                .join("; ")
+        })
+    }
+
     pub fn topic(&self, channel_id: u16) -> Option<&str> {
         self.channels.get(&channel_id).map(|c| c.topic.as_str())
     }
@@ -122,21 +169,15 @@ impl LogContents {
     }
 }
 
-/// Reads `path` to its end or its first damage. Only failing to open or read the file is an
-/// error; damage inside it is reported in [`LogContents::damage`].
+/// Reads `path`: everything readable, and what is wrong with it. Only failing to open or
+/// read the file is an error; damage inside it is reported in [`LogContents::damage`].
 pub fn read_log(path: &Path) -> std::io::Result<LogContents> {
     let file = std::fs::File::open(path)?;
     let file_bytes = file.metadata()?.len();
-    let mut contents = read_from(file, file_bytes)?;
-    if contents.damage.is_some() && !ends_with_magic(path)? {
-        // An unfinished file (a run killed part-way, a partial copy): whatever failed to
-        // parse at its end is the cut, not corruption.
-        contents.damage = Some(Damage::Truncated {
-            at_byte: file_bytes,
-        });
-    }
-    Ok(contents)
+    read_from(file, file_bytes)
 }
+
+const MAGIC: [u8; 8] = *b"\x89MCAP0\r\n";
 
 /// The profile in the header of the MCAP file at `path` ("" or "ros2"), or `None` if it
 /// does not start as an MCAP file does: the magic, then the header record (opcode 1, a
@@ -145,7 +186,7 @@ pub fn header_profile(path: &Path) -> Option<String> {
     let mut head = [0u8; 8 + 1 + 8 + 4];
     let mut f = std::fs::File::open(path).ok()?;
     f.read_exact(&mut head).ok()?;
-    if head[..8] != MAGIC || head[8] != 0x01 {
+    if head[..8] != MAGIC || head[8] != mcap::records::op::HEADER {
         return None;
     }
     let len = u32::from_le_bytes(head[17..21].try_into().ok()?) as usize;
@@ -154,76 +195,222 @@ pub fn header_profile(path: &Path) -> Option<String> {
     String::from_utf8(profile).ok()
 }
 
-/// Whether the file ends with the MCAP magic, as every finished log does.
-fn ends_with_magic(path: &Path) -> std::io::Result<bool> {
-    use std::io::{Seek, SeekFrom};
-    let mut f = std::fs::File::open(path)?;
-    let len = f.metadata()?.len();
-    if len < MAGIC.len() as u64 {
-        return Ok(false);
-    }
-    f.seek(SeekFrom::End(-(MAGIC.len() as i64)))?;
-    let mut tail = [0u8; 8];
-    f.read_exact(&mut tail)?;
-    Ok(tail == MAGIC)
-}
-
-const MAGIC: [u8; 8] = *b"\x89MCAP0\r\n";
+/// Opcode and length: every record starts with them.
+const RECORD_PREFIX: usize = 1 + 8;
 
 /// Reads a log of `file_bytes` bytes from `file`, as [`read_log`].
-pub fn read_from(mut file: impl Read, file_bytes: u64) -> std::io::Result<LogContents> {
-    let options = LinearReaderOptions::default()
-        .with_prevalidate_chunk_crcs(true)
-        .with_validate_data_section_crc(true)
-        .with_validate_summary_section_crc(true)
-        .with_record_length_limit(RECORD_LENGTH_LIMIT);
-    let mut reader = LinearReader::new_with_options(options);
+pub fn read_from(file: impl Read, file_bytes: u64) -> std::io::Result<LogContents> {
+    let mut bytes = Vec::new();
+    file.take(file_bytes).read_to_end(&mut bytes)?;
+    Ok(scan(&bytes))
+}
+
+/// The walk over the top-level records of `bytes` (see the module doc).
+fn scan(bytes: &[u8]) -> LogContents {
+    let len = bytes.len();
     let mut out = LogContents {
-        file_bytes,
+        file_bytes: len as u64,
         ..LogContents::default()
     };
-    let mut consumed: u64 = 0;
+    if len < MAGIC.len() || bytes[..MAGIC.len()] != MAGIC {
+        out.damage
+            .push(if len < MAGIC.len() && MAGIC.starts_with(bytes) {
+                Damage::Truncated { at_byte: 0 }
+            } else {
+                Damage::NotMcap
+            });
+        return out;
+    }
+    // A finished log ends with the magic; a file that does not was cut.
+    let finished = len >= 2 * MAGIC.len() && bytes[len - MAGIC.len()..] == MAGIC;
+    let mut pos = MAGIC.len();
+    loop {
+        if pos == len {
+            out.damage.push(Damage::Truncated {
+                at_byte: len as u64,
+            });
+            break;
+        }
+        let framed = (len - pos >= RECORD_PREFIX)
+            .then(|| {
+                let n = u64::from_le_bytes(bytes[pos + 1..pos + RECORD_PREFIX].try_into().ok()?);
+                let n = usize::try_from(n)
+                    .ok()
+                    .filter(|&n| n <= RECORD_LENGTH_LIMIT)?;
+                let end = (pos + RECORD_PREFIX).checked_add(n)?;
+                (end <= len).then_some(end)
+            })
+            .flatten();
+        let Some(end) = framed else {
+            if !finished {
+                // The last record was cut short by the end of the file.
+                out.damage.push(Damage::Truncated {
+                    at_byte: len as u64,
+                });
+                break;
+            }
+            out.damage.push(Damage::Corrupt {
+                at_byte: pos as u64,
+                reason: "a record's length runs past the end of the file".into(),
+            });
+            match resync(bytes, pos + 1) {
+                Some(next) => {
+                    pos = next;
+                    continue;
+                }
+                None => break,
+            }
+        };
+        let opcode = bytes[pos];
+        if opcode == mcap::records::op::FOOTER {
+            check_summary_section(bytes, pos, end, &mut out);
+            let after = end;
+            if bytes.len() < after + MAGIC.len() || bytes[after..after + MAGIC.len()] != MAGIC {
+                out.damage.push(Damage::Truncated {
+                    at_byte: len as u64,
+                });
+            } else if after + MAGIC.len() < len {
+                let rest = &bytes[after + MAGIC.len()..];
+                out.damage.push(Damage::TrailingData {
+                    at_byte: (after + MAGIC.len()) as u64,
+                    bytes: rest.len() as u64,
+                    another_log: rest.starts_with(&MAGIC),
+                });
+            }
+            break;
+        }
+        if opcode == mcap::records::op::DATA_END {
+            check_data_section(bytes, pos, end, &mut out);
+        }
+        match decode(&bytes[pos..end]) {
+            Ok(part) => merge(&mut out, part),
+            Err(reason) => out.damage.push(Damage::Corrupt {
+                at_byte: pos as u64,
+                reason,
+            }),
+        }
+        pos = end;
+    }
+    out
+}
+
+/// The data section's CRC (in DataEnd, over every byte before it), if the writer kept one.
+fn check_data_section(bytes: &[u8], pos: usize, end: usize, out: &mut LogContents) {
+    let Ok(mcap::records::Record::DataEnd(d)) = mcap::parse_record(
+        mcap::records::op::DATA_END,
+        &bytes[pos + RECORD_PREFIX..end],
+    ) else {
+        return;
+    };
+    // A corrupt chunk already said so; the whole section's CRC then adds nothing.
+    let seen = out
+        .damage
+        .iter()
+        .any(|d| matches!(d, Damage::Corrupt { .. }));
+    if d.data_section_crc != 0 && !seen && crc32fast::hash(&bytes[..pos]) != d.data_section_crc {
+        out.damage.push(Damage::Corrupt {
+            at_byte: pos as u64,
+            reason: "the data section's CRC does not match".into(),
+        });
+    }
+}
+
+/// The summary section's CRC (in the Footer: over the summary and the footer's fields
+/// before the CRC), if the writer kept one.
+fn check_summary_section(bytes: &[u8], pos: usize, end: usize, out: &mut LogContents) {
+    let Ok(mcap::records::Record::Footer(f)) =
+        mcap::parse_record(mcap::records::op::FOOTER, &bytes[pos + RECORD_PREFIX..end])
+    else {
+        out.damage.push(Damage::Corrupt {
+            at_byte: pos as u64,
+            reason: "a malformed footer".into(),
+        });
+        return;
+    };
+    let start = usize::try_from(f.summary_start).unwrap_or(usize::MAX);
+    // The footer's fields: summary_start and summary_offset_start (8 bytes each), then
+    // the CRC itself.
+    let crc_end = pos + RECORD_PREFIX + 16;
+    if f.summary_crc == 0 {
+        return;
+    }
+    let intact = (start == 0 || start <= pos)
+        && crc32fast::hash(&bytes[if start == 0 { pos } else { start }..crc_end]) == f.summary_crc;
+    if !intact {
+        out.damage.push(Damage::Corrupt {
+            at_byte: if start == 0 || start > pos {
+                pos
+            } else {
+                start
+            } as u64,
+            reason: "the summary section's CRC does not match".into(),
+        });
+    }
+}
+
+/// The next offset after `from` where a chunk starts whose CRC holds: where reading
+/// resumes after corrupt framing. Other records are too short to be told from noise.
+fn resync(bytes: &[u8], from: usize) -> Option<usize> {
+    (from..bytes.len().saturating_sub(RECORD_PREFIX)).find(|&p| {
+        if bytes[p] != mcap::records::op::CHUNK {
+            return false;
+        }
+        let n = u64::from_le_bytes(
+            bytes[p + 1..p + RECORD_PREFIX]
+                .try_into()
+                .unwrap_or_default(),
+        );
+        let fits = usize::try_from(n)
+            .ok()
+            .filter(|&n| n <= RECORD_LENGTH_LIMIT)
+            .and_then(|n| (p + RECORD_PREFIX).checked_add(n))
+            .is_some_and(|end| end <= bytes.len());
+        fits && {
+            let end = p + RECORD_PREFIX + n as usize;
+            decode(&bytes[p..end]).is_ok()
+        }
+    })
+}
+
+/// One top-level record (a chunk: its records, once its CRC holds), read alone.
+fn decode(record: &[u8]) -> Result<LogContents, String> {
+    let options = LinearReaderOptions::default()
+        .with_skip_start_magic(true)
+        .with_skip_end_magic(true)
+        .with_prevalidate_chunk_crcs(true)
+        .with_validate_data_section_crc(false)
+        .with_validate_summary_section_crc(false)
+        .with_record_length_limit(RECORD_LENGTH_LIMIT);
+    let mut reader = LinearReader::new_with_options(options);
+    let mut part = LogContents::default();
+    let mut fed = 0;
     while let Some(event) = reader.next_event() {
         match event {
             Ok(LinearReadEvent::ReadRequest(need)) => {
-                // Never ask for more than is left in the file (and never past the cap).
-                let want = need
-                    .min(RECORD_LENGTH_LIMIT)
-                    .min((file_bytes - consumed) as usize)
-                    .max(1);
-                let buf = reader.insert(want);
-                let n = file.read(buf)?;
-                consumed += n as u64;
+                let n = need.min(record.len() - fed);
+                reader.insert(n).copy_from_slice(&record[fed..fed + n]);
                 reader.notify_read(n);
+                fed += n;
             }
             Ok(LinearReadEvent::Record { opcode, data }) => {
-                match mcap::parse_record(opcode, data) {
-                    Ok(record) => keep(&mut out, record),
-                    Err(e) => {
-                        out.damage = Some(Damage::Corrupt {
-                            at_byte: consumed,
-                            reason: e.to_string(),
-                        });
-                        break;
-                    }
-                }
+                let record = mcap::parse_record(opcode, data).map_err(|e| e.to_string())?;
+                keep(&mut part, record);
             }
-            Err(mcap::McapError::UnexpectedEof) => {
-                out.damage = Some(Damage::Truncated {
-                    at_byte: file_bytes,
-                });
-                break;
-            }
-            Err(e) => {
-                out.damage = Some(Damage::Corrupt {
-                    at_byte: consumed,
-                    reason: e.to_string(),
-                });
-                break;
-            }
+            Err(e) => return Err(e.to_string()),
         }
     }
-    Ok(out)
+    Ok(part)
+}
+
+/// `part`'s records added to `out`'s.
+fn merge(out: &mut LogContents, part: LogContents) {
+    out.schemas.extend(part.schemas);
+    out.channels.extend(part.channels);
+    out.messages.extend(part.messages);
+    out.metadata.extend(part.metadata);
+    if !part.profile.is_empty() {
+        out.profile = part.profile;
+    }
 }
 
 fn keep(out: &mut LogContents, record: Record<'_>) {
