@@ -186,6 +186,58 @@ fn mm(value: Option<f64>) -> String {
 }
 
 impl RunReport {
+    /// The figures that are not finite numbers, by their JSON names. JSON has no NaN
+    /// (serde_json writes it as null), so a run with any fails, naming them.
+    pub fn non_finite(&self) -> Vec<&'static str> {
+        let m = &self.metrics;
+        let some = |v: Option<f64>| v.unwrap_or(0.0);
+        let freeze = m.freeze.as_ref();
+        [
+            ("vref_m_per_s", self.vref_m_per_s),
+            ("peak_impulse_n_s", self.peak_impulse_n_s),
+            ("max_slip_m_per_s", self.max_slip_m_per_s),
+            ("odometry_drift_m", self.odometry_drift_m),
+            ("sim_time_s", self.sim_time_s),
+            ("settle_time_s", some(m.settle_time_s)),
+            ("max_error_m", some(m.max_error_m)),
+            ("rms_error_m", some(m.rms_error_m)),
+            ("max_error_truth_m", some(m.max_error_truth_m)),
+            ("inter_sample_max_error_m", some(m.inter_sample_max_error_m)),
+            ("tracking_end_s", some(m.tracking_end_s)),
+            ("final_error_m", m.final_error_m),
+            ("final_error_truth_m", m.final_error_truth_m),
+            ("final_heading_error_rad", m.final_heading_error_rad),
+            (
+                "freeze.final_error_m",
+                freeze.map_or(0.0, |f| f.final_error_m),
+            ),
+            (
+                "freeze.final_speed_m_per_s",
+                freeze.map_or(0.0, |f| f.final_speed_m_per_s),
+            ),
+            ("goal_distance_m", some(m.goal_distance_m)),
+            ("min_clearance_m", some(m.min_clearance_m)),
+            ("detour_length_m", m.detour_length_m),
+            ("max_error_clear_m", some(m.max_error_clear_m)),
+        ]
+        .into_iter()
+        .filter(|(_, v)| !v.is_finite())
+        .map(|(name, _)| name)
+        .collect()
+    }
+
+    /// This report, failed if a figure is not a number, naming it: every number a run
+    /// computes is finite, or the run says why not.
+    pub fn failed_if_not_finite(mut self) -> Self {
+        let bad = self.non_finite();
+        if !bad.is_empty() {
+            self.status = Status::Fail;
+            self.failure_reasons
+                .push(format!("not a finite number: {}", bad.join(", ")));
+        }
+        self
+    }
+
     pub fn to_json(&self) -> String {
         serde_json::to_string_pretty(self).expect("a report always serialises")
     }

@@ -118,5 +118,6 @@ pub fn judge(world: &World, trace: Trace, wall_time_s: f64) -> RunOutcome {
         ticks: trace.ticks,
         metrics,
     };
+    let report = report.failed_if_not_finite();
     RunOutcome { report, trace }
 }

@@ -302,17 +302,21 @@ impl Scene {
         )
     }
 
-    /// The smallest distance between the chassis and any obstacle, m (0 when touching).
-    pub fn clearance(&self) -> f64 {
+    /// The smallest distance between the chassis and any obstacle, m (0 when touching);
+    /// `None` with no obstacle.
+    pub fn clearance(&self) -> Option<f64> {
         let chassis = &self.rigid.colliders[self.chassis_collider];
+        // None in a world with nothing to clear (it was +inf, which JSON writes as null,
+        // and a replay then read as not measured).
         self.obstacles
             .iter()
-            .map(|(handle, _)| {
+            .filter_map(|(handle, _)| {
                 let o = &self.rigid.colliders[*handle];
                 distance(chassis.position(), chassis.shape(), o.position(), o.shape())
-                    .map_or(f64::INFINITY, |d| f64::from(d.distance))
+                    .ok()
+                    .map(|d| f64::from(d.distance))
             })
-            .fold(f64::INFINITY, f64::min)
+            .reduce(f64::min)
     }
 
     /// Every obstacle's current pose (movable boxes move), in the world file's order.

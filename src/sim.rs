@@ -381,7 +381,7 @@ fn control(
         v_out,
         w_out,
         avoidance,
-        clearance_m: state.scene().map(|s| s.clearance()),
+        clearance_m: state.scene().and_then(|s| s.clearance()),
         error_m: (ref_state.position - pose.position()).norm(),
         error_truth_m,
         inter_sample_max_m: None,

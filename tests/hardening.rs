@@ -255,3 +255,24 @@ fn replay_refuses_a_pipe_rather_than_wait_for_a_writer() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("not a regular file"));
     assert!(started.elapsed() < Duration::from_secs(20));
 }
+
+#[test]
+fn a_figure_that_is_not_a_number_fails_the_run_naming_it() {
+    let world = tracksim::world::load("circle").unwrap();
+    let report = tracksim::run::run(&world).report;
+    assert!(report.non_finite().is_empty());
+    assert_eq!(report.status, tracksim::report::Status::Pass);
+    let mut broken = report.clone();
+    broken.metrics.final_error_m = f64::NAN;
+    broken.metrics.max_error_m = Some(f64::INFINITY);
+    let broken = broken.failed_if_not_finite();
+    assert_eq!(broken.status, tracksim::report::Status::Fail);
+    assert!(
+        broken
+            .failure_reasons
+            .iter()
+            .any(|r| r == "not a finite number: max_error_m, final_error_m"),
+        "{:?}",
+        broken.failure_reasons
+    );
+}
