@@ -174,7 +174,11 @@ fn a_bad_point_is_refused_before_any_runs() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("sweep point ") && err.contains("whole number of physics ticks"));
     assert!(!dir.join("points").exists(), "no point ran");
-    for bad in [&["--set", "dynamics.mu=-1"][..], &["--seeds", "0"][..]] {
+    for bad in [
+        &["--set", "dynamics.mu=-1"][..],
+        &["--seeds", "0"][..],
+        &["--to", "0"][..],
+    ] {
         let o = sweep_of("circle", &dir, &[&["--plant", "physics"][..], bad].concat());
         assert_eq!(o.status.code(), Some(2), "{bad:?}");
     }
