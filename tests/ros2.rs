@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::ros2msg::{self, Value};
+use common::ros2msg::{self, f, s, Value};
 use common::{assert_exit, scratch, tracksim};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -60,18 +60,6 @@ fn decode_all(contents: &LogContents) -> BTreeMap<String, Vec<(u64, Value)>> {
             .push((m.log_time, decoded.value));
     }
     out
-}
-
-fn f(v: &Value, path: &str) -> f64 {
-    v.get(path)
-        .and_then(Value::as_f64)
-        .unwrap_or_else(|| panic!("no number at {path}"))
-}
-
-fn s<'a>(v: &'a Value, path: &str) -> &'a str {
-    v.get(path)
-        .and_then(Value::as_str)
-        .unwrap_or_else(|| panic!("no string at {path}"))
 }
 
 /// A header's stamp in ns.
@@ -221,6 +209,16 @@ fn a_lab_log_in_the_ros2_profile_decodes_every_message_against_its_schema() {
     }
 }
 
+/// `tracksim replay FROM --export-ros2 TO`.
+fn export(from: &Path, to: &Path) -> std::process::Output {
+    tracksim(&[
+        "replay",
+        from.to_str().unwrap(),
+        "--export-ros2",
+        to.to_str().unwrap(),
+    ])
+}
+
 /// Per topic, its messages' (log time, payload), in order.
 fn streams(contents: &LogContents) -> BTreeMap<String, Vec<(u64, Vec<u8>)>> {
     let mut out: BTreeMap<String, Vec<_>> = BTreeMap::new();
@@ -238,12 +236,7 @@ fn an_exported_log_equals_the_run_recorded_in_the_ros2_profile() {
     let (foxglove, live, exported) = (d.join("f.mcap"), d.join("r.mcap"), d.join("e.mcap"));
     record("lab", "kinematic", &foxglove, &[]);
     let live = record("lab", "kinematic", &live, &["--profile", "ros2"]);
-    let out = tracksim(&[
-        "replay",
-        foxglove.to_str().unwrap(),
-        "--export-ros2",
-        exported.to_str().unwrap(),
-    ]);
+    let out = export(&foxglove, &exported);
     assert_exit(&out, 0);
     let exported = read_log(&exported).unwrap();
     assert!(exported.damage.is_empty());
@@ -400,12 +393,7 @@ fn export_refuses_damaged_or_altered_logs_and_leaves_nothing_behind() {
         });
         let out_path = d.join(format!("{name}-ros2.mcap"));
         let started = Instant::now();
-        let out = tracksim(&[
-            "replay",
-            bad.to_str().unwrap(),
-            "--export-ros2",
-            out_path.to_str().unwrap(),
-        ]);
+        let out = export(&bad, &out_path);
         let what = format!("{topic} {how}");
         assert_exit(&out, 2);
         assert!(started.elapsed() < Duration::from_secs(30), "{what}");
@@ -419,12 +407,7 @@ fn export_refuses_damaged_or_altered_logs_and_leaves_nothing_behind() {
     let cut = d.join("cut.mcap");
     std::fs::write(&cut, &bytes[..bytes.len() / 2]).unwrap();
     let out_path = d.join("cut-ros2.mcap");
-    let out = tracksim(&[
-        "replay",
-        cut.to_str().unwrap(),
-        "--export-ros2",
-        out_path.to_str().unwrap(),
-    ]);
+    let out = export(&cut, &out_path);
     assert_exit(&out, 2);
     assert!(String::from_utf8_lossy(&out.stderr).contains("--recover OUT"));
     assert!(!out_path.exists());

@@ -6,7 +6,7 @@
 #[path = "common/ros2msg.rs"]
 mod ros2msg;
 mod ros2msg_payloads;
-use ros2msg::Value;
+use ros2msg::{f, Value};
 use ros2msg_payloads::*;
 use tracksim::record::ros2::cdr::{encode_into, ENCAPSULATION};
 use tracksim::record::ros2::definitions::schema_text;
@@ -48,12 +48,6 @@ fn v3(x: f64, y: f64, z: f64) -> Vector3 {
 fn q(x: f64, y: f64, z: f64, w: f64) -> Quaternion {
     Quaternion { x, y, z, w }
 }
-fn f(v: &Value, path: &str) -> f64 {
-    v.get(path)
-        .and_then(Value::as_f64)
-        .unwrap_or_else(|| panic!("no number at {path}"))
-}
-
 #[test]
 fn tf_message() {
     let m = TfMessage {

@@ -2,19 +2,8 @@
 #[path = "common/ros2msg.rs"]
 mod ros2msg;
 mod ros2msg_payloads;
-use ros2msg::{Arity, Base, Prim, Value};
+use ros2msg::{f, s, Arity, Base, Prim, Value};
 use ros2msg_payloads::*;
-
-fn f(v: &Value, path: &str) -> f64 {
-    v.get(path)
-        .and_then(Value::as_f64)
-        .unwrap_or_else(|| panic!("no number at {path}"))
-}
-fn s<'a>(v: &'a Value, path: &str) -> &'a str {
-    v.get(path)
-        .and_then(Value::as_str)
-        .unwrap_or_else(|| panic!("no string at {path}"))
-}
 
 #[test]
 fn hand_payloads_match_literals() {

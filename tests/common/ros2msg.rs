@@ -639,3 +639,17 @@ pub fn decode_exact(type_name: &str, schema_text: &str, payload: &[u8]) -> Resul
     }
     Ok(d.value)
 }
+
+/// The number at `path` in `v` (a test's shorthand: panics, naming the path, if absent).
+pub fn f(v: &Value, path: &str) -> f64 {
+    v.get(path)
+        .and_then(Value::as_f64)
+        .unwrap_or_else(|| panic!("no number at {path}"))
+}
+
+/// The string at `path` in `v`, as [`f`].
+pub fn s<'a>(v: &'a Value, path: &str) -> &'a str {
+    v.get(path)
+        .and_then(Value::as_str)
+        .unwrap_or_else(|| panic!("no string at {path}"))
+}
