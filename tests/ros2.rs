@@ -334,11 +334,22 @@ fn export_refuses_a_ros2_log_and_its_own_input() {
 #[test]
 fn a_sweep_keeps_ros2_logs_when_asked() {
     let d = dir("sweep");
-    let out = tracksim(&[
+    sweep_with_logs("circle", &d, &["--profile", "ros2"]);
+    let logs = mcap_files(&d.join("logs"));
+    assert_eq!(logs.len(), 1);
+    let contents = read_log(&logs[0]).unwrap();
+    assert_eq!(contents.profile, "ros2");
+    decode_all(&contents);
+}
+
+/// `tracksim sweep WORLD --out OUT` over one kinematic point with `--logs` and `extra`,
+/// which must finish.
+fn sweep_with_logs(world: &str, out: &Path, extra: &[&str]) {
+    let mut args = vec![
         "sweep",
-        "circle",
+        world,
         "--out",
-        d.to_str().unwrap(),
+        out.to_str().unwrap(),
         "--vref",
         "0.3",
         "--to",
@@ -346,18 +357,18 @@ fn a_sweep_keeps_ros2_logs_when_asked() {
         "--plant",
         "kinematic",
         "--logs",
-        "--profile",
-        "ros2",
-    ]);
-    assert_exit(&out, 0);
-    let logs: Vec<PathBuf> = std::fs::read_dir(d.join("logs"))
+    ];
+    args.extend_from_slice(extra);
+    assert_exit(&tracksim(&args), 0);
+}
+
+/// The `.mcap` files in `dir`.
+fn mcap_files(dir: &Path) -> Vec<PathBuf> {
+    std::fs::read_dir(dir)
         .unwrap()
         .map(|e| e.unwrap().path())
-        .collect();
-    assert_eq!(logs.len(), 1);
-    let contents = read_log(&logs[0]).unwrap();
-    assert_eq!(contents.profile, "ros2");
-    decode_all(&contents);
+        .filter(|p| p.extension().is_some_and(|e| e == "mcap"))
+        .collect()
 }
 
 /// A copy of the Foxglove log at `from`, as `to`, with `alter` applied to its messages.
@@ -437,34 +448,9 @@ fn export_refuses_damaged_or_altered_logs_and_leaves_nothing_behind() {
 #[test]
 fn a_sweep_resumed_in_another_profile_records_its_logs_again() {
     let d = dir("resume");
-    let args = |extra: &[&'static str]| {
-        let mut a = vec![
-            "sweep",
-            "line",
-            "--vref",
-            "0.3",
-            "--to",
-            "0.1",
-            "--plant",
-            "kinematic",
-            "--logs",
-        ];
-        a.extend_from_slice(extra);
-        a
-    };
-    let out_dir = d.to_str().unwrap().to_string();
-    let run = |extra: &[&'static str]| {
-        let mut a = args(extra);
-        a.extend_from_slice(&["--out", &out_dir]);
-        assert_exit(&tracksim(&a), 0);
-    };
-    run(&[]);
-    run(&["--profile", "ros2"]);
-    let logs: Vec<PathBuf> = std::fs::read_dir(d.join("logs"))
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|e| e == "mcap"))
-        .collect();
+    sweep_with_logs("line", &d, &[]);
+    sweep_with_logs("line", &d, &["--profile", "ros2"]);
+    let logs = mcap_files(&d.join("logs"));
     assert_eq!(logs.len(), 1);
     assert_eq!(read_log(&logs[0]).unwrap().profile, "ros2");
 }
