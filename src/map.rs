@@ -57,14 +57,11 @@ impl ObstacleMap {
     /// `None` while it is empty, or when its box passes `MAX_GRID_CELLS`: what Foxglove's
     /// Grid and ROS's OccupancyGrid draw.
     pub fn grid(&self) -> Option<MapGrid> {
-        let (i0, i1) = (
-            self.cells.iter().map(|c| c.0).min()?,
-            self.cells.iter().map(|c| c.0).max()?,
-        );
-        let (j0, j1) = (
-            self.cells.iter().map(|c| c.1).min()?,
-            self.cells.iter().map(|c| c.1).max()?,
-        );
+        // The set is ordered by (i, j): the first and last cells bound i; j takes a pass.
+        let (i0, i1) = (self.cells.first()?.0, self.cells.last()?.0);
+        let (j0, j1) = self.cells.iter().fold((i64::MAX, i64::MIN), |(lo, hi), c| {
+            (lo.min(c.1), hi.max(c.1))
+        });
         let (columns, rows) = ((i1 - i0 + 1) as usize, (j1 - j0 + 1) as usize);
         // A map spread over more than a log should hold (cells far apart on a long run)
         // is not gridded: its bounding box would be mostly empty, and huge.

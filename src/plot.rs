@@ -292,12 +292,18 @@ pub fn write_figures(replay: &Replay, dir: &Path) -> Result<Vec<String>, PlotErr
                 (
                     "right",
                     RED,
-                    wheels.iter().map(|w| (w.t, w.right.torque)).collect(),
+                    wheels
+                        .iter()
+                        .map(|w| (w.t, f64::from(w.right.torque)))
+                        .collect(),
                 ),
                 (
                     "left",
                     BLUE,
-                    wheels.iter().map(|w| (w.t, w.left.torque)).collect(),
+                    wheels
+                        .iter()
+                        .map(|w| (w.t, f64::from(w.left.torque)))
+                        .collect(),
                 ),
             ],
         )?;

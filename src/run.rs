@@ -3,6 +3,7 @@
 use crate::metrics;
 use crate::record::foxglove::Foxglove;
 use crate::record::ros2::Ros2;
+use crate::record::sink::LogWrite;
 use crate::record::{LogProfile, Profile, Recorder};
 use crate::report::{verdicts, RunReport, Status};
 use crate::sim::{simulate_with, NoObserver, Observer, Trace};
@@ -52,7 +53,7 @@ pub fn run_recorded(
 }
 
 /// One run of `world` recorded in profile `P` onto `sink`; the outcome and the sink.
-fn record<P: Profile, W: std::io::Write + std::io::Seek>(
+fn record<P: Profile, W: LogWrite>(
     world: &World,
     sink: W,
     stop: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,

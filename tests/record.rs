@@ -103,6 +103,90 @@ fn a_run_replays_to_the_same_report_and_counts() {
     );
 }
 
+/// The recorder, and beside it the plant's own wheel telemetry at the ticks it logs.
+struct WheelsBeside<O> {
+    recorder: O,
+    every: u64,
+    seen: Vec<[tracksim::plant::WheelTelemetry; 2]>,
+}
+
+impl<O: tracksim::sim::Observer> tracksim::sim::Observer for WheelsBeside<O> {
+    fn on_sample(&mut self, s: &tracksim::sim::Sample, state: &tracksim::sim::SimState) {
+        self.recorder.on_sample(s, state)
+    }
+    fn on_sample_complete(&mut self, s: &tracksim::sim::Sample) {
+        self.recorder.on_sample_complete(s)
+    }
+    fn on_scan(&mut self, scan: &tracksim::sensors::laser::Scan, state: &tracksim::sim::SimState) {
+        self.recorder.on_scan(scan, state)
+    }
+    fn on_tick(&mut self, tick: u64, state: &tracksim::sim::SimState) {
+        self.recorder.on_tick(tick, state);
+        if (tick + 1).is_multiple_of(self.every) {
+            self.seen.extend(state.plant.wheels());
+        }
+    }
+    fn on_end(&mut self, state: &tracksim::sim::SimState) {
+        self.recorder.on_end(state)
+    }
+    fn should_stop(&self) -> bool {
+        self.recorder.should_stop()
+    }
+}
+
+/// `/wheels` holds each logged servo cycle's telemetry in single precision: the plant's
+/// value rounded to the nearest f32, written as the shortest text that reads back to it.
+#[test]
+fn wheels_are_logged_in_single_precision() {
+    let world = lab_physics();
+    let sink = std::io::Cursor::new(Vec::new());
+    let mut observer = WheelsBeside {
+        recorder: Recorder::new(&world, sink, None).unwrap(),
+        every: world.pid_ticks * tracksim::record::WHEELS_EVERY_CYCLES,
+        seen: Vec::new(),
+    };
+    let outcome = tracksim::run::run_with(&world, &mut observer);
+    let (sink, _) = observer
+        .recorder
+        .finish(&outcome.trace, &outcome.report)
+        .unwrap();
+    let bytes = sink.into_inner();
+    let contents =
+        tracksim::record::read::read_from(std::io::Cursor::new(&bytes), bytes.len() as u64)
+            .unwrap();
+    let logged: Vec<serde_json::Value> = contents
+        .on("/wheels")
+        .map(|m| serde_json::from_slice(&m.data).unwrap())
+        .collect();
+    assert_eq!(logged.len(), observer.seen.len());
+    assert!(logged.len() > 2000, "{}", logged.len());
+    let mut moving = 0;
+    for (json, plant) in logged.iter().zip(&observer.seen) {
+        for (side, w) in [("right", plant[0]), ("left", plant[1])] {
+            for (field, value) in [
+                ("target_omega", w.target_omega),
+                ("omega", w.omega),
+                ("torque", w.torque),
+                ("slip", w.slip),
+            ] {
+                let text = json[side][field].to_string();
+                let read: f32 = text.parse().unwrap();
+                assert_eq!(read, value as f32, "{side}.{field}: {text} for {value}");
+                // The shortest text for an f32: at most 9 significant digits.
+                let digits = text.trim_start_matches('-').replace(['.'], "");
+                let digits = digits
+                    .split(['e', 'E'])
+                    .next()
+                    .unwrap()
+                    .trim_start_matches('0');
+                assert!(digits.len() <= 9, "{text}");
+                moving += usize::from(value != 0.0);
+            }
+        }
+    }
+    assert!(moving > 10_000, "the wheels hardly moved: {moving}");
+}
+
 #[test]
 fn verify_passes_on_a_fresh_log_and_names_the_first_difference_otherwise() {
     let dir = scratch("verify");

@@ -5,14 +5,41 @@
 //! the end.
 
 use crate::plant::{PlantStats, WheelTelemetry};
+use crate::record::sink::LogWrite;
 use serde::{Deserialize, Serialize};
 
-/// One onboard servo cycle.
+/// One onboard servo cycle, every [`super::WHEELS_EVERY_CYCLES`]th.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct WheelsMessage {
     pub t: f64,
-    pub right: WheelTelemetry,
-    pub left: WheelTelemetry,
+    pub right: WheelInLog,
+    pub left: WheelInLog,
+}
+
+/// One wheel's [`WheelTelemetry`] as the log keeps it: in single precision, 7 significant
+/// digits, finer than an encoder count (1/19 900 of a turn) and half the text of a
+/// double's 17. What users plot of it (torques, speeds, slip) needs no more.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+pub struct WheelInLog {
+    /// From the ramped setpoints, rad/s.
+    pub target_omega: f32,
+    /// rad/s.
+    pub omega: f32,
+    /// Torque on the wheel, N·m: the motor's less the drivetrain's friction.
+    pub torque: f32,
+    /// Slip speed, m/s.
+    pub slip: f32,
+}
+
+impl From<WheelTelemetry> for WheelInLog {
+    fn from(w: WheelTelemetry) -> Self {
+        Self {
+            target_omega: w.target_omega as f32,
+            omega: w.omega as f32,
+            torque: w.torque as f32,
+            slip: w.slip as f32,
+        }
+    }
 }
 
 /// The run's counters at the end: with the `/control` samples, all a report needs.
@@ -53,7 +80,7 @@ pub const TELEMETRY: [Telemetry; 3] = [
 
 /// Declares the telemetry channels as JSON with their JSON Schemas (the Foxglove
 /// profile's way).
-pub fn add_telemetry_channels<W: std::io::Write + std::io::Seek>(
+pub fn add_telemetry_channels<W: LogWrite>(
     sink: &mut super::sink::Sink<W>,
 ) -> Result<(), super::RecordError> {
     for (topic, title, schema) in TELEMETRY {

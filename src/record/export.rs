@@ -17,11 +17,11 @@ use super::sink::Sink;
 use super::writer::{open_mcap, RecordError};
 use crate::map::MapGrid;
 use crate::pose::Vec2;
+use crate::record::sink::LogWrite;
 use crate::sim::Sample;
 use crate::world::World;
 use prost::Message;
 use std::collections::BTreeMap;
-use std::io::{Seek, Write};
 
 /// Why a log cannot be exported.
 #[derive(Debug, thiserror::Error)]
@@ -42,7 +42,7 @@ pub enum ExportError {
 
 /// Writes `contents` (a whole Foxglove-profile log of `world`) onto `out` in the ROS 2
 /// profile. Returns the sink and the messages written per topic.
-pub fn export_ros2<W: Write + Seek>(
+pub fn export_ros2<W: LogWrite>(
     contents: &LogContents,
     world: &World,
     out: W,
@@ -61,9 +61,7 @@ pub fn export_ros2<W: Write + Seek>(
             name: name.clone(),
             metadata: metadata.clone(),
         };
-        sink.mcap()
-            .write_metadata(&record)
-            .map_err(RecordError::from)?;
+        sink.write_metadata(record)?;
     }
     profile.start(&mut sink)?;
     let dt_ns = (world.dt * 1e9).round() as u64;

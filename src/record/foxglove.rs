@@ -17,13 +17,13 @@ use super::topics;
 use super::writer::RecordError;
 use crate::map::MapGrid;
 use crate::pose::{Pose, Vec2};
+use crate::record::sink::LogWrite;
 use crate::sensors::laser::Scan;
 use crate::sim::{Sample, SimState};
 use crate::world::World;
 use foxglove::messages::{FrameTransforms, Grid, LaserScan, Log, PoseInFrame, SceneUpdate};
 use foxglove::Encode;
 use std::collections::BTreeMap;
-use std::io::{Seek, Write};
 
 /// The Foxglove profile's topics, in the order their channels are declared.
 pub const TOPICS: &[&str] = &[
@@ -49,7 +49,7 @@ pub struct Foxglove {
     path_updates: u64,
 }
 
-fn add_proto<W: Write + Seek>(
+fn add_proto<W: LogWrite>(
     sink: &mut Sink<W>,
     topic: &'static str,
     schema: Option<foxglove::Schema>,
@@ -66,7 +66,7 @@ fn add_proto<W: Write + Seek>(
 impl Foxglove {
     /// The scene as of `ns`: walls and boxes again (a seek shows them), movable boxes
     /// where they are, and the path since the last update.
-    fn write_scene<W: Write + Seek>(
+    fn write_scene<W: LogWrite>(
         &mut self,
         sink: &mut Sink<W>,
         ns: u64,
@@ -106,7 +106,7 @@ impl Profile for Foxglove {
         }
     }
 
-    fn declare<W: Write + Seek>(&self, sink: &mut Sink<W>) -> Result<(), RecordError> {
+    fn declare<W: LogWrite>(&self, sink: &mut Sink<W>) -> Result<(), RecordError> {
         add_proto(sink, "/tf", FrameTransforms::get_schema())?;
         for topic in ["/pose/truth", "/pose/odom", "/pose/reference"] {
             add_proto(sink, topic, PoseInFrame::get_schema())?;
@@ -118,11 +118,11 @@ impl Profile for Foxglove {
         add_proto(sink, "/events", Log::get_schema())
     }
 
-    fn start<W: Write + Seek>(&mut self, sink: &mut Sink<W>) -> Result<(), RecordError> {
+    fn start<W: LogWrite>(&mut self, sink: &mut Sink<W>) -> Result<(), RecordError> {
         sink.write_proto("/scene", 0, &topics::static_scene(&self.world, 0))
     }
 
-    fn sample<W: Write + Seek>(
+    fn sample<W: LogWrite>(
         &mut self,
         sink: &mut Sink<W>,
         ns: u64,
@@ -151,7 +151,7 @@ impl Profile for Foxglove {
         Ok(())
     }
 
-    fn scan<W: Write + Seek>(
+    fn scan<W: LogWrite>(
         &mut self,
         sink: &mut Sink<W>,
         ns: u64,
@@ -160,7 +160,7 @@ impl Profile for Foxglove {
         sink.write_proto("/scan", ns, &topics::laser_scan(ns, scan))
     }
 
-    fn event<W: Write + Seek>(
+    fn event<W: LogWrite>(
         &mut self,
         sink: &mut Sink<W>,
         ns: u64,
@@ -170,7 +170,7 @@ impl Profile for Foxglove {
         sink.write_proto("/events", ns, &topics::log(ns, level, text))
     }
 
-    fn map<W: Write + Seek>(
+    fn map<W: LogWrite>(
         &mut self,
         sink: &mut Sink<W>,
         ns: u64,
@@ -179,7 +179,7 @@ impl Profile for Foxglove {
         sink.write_proto("/map", ns, &topics::map_grid(ns, grid))
     }
 
-    fn periodic<W: Write + Seek>(
+    fn periodic<W: LogWrite>(
         &mut self,
         sink: &mut Sink<W>,
         ns: u64,

@@ -13,10 +13,10 @@
 use super::sink::Sink;
 use super::writer::RecordError;
 use crate::map::MapGrid;
+use crate::record::sink::LogWrite;
 use crate::sensors::laser::Scan;
 use crate::sim::{Sample, SimState};
 use crate::world::World;
-use std::io::{Seek, Write};
 
 pub use foxglove::messages::log::Level;
 
@@ -72,20 +72,20 @@ pub trait Profile: Sized {
     fn new(world: &World) -> Self;
 
     /// Declares every channel, the telemetry's among them.
-    fn declare<W: Write + Seek>(&self, sink: &mut Sink<W>) -> Result<(), RecordError>;
+    fn declare<W: LogWrite>(&self, sink: &mut Sink<W>) -> Result<(), RecordError>;
 
     /// At t = 0, before any sample.
-    fn start<W: Write + Seek>(&mut self, sink: &mut Sink<W>) -> Result<(), RecordError>;
+    fn start<W: LogWrite>(&mut self, sink: &mut Sink<W>) -> Result<(), RecordError>;
 
     /// A control sample at its time `ns`.
-    fn sample<W: Write + Seek>(
+    fn sample<W: LogWrite>(
         &mut self,
         sink: &mut Sink<W>,
         ns: u64,
         sample: &Sample,
     ) -> Result<(), RecordError>;
 
-    fn scan<W: Write + Seek>(
+    fn scan<W: LogWrite>(
         &mut self,
         sink: &mut Sink<W>,
         ns: u64,
@@ -93,7 +93,7 @@ pub trait Profile: Sized {
     ) -> Result<(), RecordError>;
 
     /// A line for the run's event log.
-    fn event<W: Write + Seek>(
+    fn event<W: LogWrite>(
         &mut self,
         sink: &mut Sink<W>,
         ns: u64,
@@ -103,7 +103,7 @@ pub trait Profile: Sized {
 
     /// tracksim's JSON telemetry on `topic` (`/control`, `/wheels`, `/run/summary`):
     /// `json` is the message's JSON text. As it is, unless the profile must wrap it.
-    fn telemetry<W: Write + Seek>(
+    fn telemetry<W: LogWrite>(
         &mut self,
         sink: &mut Sink<W>,
         topic: &'static str,
@@ -114,7 +114,7 @@ pub trait Profile: Sized {
     }
 
     /// The obstacle map, each second it grew and at the end if it grew since.
-    fn map<W: Write + Seek>(
+    fn map<W: LogWrite>(
         &mut self,
         sink: &mut Sink<W>,
         ns: u64,
@@ -122,7 +122,7 @@ pub trait Profile: Sized {
     ) -> Result<(), RecordError>;
 
     /// After tick `now` − 1, at `ns` = now · dt.
-    fn tick<W: Write + Seek>(
+    fn tick<W: LogWrite>(
         &mut self,
         _sink: &mut Sink<W>,
         _now: u64,
@@ -133,7 +133,7 @@ pub trait Profile: Sized {
 
     /// Every simulated second, and once more at the end (`last`): what changes slowly,
     /// such as a scene. `map_grew`: whether the obstacle map grew since the last call.
-    fn periodic<W: Write + Seek>(
+    fn periodic<W: LogWrite>(
         &mut self,
         _sink: &mut Sink<W>,
         _ns: u64,

@@ -205,7 +205,11 @@ pub fn static_scene(world: &World, ns: u64) -> SceneUpdate {
         .stops_at()
         .unwrap_or(world.duration)
         .min(world.duration);
-    let steps = 200;
+    // A line is drawn by its ends; other paths by 200 steps in time.
+    let steps = match world.reference.path {
+        crate::reference::Path::Line { .. } => 1,
+        _ => 200,
+    };
     let points = (0..=steps).map(|i| world.reference.position(end * i as f64 / steps as f64));
     reference
         .lines
@@ -294,5 +298,31 @@ mod tests {
         let y = w.y + s * odom_from_base.x + c * odom_from_base.y;
         assert!((x - 1.0).abs() < 1e-12 && (y - 2.0).abs() < 1e-12);
         assert!((w.theta + odom_from_base.theta - 0.5).abs() < 1e-12);
+    }
+
+    /// A straight reference is drawn by its two ends (the reference at 0 and where it
+    /// stops); a curved one by 201 points along it.
+    #[test]
+    fn a_line_is_drawn_by_its_ends_and_a_circle_by_points_along_it() {
+        let reference_points = |name: &str| {
+            let world = crate::world::load(name).unwrap();
+            let scene = static_scene(&world, 0);
+            let e = scene.entities.iter().find(|e| e.id == "reference").unwrap();
+            let points: Vec<(f64, f64)> = e.lines[0].points.iter().map(|p| (p.x, p.y)).collect();
+            (world, points)
+        };
+        let (lab, points) = reference_points("lab");
+        let crate::reference::Path::Line { a, b, .. } = lab.reference.path else {
+            panic!("the lab follows a line");
+        };
+        assert_eq!(points.len(), 2);
+        for (p, q) in points.iter().zip([a, b]) {
+            assert!(
+                (p.0 - q.x).abs() < 1e-9 && (p.1 - q.y).abs() < 1e-9,
+                "{p:?} {q:?}"
+            );
+        }
+        let (_, points) = reference_points("circle");
+        assert_eq!(points.len(), 201);
     }
 }

@@ -1,21 +1,23 @@
 //! The recorder: an [`Observer`] of the simulation loop that writes every run to MCAP.
 //!
 //! Chunked, zstd-compressed, with CRCs; flushed (the open chunk closed and written) every
-//! simulated second, so a killed run keeps all but its last second. Time stamps are
-//! simulated time (tick · dt in ns), never the wall clock, so the same world and seed give
-//! the same bytes. The run's wall time is therefore not in the log at all.
+//! simulated second, on the sink's writer thread ([`super::sink`]), so a killed run keeps
+//! all but its last second or two (the one being simulated, and the one the writer may
+//! still be compressing). Time stamps are simulated time (tick · dt in ns), never the wall
+//! clock, so the same world and seed give the same bytes. The run's wall time is therefore
+//! not in the log at all.
 
 use super::control::{SummaryMessage, WheelsMessage};
 use super::foxglove::Foxglove;
 use super::profile::{Level, Profile};
 use super::sink::Sink;
+use crate::record::sink::LogWrite;
 use crate::report::RunReport;
 use crate::sensors::laser::Scan;
 use crate::sim::{Observer, Sample, SimState, Trace};
 use crate::world::World;
 use mcap::records::Metadata;
 use std::collections::BTreeMap;
-use std::io::{Seek, Write};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
@@ -30,7 +32,7 @@ pub enum RecordError {
 
 /// Writes one run in profile `P` (Foxglove's unless said). Create it before the run,
 /// hand it to the loop, then [`Recorder::finish`].
-pub struct Recorder<W: Write + Seek, P: Profile = Foxglove> {
+pub struct Recorder<W: LogWrite, P: Profile = Foxglove> {
     sink: Sink<W>,
     profile: P,
     world: World,
@@ -52,7 +54,7 @@ fn log_time(tick: u64, dt_ns: u64) -> u64 {
     tick * dt_ns
 }
 
-impl<W: Write + Seek> Recorder<W> {
+impl<W: LogWrite> Recorder<W> {
     /// Starts a Foxglove-profile log of `world` on `sink`; `stop` (set by Ctrl-C) ends the
     /// run early.
     pub fn new(world: &World, sink: W, stop: Option<Arc<AtomicBool>>) -> Result<Self, RecordError> {
@@ -60,7 +62,7 @@ impl<W: Write + Seek> Recorder<W> {
     }
 }
 
-impl<W: Write + Seek, P: Profile> Recorder<W, P> {
+impl<W: LogWrite, P: Profile> Recorder<W, P> {
     /// Starts a log of `world` in profile `P` on `sink`.
     pub fn start(
         world: &World,
@@ -70,7 +72,7 @@ impl<W: Write + Seek, P: Profile> Recorder<W, P> {
         let mut sink = Sink::new(open_mcap(sink, P::MCAP_PROFILE)?);
         let mut profile = P::new(world);
         profile.declare(&mut sink)?;
-        sink.mcap().write_metadata(&run_metadata(world))?;
+        sink.write_metadata(run_metadata(world))?;
         profile.start(&mut sink)?;
         Ok(Self {
             sink,
@@ -155,8 +157,8 @@ impl<W: Write + Seek, P: Profile> Recorder<W, P> {
                     t,
                     &WheelsMessage {
                         t: secs,
-                        right: to_log_resolution(right),
-                        left: to_log_resolution(left),
+                        right: right.into(),
+                        left: left.into(),
                     },
                 )?;
             }
@@ -233,7 +235,7 @@ impl<W: Write + Seek, P: Profile> Recorder<W, P> {
 }
 
 /// An MCAP writer on `sink` with tracksim's options and the header's `profile`.
-pub(crate) fn open_mcap<W: Write + Seek>(
+pub(crate) fn open_mcap<W: LogWrite>(
     sink: W,
     profile: &str,
 ) -> Result<mcap::Writer<W>, RecordError> {
@@ -267,7 +269,7 @@ pub(crate) fn run_metadata(world: &World) -> Metadata {
     }
 }
 
-impl<W: Write + Seek, P: Profile> Observer for Recorder<W, P> {
+impl<W: LogWrite, P: Profile> Observer for Recorder<W, P> {
     fn on_sample(&mut self, sample: &Sample, _state: &SimState) {
         let r = self.on_sample_inner(sample);
         self.keep(r);
@@ -310,18 +312,3 @@ impl<W: Write + Seek, P: Profile> Observer for Recorder<W, P> {
 /// the servo's 0.15–0.25 s lag. Every cycle (200 a second) was half a lab log, most of it
 /// MCAP's per-message records and index entries rather than data.
 pub const WHEELS_EVERY_CYCLES: u64 = 4;
-
-/// Significant digits a wheel's telemetry keeps in the log: 6, finer than an encoder
-/// count (1/19 900 of a turn) and far shorter than a full double's 17.
-const WHEEL_DIGITS: usize = 6;
-
-/// `w` rounded to [`WHEEL_DIGITS`] significant digits.
-fn to_log_resolution(w: crate::plant::WheelTelemetry) -> crate::plant::WheelTelemetry {
-    let round = |x: f64| -> f64 { format!("{x:.*e}", WHEEL_DIGITS - 1).parse().unwrap_or(x) };
-    crate::plant::WheelTelemetry {
-        target_omega: round(w.target_omega),
-        omega: round(w.omega),
-        torque: round(w.torque),
-        slip: round(w.slip),
-    }
-}

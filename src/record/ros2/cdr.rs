@@ -4,10 +4,10 @@
 //! Fast-CDR have it; `cdr-encoding` counts from the start of its own output, so the
 //! header is written before it.
 
+use crate::record::sink::LogWrite;
 use crate::record::sink::Sink;
 use crate::record::RecordError;
 use byteorder::LittleEndian;
-use std::io::{Seek, Write};
 
 /// CDR_LE, options 0.
 pub const ENCAPSULATION: [u8; 4] = [0x00, 0x01, 0x00, 0x00];
@@ -27,7 +27,7 @@ pub fn decode<T: serde::de::DeserializeOwned>(payload: &[u8]) -> Option<T> {
     (used == body.len()).then_some(value)
 }
 
-pub fn write<W: Write + Seek>(
+pub fn write<W: LogWrite>(
     sink: &mut Sink<W>,
     topic: &'static str,
     ns: u64,

@@ -31,12 +31,12 @@ use super::topics::logged_range;
 use super::writer::RecordError;
 use crate::map::MapGrid;
 use crate::pose::{rotate, wrap_to_pi, Pose};
+use crate::record::sink::LogWrite;
 use crate::sensors::laser::Scan;
 use crate::sim::Sample;
 use crate::world::World;
 use msg::{Header, Time};
 use std::collections::BTreeMap;
-use std::io::{Seek, Write};
 
 /// The ROS 2 profile's topics and their types, in the order their channels are declared
 /// (the JSON telemetry follows them).
@@ -148,7 +148,7 @@ impl Profile for Ros2 {
         }
     }
 
-    fn declare<W: Write + Seek>(&self, sink: &mut Sink<W>) -> Result<(), RecordError> {
+    fn declare<W: LogWrite>(&self, sink: &mut Sink<W>) -> Result<(), RecordError> {
         for &(topic, type_name) in TOPICS {
             let text = definitions::schema_text(type_name);
             let mut metadata = BTreeMap::new();
@@ -188,7 +188,7 @@ impl Profile for Ros2 {
         Ok(())
     }
 
-    fn telemetry<W: Write + Seek>(
+    fn telemetry<W: LogWrite>(
         &mut self,
         sink: &mut Sink<W>,
         topic: &'static str,
@@ -198,7 +198,7 @@ impl Profile for Ros2 {
         cdr::write(sink, topic, ns, &msg::Text { data: json })
     }
 
-    fn start<W: Write + Seek>(&mut self, sink: &mut Sink<W>) -> Result<(), RecordError> {
+    fn start<W: LogWrite>(&mut self, sink: &mut Sink<W>) -> Result<(), RecordError> {
         if let Some(laser) = &self.world.laser {
             let [x, y, theta] = laser.mount;
             let tf = msg::TfMessage {
@@ -217,7 +217,7 @@ impl Profile for Ros2 {
         )
     }
 
-    fn sample<W: Write + Seek>(
+    fn sample<W: LogWrite>(
         &mut self,
         sink: &mut Sink<W>,
         ns: u64,
@@ -254,7 +254,7 @@ impl Profile for Ros2 {
         cdr::write(sink, "/cmd_vel", ns, &msg::Twist::planar(s.v_out, s.w_out))
     }
 
-    fn scan<W: Write + Seek>(
+    fn scan<W: LogWrite>(
         &mut self,
         sink: &mut Sink<W>,
         ns: u64,
@@ -268,7 +268,7 @@ impl Profile for Ros2 {
         cdr::write(sink, "/scan", ns, &laser_scan(ns, &self.world, ranges))
     }
 
-    fn event<W: Write + Seek>(
+    fn event<W: LogWrite>(
         &mut self,
         sink: &mut Sink<W>,
         ns: u64,
@@ -278,7 +278,7 @@ impl Profile for Ros2 {
         cdr::write(sink, "/rosout", ns, &log(ns, level, text))
     }
 
-    fn tick<W: Write + Seek>(
+    fn tick<W: LogWrite>(
         &mut self,
         sink: &mut Sink<W>,
         now: u64,
@@ -297,7 +297,7 @@ impl Profile for Ros2 {
         Ok(())
     }
 
-    fn map<W: Write + Seek>(
+    fn map<W: LogWrite>(
         &mut self,
         sink: &mut Sink<W>,
         ns: u64,
