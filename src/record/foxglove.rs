@@ -19,7 +19,7 @@ use crate::map::MapGrid;
 use crate::pose::{Pose, Vec2};
 use crate::record::sink::LogWrite;
 use crate::sensors::laser::Scan;
-use crate::sim::{Sample, SimState};
+use crate::sim::Sample;
 use crate::world::World;
 use foxglove::messages::{FrameTransforms, Grid, LaserScan, Log, PoseInFrame, SceneUpdate};
 use foxglove::Encode;
@@ -70,9 +70,8 @@ impl Foxglove {
         &mut self,
         sink: &mut Sink<W>,
         ns: u64,
-        state: &SimState,
+        poses: Option<&[Pose]>,
     ) -> Result<(), RecordError> {
-        let poses = state.scene().map(|s| s.obstacle_poses());
         let from = self.path_sent.saturating_sub(1);
         // One message: a viewer that seeks shows the latest message of a topic, which
         // then holds the walls and boxes as well as what moved.
@@ -81,7 +80,7 @@ impl Foxglove {
             topics::moving_scene(
                 &self.world,
                 ns,
-                poses.as_deref(),
+                poses,
                 self.path_updates,
                 &self.path[from..],
             )
@@ -183,7 +182,7 @@ impl Profile for Foxglove {
         &mut self,
         sink: &mut Sink<W>,
         ns: u64,
-        state: &SimState,
+        obstacles: Option<&[Pose]>,
         last: bool,
         map_grew: bool,
     ) -> Result<(), RecordError> {
@@ -192,6 +191,6 @@ impl Profile for Foxglove {
         if last && self.path.len() <= self.path_sent && !map_grew {
             return Ok(());
         }
-        self.write_scene(sink, ns, state)
+        self.write_scene(sink, ns, obstacles)
     }
 }

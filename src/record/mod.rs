@@ -5,6 +5,7 @@ pub mod control;
 pub mod export;
 pub mod file;
 pub mod foxglove;
+pub mod pipe;
 pub mod profile;
 pub mod read;
 pub mod ros2;

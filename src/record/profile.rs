@@ -13,9 +13,10 @@
 use super::sink::Sink;
 use super::writer::RecordError;
 use crate::map::MapGrid;
+use crate::pose::Pose;
 use crate::record::sink::LogWrite;
 use crate::sensors::laser::Scan;
-use crate::sim::{Sample, SimState};
+use crate::sim::Sample;
 use crate::world::World;
 
 pub use foxglove::messages::log::Level;
@@ -65,7 +66,7 @@ impl std::str::FromStr for LogProfile {
 /// What a profile writes for each thing the recorder logs. Every method but `declare`
 /// writes messages; the default `tick` and `periodic` write nothing, the default
 /// `telemetry` the JSON as it is.
-pub trait Profile: Sized {
+pub trait Profile: Sized + Send + 'static {
     /// The MCAP header's profile field: "" (none) or "ros2".
     const MCAP_PROFILE: &'static str;
 
@@ -132,12 +133,13 @@ pub trait Profile: Sized {
     }
 
     /// Every simulated second, and once more at the end (`last`): what changes slowly,
-    /// such as a scene. `map_grew`: whether the obstacle map grew since the last call.
+    /// such as a scene. `obstacles`: the movable obstacles' poses, where the world has a
+    /// scene; `map_grew`: whether the obstacle map grew since the last call.
     fn periodic<W: LogWrite>(
         &mut self,
         _sink: &mut Sink<W>,
         _ns: u64,
-        _state: &SimState,
+        _obstacles: Option<&[Pose]>,
         _last: bool,
         _map_grew: bool,
     ) -> Result<(), RecordError> {

@@ -9,6 +9,7 @@
 
 use super::control::{SummaryMessage, WheelsMessage};
 use super::foxglove::Foxglove;
+use super::pipe::{Entry, Pipe};
 use super::profile::{Level, Profile};
 use super::sink::Sink;
 use crate::record::sink::LogWrite;
@@ -33,8 +34,7 @@ pub enum RecordError {
 /// Writes one run in profile `P` (Foxglove's unless said). Create it before the run,
 /// hand it to the loop, then [`Recorder::finish`].
 pub struct Recorder<W: LogWrite, P: Profile = Foxglove> {
-    sink: Sink<W>,
-    profile: P,
+    pipe: Pipe<W, P>,
     world: World,
     dt_ns: u64,
     flush_ticks: u64,
@@ -45,8 +45,6 @@ pub struct Recorder<W: LogWrite, P: Profile = Foxglove> {
     freeze_logged: bool,
     stop: Option<Arc<AtomicBool>>,
     error: Option<RecordError>,
-    /// Reused for every telemetry message's JSON.
-    json: Vec<u8>,
 }
 
 /// Simulated nanoseconds of `tick`.
@@ -74,11 +72,11 @@ impl<W: LogWrite, P: Profile> Recorder<W, P> {
         profile.declare(&mut sink)?;
         sink.write_metadata(run_metadata(world))?;
         profile.start(&mut sink)?;
+        let dt_ns = (world.dt * 1e9).round() as u64;
         Ok(Self {
-            sink,
-            profile,
+            pipe: Pipe::start(sink, profile, dt_ns)?,
             world: world.clone(),
-            dt_ns: (world.dt * 1e9).round() as u64,
+            dt_ns,
             flush_ticks: (1.0 / world.dt).round() as u64,
             collisions_logged: 0,
             map_cells_sent: 0,
@@ -86,29 +84,11 @@ impl<W: LogWrite, P: Profile> Recorder<W, P> {
             freeze_logged: false,
             stop,
             error: None,
-            json: Vec::with_capacity(4096),
         })
     }
 
-    /// Messages written so far, per topic.
-    pub fn counts(&self) -> &BTreeMap<&'static str, u64> {
-        &self.sink.counts
-    }
-
-    fn telemetry(
-        &mut self,
-        topic: &'static str,
-        ns: u64,
-        message: &impl serde::Serialize,
-    ) -> Result<(), RecordError> {
-        self.json.clear();
-        serde_json::to_writer(&mut self.json, message).expect("telemetry serialises");
-        let json = std::str::from_utf8(&self.json).expect("serde_json writes UTF-8");
-        self.profile.telemetry(&mut self.sink, topic, ns, json)
-    }
-
-    fn event(&mut self, ns: u64, level: Level, text: String) -> Result<(), RecordError> {
-        self.profile.event(&mut self.sink, ns, level, text)
+    fn event(&mut self, ns: u64, level: Level, text: String) {
+        self.pipe.push(Entry::Event(ns, level, text));
     }
 
     /// Keeps the first error; the run goes on, and `finish` reports it.
@@ -118,9 +98,9 @@ impl<W: LogWrite, P: Profile> Recorder<W, P> {
         }
     }
 
-    fn on_sample_inner(&mut self, sample: &Sample) -> Result<(), RecordError> {
+    fn on_sample_inner(&mut self, sample: &Sample) {
         let t = log_time(sample.tick, self.dt_ns);
-        self.profile.sample(&mut self.sink, t, sample)?;
+        self.pipe.push(Entry::Sample(t, Box::new(sample.clone())));
         let c = &self.world.criteria;
         if let (Some(tol), Some(goal), false) = (
             c.goal_tolerance_m,
@@ -133,16 +113,15 @@ impl<W: LogWrite, P: Profile> Recorder<W, P> {
                     t,
                     Level::Info,
                     format!("goal reached at t = {:.2} s", sample.t),
-                )?;
+                );
             }
         }
         if let (Some(at), false) = (self.world.reference.freeze_at, self.freeze_logged) {
             if sample.t >= at {
                 self.freeze_logged = true;
-                self.event(t, Level::Info, format!("reference frozen at t = {at} s"))?;
+                self.event(t, Level::Info, format!("reference frozen at t = {at} s"));
             }
         }
-        Ok(())
     }
 
     fn on_tick_inner(&mut self, tick: u64, state: &SimState) -> Result<(), RecordError> {
@@ -151,16 +130,12 @@ impl<W: LogWrite, P: Profile> Recorder<W, P> {
         let t = log_time(now, self.dt_ns);
         if now.is_multiple_of(self.world.pid_ticks * WHEELS_EVERY_CYCLES) {
             if let Some([right, left]) = plant.wheels() {
-                let secs = now as f64 * self.world.dt;
-                self.telemetry(
-                    "/wheels",
-                    t,
-                    &WheelsMessage {
-                        t: secs,
-                        right: right.into(),
-                        left: left.into(),
-                    },
-                )?;
+                let wheels = WheelsMessage {
+                    t: now as f64 * self.world.dt,
+                    right: right.into(),
+                    left: left.into(),
+                };
+                self.pipe.push(Entry::Wheels(t, wheels));
             }
         }
         let collisions = state.collision_count() as usize;
@@ -168,30 +143,34 @@ impl<W: LogWrite, P: Profile> Recorder<W, P> {
             let log = state.stats().collision_log;
             for c in &log[self.collisions_logged..] {
                 let text = format!("collision with {} at t = {:.3} s", c.with, c.t);
-                self.event(t, Level::Warning, text)?;
+                self.event(t, Level::Warning, text);
             }
             self.collisions_logged = collisions;
         }
-        self.profile.tick(&mut self.sink, now, t)?;
+        self.pipe.tick(now);
         if now.is_multiple_of(self.flush_ticks) {
-            self.periodic(t, state, false)?;
-            self.sink.flush()?;
+            self.periodic(t, state, false);
+            self.pipe.push(Entry::Flush);
+            self.pipe.hand_over()?;
         }
         Ok(())
     }
 
     /// The profile's slow things, then the obstacle map if it grew.
-    fn periodic(&mut self, ns: u64, state: &SimState, last: bool) -> Result<(), RecordError> {
+    fn periodic(&mut self, ns: u64, state: &SimState, last: bool) {
         let map_grew = state.map.len() > self.map_cells_sent;
-        self.profile
-            .periodic(&mut self.sink, ns, state, last, map_grew)?;
+        self.pipe.push(Entry::Periodic {
+            ns,
+            obstacles: state.scene().map(|s| s.obstacle_poses()),
+            last,
+            map_grew,
+        });
         if map_grew {
             if let Some(grid) = state.map.grid() {
-                self.profile.map(&mut self.sink, ns, &grid)?;
+                self.pipe.push(Entry::Map(ns, Box::new(grid)));
             }
             self.map_cells_sent = state.map.len();
         }
-        Ok(())
     }
 
     /// Ends the log: the summary and the verdicts. Returns the sink and the messages
@@ -214,7 +193,7 @@ impl<W: LogWrite, P: Profile> Recorder<W, P> {
             ticks: trace.ticks,
             interrupted: trace.interrupted,
         };
-        self.telemetry("/run/summary", t, &summary)?;
+        self.pipe.push(Entry::Summary(t, Box::new(summary)));
         for v in &report.criteria {
             let (level, verdict) = if v.pass {
                 (Level::Info, "pass")
@@ -228,9 +207,10 @@ impl<W: LogWrite, P: Profile> Recorder<W, P> {
                 "criterion {}: {verdict} ({value}, limit {})",
                 v.name, v.limit
             );
-            self.event(t, level, text)?;
+            self.event(t, level, text);
         }
-        self.sink.finish()
+        let (sink, _) = self.pipe.finish()?;
+        sink.finish()
     }
 }
 
@@ -271,20 +251,17 @@ pub(crate) fn run_metadata(world: &World) -> Metadata {
 
 impl<W: LogWrite, P: Profile> Observer for Recorder<W, P> {
     fn on_sample(&mut self, sample: &Sample, _state: &SimState) {
-        let r = self.on_sample_inner(sample);
-        self.keep(r);
+        self.on_sample_inner(sample);
     }
 
     fn on_sample_complete(&mut self, sample: &Sample) {
         let t = log_time(sample.tick, self.dt_ns);
-        let r = self.telemetry("/control", t, sample);
-        self.keep(r);
+        self.pipe.push(Entry::Control(t, Box::new(sample.clone())));
     }
 
     fn on_scan(&mut self, scan: &Scan, _state: &SimState) {
         let t = (scan.t * 1e9).round() as u64;
-        let r = self.profile.scan(&mut self.sink, t, scan);
-        self.keep(r);
+        self.pipe.push(Entry::Scan(t, Box::new(scan.clone())));
     }
 
     fn on_tick(&mut self, tick: u64, state: &SimState) {
@@ -296,8 +273,7 @@ impl<W: LogWrite, P: Profile> Observer for Recorder<W, P> {
         let now = state
             .tick
             .min((self.world.duration / self.world.dt).round() as u64);
-        let r = self.periodic(log_time(now, self.dt_ns), state, true);
-        self.keep(r);
+        self.periodic(log_time(now, self.dt_ns), state, true);
     }
 
     fn should_stop(&self) -> bool {

@@ -1,0 +1,207 @@
+//! The writer thread: what the recorder logs goes in as [`Entry`]s, and the profile's
+//! messages come out of it into the MCAP file.
+//!
+//! The simulation only copies what it logs (a sample, a scan, the map) into an entry;
+//! encoding it (protobuf, CDR, JSON), MCAP's framing and CRCs, zstd and the file's writes
+//! all happen beside it, as rosbag2's recorder writes from a cache consumer thread of its
+//! own (`rosbag2_cpp/cache/cache_consumer.cpp`). Entries go over in batches, one per
+//! simulated second (the recorder's flush, which also closes the chunk), through a channel
+//! of [`BATCHES_IN_FLIGHT`]: the writer is never further behind than that, and memory
+//! stays bounded by what two seconds log.
+//!
+//! The thread calls the profile with the same arguments, in the same order, as the
+//! recorder would on its own thread, so the bytes do not depend on where, or how fast,
+//! the writing happens (tests compare them).
+
+use super::control::{SummaryMessage, WheelsMessage};
+use super::profile::{Level, Profile};
+use super::sink::{LogWrite, Sink};
+use super::writer::RecordError;
+use crate::map::MapGrid;
+use crate::pose::Pose;
+use crate::sensors::laser::Scan;
+use crate::sim::Sample;
+use std::sync::mpsc::{channel, sync_channel, Receiver, Sender, SyncSender};
+use std::thread::JoinHandle;
+
+/// Batches handed over and not yet written before the simulation waits for the writer.
+pub const BATCHES_IN_FLIGHT: usize = 2;
+
+/// One thing to log, at its log time in ns. Large payloads are boxed so that the many
+/// small entries (ticks, wheels) stay small.
+pub enum Entry {
+    /// A control sample: the profile's poses and transforms.
+    Sample(u64, Box<Sample>),
+    /// A completed sample: `/control`.
+    Control(u64, Box<Sample>),
+    Scan(u64, Box<Scan>),
+    Wheels(u64, WheelsMessage),
+    Summary(u64, Box<SummaryMessage>),
+    Event(u64, Level, String),
+    /// Ticks `from..=to` have ended, with nothing else logged between them.
+    Ticks {
+        from: u64,
+        to: u64,
+    },
+    /// The profile's `periodic`: movable obstacles' poses, if the world has a scene.
+    Periodic {
+        ns: u64,
+        obstacles: Option<Vec<Pose>>,
+        last: bool,
+        map_grew: bool,
+    },
+    Map(u64, Box<MapGrid>),
+    /// Close the chunk and write it.
+    Flush,
+}
+
+type Written<W, P> = Result<(Sink<W>, P), RecordError>;
+
+/// The simulation's end of the writer thread.
+pub struct Pipe<W: LogWrite, P: Profile> {
+    batch: Vec<Entry>,
+    to_writer: Option<SyncSender<Vec<Entry>>>,
+    /// Batches written, emptied, to fill again.
+    written: Receiver<Vec<Entry>>,
+    writer: Option<JoinHandle<Written<W, P>>>,
+}
+
+impl<W: LogWrite, P: Profile> Pipe<W, P> {
+    /// Moves `sink` (its channels declared) and `profile` to a writer thread. `dt_ns`: the
+    /// tick, to time the profile's ticks.
+    pub fn start(sink: Sink<W>, profile: P, dt_ns: u64) -> Result<Self, RecordError> {
+        let (to_writer, batches) = sync_channel(BATCHES_IN_FLIGHT);
+        let (give_back, written) = channel();
+        let writer = std::thread::Builder::new()
+            .name("tracksim-log-writer".into())
+            .spawn(move || write_batches(sink, profile, dt_ns, batches, give_back))?;
+        Ok(Self {
+            batch: Vec::new(),
+            to_writer: Some(to_writer),
+            written,
+            writer: Some(writer),
+        })
+    }
+
+    pub fn push(&mut self, entry: Entry) {
+        self.batch.push(entry);
+    }
+
+    /// Tick `now` has ended: merged with the ticks just before it.
+    pub fn tick(&mut self, now: u64) {
+        if let Some(Entry::Ticks { to, .. }) = self.batch.last_mut() {
+            if *to + 1 == now {
+                *to = now;
+                return;
+            }
+        }
+        self.batch.push(Entry::Ticks { from: now, to: now });
+    }
+
+    /// Hands the batch so far to the writer. A writer that has failed has hung up; its
+    /// error is returned then, once.
+    pub fn hand_over(&mut self) -> Result<(), RecordError> {
+        let Some(to_writer) = &self.to_writer else {
+            return Err(closed());
+        };
+        // A written batch comes back whole and is emptied here, so that what the
+        // simulation allocated is freed by it: freed on the writer's thread, it would
+        // contend for the allocator's lock with every allocation of the simulation's.
+        let mut next = self.written.try_recv().unwrap_or_default();
+        next.clear();
+        let batch = std::mem::replace(&mut self.batch, next);
+        if to_writer.send(batch).is_err() {
+            // The writer stopped at an error: joined, it returns that error.
+            self.join()?;
+            return Err(closed());
+        }
+        Ok(())
+    }
+
+    /// Hands over what is left and waits for the writer to write all of it; the sink and
+    /// the profile come back.
+    pub fn finish(mut self) -> Written<W, P> {
+        self.hand_over()?;
+        self.join()
+    }
+
+    fn join(&mut self) -> Written<W, P> {
+        self.to_writer = None;
+        let writer = self.writer.take().ok_or_else(closed)?;
+        writer.join().unwrap_or_else(|_| {
+            Err(std::io::Error::other("the log's writer thread panicked").into())
+        })
+    }
+}
+
+fn closed() -> RecordError {
+    std::io::Error::other("the log was closed after an error").into()
+}
+
+/// The writer thread: each batch's entries in order; the batch then goes back to be
+/// emptied. Returns at the first error, which hangs up the channel; the pipe then joins it.
+fn write_batches<W: LogWrite, P: Profile>(
+    mut sink: Sink<W>,
+    mut profile: P,
+    dt_ns: u64,
+    batches: Receiver<Vec<Entry>>,
+    give_back: Sender<Vec<Entry>>,
+) -> Written<W, P> {
+    let mut json = Vec::with_capacity(4096);
+    for batch in batches {
+        for entry in &batch {
+            write(&mut sink, &mut profile, &mut json, dt_ns, entry)?;
+        }
+        // The recorder may have finished and gone: then the batch is not needed.
+        let _ = give_back.send(batch);
+    }
+    Ok((sink, profile))
+}
+
+fn write<W: LogWrite, P: Profile>(
+    sink: &mut Sink<W>,
+    profile: &mut P,
+    json: &mut Vec<u8>,
+    dt_ns: u64,
+    entry: &Entry,
+) -> Result<(), RecordError> {
+    match *entry {
+        Entry::Control(ns, ref sample) => telemetry(sink, profile, json, "/control", ns, sample),
+        Entry::Wheels(ns, ref wheels) => telemetry(sink, profile, json, "/wheels", ns, wheels),
+        Entry::Summary(ns, ref summary) => {
+            telemetry(sink, profile, json, "/run/summary", ns, summary)
+        }
+        Entry::Sample(ns, ref sample) => profile.sample(sink, ns, sample),
+        Entry::Scan(ns, ref scan) => profile.scan(sink, ns, scan),
+        Entry::Event(ns, level, ref text) => profile.event(sink, ns, level, text.clone()),
+        Entry::Ticks { from, to } => {
+            for now in from..=to {
+                profile.tick(sink, now, now * dt_ns)?;
+            }
+            Ok(())
+        }
+        Entry::Periodic {
+            ns,
+            ref obstacles,
+            last,
+            map_grew,
+        } => profile.periodic(sink, ns, obstacles.as_deref(), last, map_grew),
+        Entry::Map(ns, ref grid) => profile.map(sink, ns, grid),
+        Entry::Flush => sink.flush(),
+    }
+}
+
+/// tracksim's JSON telemetry: `message` as JSON, in the profile's wrapping.
+fn telemetry<W: LogWrite, P: Profile>(
+    sink: &mut Sink<W>,
+    profile: &mut P,
+    json: &mut Vec<u8>,
+    topic: &'static str,
+    ns: u64,
+    message: &impl serde::Serialize,
+) -> Result<(), RecordError> {
+    json.clear();
+    serde_json::to_writer(&mut *json, message).expect("telemetry serialises");
+    let text = std::str::from_utf8(json).expect("serde_json writes UTF-8");
+    profile.telemetry(sink, topic, ns, text)
+}
