@@ -185,6 +185,41 @@ fn mm(value: Option<f64>) -> String {
     value.map_or_else(|| "—".into(), |v| format!("{:.6} mm", v * 1e3))
 }
 
+/// Where a criterion comes in the summary: a navigation run's three first.
+fn summary_rank(name: &str) -> u8 {
+    match name {
+        "goal_tolerance_m" => 0,
+        "max_collisions" => 1,
+        "min_clearance_m" => 2,
+        _ => 3,
+    }
+}
+
+/// A criterion's unit, from its name (as in the world file): counts have none.
+fn criterion_unit(name: &str) -> Option<&'static str> {
+    [("_m", "m"), ("_rad", "rad"), ("_s", "s")]
+        .into_iter()
+        .find(|(suffix, _)| name.ends_with(suffix))
+        .map(|(_, unit)| unit)
+}
+
+/// A measured value: counts as integers, the rest to a micrometre, microradian or
+/// microsecond, in the criterion's unit.
+fn criterion_value(name: &str, x: f64) -> String {
+    match criterion_unit(name) {
+        Some(unit) => format!("{x:.6} {unit}"),
+        None => format!("{x:.0}"),
+    }
+}
+
+/// A limit as the world file gives it.
+fn criterion_limit(name: &str, x: f64) -> String {
+    match criterion_unit(name) {
+        Some(unit) => format!("{x} {unit}"),
+        None => format!("{x:.0}"),
+    }
+}
+
 impl RunReport {
     /// The figures that are not finite numbers, by their JSON names. JSON has no NaN
     /// (serde_json writes it as null), so a run with any fails, naming them.
@@ -242,7 +277,10 @@ impl RunReport {
         serde_json::to_string_pretty(self).expect("a report always serialises")
     }
 
-    /// The human summary `tracksim run` prints.
+    /// The human summary `tracksim run` prints. It leads with the verdicts, a navigation
+    /// run's first (goal, collisions, clearance), then what they judged: for a run with a
+    /// laser, the goal, the collisions and the clearance; then the tracking figures, whose
+    /// error includes the avoider's detour where it bent the path, and says so.
     pub fn summary(&self) -> String {
         let mut s = String::new();
         let _ = writeln!(
@@ -261,39 +299,34 @@ impl RunReport {
             "  simulated {:.3} s in {:.3} s wall ({} control steps, {} ticks)",
             self.sim_time_s, self.wall_time_s, self.steps, self.ticks
         );
-        let settle = self
-            .metrics
-            .settle_time_s
-            .map_or_else(|| "never".into(), |t| format!("{t:.2} s"));
-        let _ = writeln!(s, "  settled at        {settle}");
-        let _ = writeln!(
-            s,
-            "  max error         {}  (at samples, after settling)",
-            mm(self.metrics.max_error_m)
-        );
-        let _ = writeln!(s, "  RMS error         {}", mm(self.metrics.rms_error_m));
-        let _ = writeln!(
-            s,
-            "  inter-sample max  {}  (between samples)",
-            mm(self.metrics.inter_sample_max_error_m)
-        );
-        let _ = writeln!(
-            s,
-            "  final error       {}",
-            mm(Some(self.metrics.final_error_m))
-        );
-        let _ = writeln!(
-            s,
-            "  final heading err {:.4} deg",
-            self.metrics.final_heading_error_rad.to_degrees()
-        );
-        if let Some(f) = &self.metrics.freeze {
+        let mut criteria: Vec<&Verdict> = self.criteria.iter().collect();
+        criteria.sort_by_key(|v| summary_rank(v.name));
+        for v in criteria {
+            let value = v
+                .value
+                .map_or_else(|| "not measured".into(), |x| criterion_value(v.name, x));
+            let relation = match v.bound {
+                Bound::AtMost => "≤",
+                Bound::AtLeast => "≥",
+            };
             let _ = writeln!(
                 s,
-                "  freeze at {:.2} s: final error {}, V changed sign {} time(s)",
-                f.at_s,
-                mm(Some(f.final_error_m)),
-                f.v_sign_changes
+                "  [{}] {} = {} (must be {relation} {})",
+                if v.pass { "pass" } else { "FAIL" },
+                v.name,
+                value,
+                criterion_limit(v.name, v.limit)
+            );
+            if let Some(reason) = &v.reason {
+                let _ = writeln!(s, "         {reason}");
+            }
+        }
+        if let Some(reached) = self.reached_goal {
+            let _ = writeln!(
+                s,
+                "  goal {} (closest approach {})",
+                if reached { "reached" } else { "NOT reached" },
+                mm(self.metrics.goal_distance_m)
             );
         }
         if self.plant.has_firmware() {
@@ -306,50 +339,76 @@ impl RunReport {
                 self.max_slip_m_per_s * 1e3,
                 mm(Some(self.odometry_drift_m))
             );
-            let _ = writeln!(
-                s,
-                "  max error (truth) {}",
-                mm(self.metrics.max_error_truth_m)
-            );
         }
+        let detoured = self.metrics.avoider_acted;
         if self.scans > 0 {
             let _ = writeln!(
                 s,
-                "  laser: {} scans, {} map cells; min clearance {}, detour {:.3} m, max error away from obstacles {}",
+                "  laser: {} scans, {} map cells; min clearance {}, detour {:.3} m",
                 self.scans,
                 self.map_cells,
                 mm(self.metrics.min_clearance_m),
                 self.metrics.detour_length_m,
+            );
+        }
+        let _ = writeln!(
+            s,
+            "  tracking{}:",
+            if detoured {
+                " (errors include the avoider's detour)"
+            } else {
+                ""
+            }
+        );
+        if detoured {
+            let _ = writeln!(
+                s,
+                "    max error away from obstacles {}",
                 mm(self.metrics.max_error_clear_m)
             );
         }
-        if let Some(reached) = self.reached_goal {
+        let settle = self
+            .metrics
+            .settle_time_s
+            .map_or_else(|| "never".into(), |t| format!("{t:.2} s"));
+        let _ = writeln!(s, "    settled at        {settle}");
+        let _ = writeln!(
+            s,
+            "    max error         {}  (at samples, after settling{})",
+            mm(self.metrics.max_error_m),
+            if detoured { ", detour included" } else { "" }
+        );
+        let _ = writeln!(s, "    RMS error         {}", mm(self.metrics.rms_error_m));
+        let _ = writeln!(
+            s,
+            "    inter-sample max  {}  (between samples)",
+            mm(self.metrics.inter_sample_max_error_m)
+        );
+        if self.plant.has_firmware() {
             let _ = writeln!(
                 s,
-                "  goal {} (closest approach {})",
-                if reached { "reached" } else { "NOT reached" },
-                mm(self.metrics.goal_distance_m)
+                "    max error (truth) {}",
+                mm(self.metrics.max_error_truth_m)
             );
         }
-        for v in &self.criteria {
-            let value = v
-                .value
-                .map_or_else(|| "not measured".into(), |x| format!("{x:.6e}"));
-            let relation = match v.bound {
-                Bound::AtMost => "≤",
-                Bound::AtLeast => "≥",
-            };
+        let _ = writeln!(
+            s,
+            "    final error       {}",
+            mm(Some(self.metrics.final_error_m))
+        );
+        let _ = writeln!(
+            s,
+            "    final heading err {:.4} deg",
+            self.metrics.final_heading_error_rad.to_degrees()
+        );
+        if let Some(f) = &self.metrics.freeze {
             let _ = writeln!(
                 s,
-                "  [{}] {} = {} (must be {relation} {:.6e})",
-                if v.pass { "pass" } else { "FAIL" },
-                v.name,
-                value,
-                v.limit
+                "    freeze at {:.2} s: final error {}, V changed sign {} time(s)",
+                f.at_s,
+                mm(Some(f.final_error_m)),
+                f.v_sign_changes
             );
-            if let Some(reason) = &v.reason {
-                let _ = writeln!(s, "         {reason}");
-            }
         }
         let _ = write!(
             s,

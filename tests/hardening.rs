@@ -276,3 +276,49 @@ fn a_figure_that_is_not_a_number_fails_the_run_naming_it() {
         broken.failure_reasons
     );
 }
+
+/// A navigation run's summary leads with its verdicts, goal, collisions and clearance
+/// first, counts as integers; the tracking error that holds the avoider's detour says so.
+#[test]
+fn a_navigation_summary_leads_with_its_criteria_and_labels_the_detour() {
+    let o = tracksim(&["run", "lab", "--plant", "physics", "--no-log"]);
+    assert_eq!(o.status.code(), Some(0));
+    let out = String::from_utf8_lossy(&o.stdout);
+    let lines: Vec<&str> = out.lines().collect();
+    // The header, the timing, then the three verdicts in that order.
+    for (line, starts) in lines[2..5].iter().zip([
+        "  [pass] goal_tolerance_m = 0.0",
+        "  [pass] max_collisions = 0 (must be ≤ 0)",
+        "  [pass] min_clearance_m = 0.0",
+    ]) {
+        assert!(line.starts_with(starts), "{line:?} in\n{out}");
+    }
+    assert!(!out.contains("e0"), "a number in exponent form:\n{out}");
+    let at = |text: &str| out.find(text).unwrap_or_else(|| panic!("{text}:\n{out}"));
+    assert!(at("goal reached") < at("max error"));
+    assert!(
+        out.contains("tracking (errors include the avoider's detour):"),
+        "{out}"
+    );
+    assert!(out.contains("after settling, detour included)"), "{out}");
+    assert!(out.contains("max error away from obstacles"), "{out}");
+
+    // A tracking run's error has no detour to label.
+    let o = tracksim(&["run", "circle", "--plant", "physics", "--no-log"]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        out.lines()
+            .nth(2)
+            .unwrap()
+            .starts_with("  [pass] max_error_m = 0.0"),
+        "{out}"
+    );
+    assert!(
+        out.contains("  tracking:\n") && !out.contains("detour"),
+        "{out}"
+    );
+    assert!(
+        out.contains("freeze_max_v_sign_changes = 1 (must be ≤ 1)"),
+        "{out}"
+    );
+}
