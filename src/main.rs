@@ -30,6 +30,9 @@ enum Command {
     Replay(cmd::replay::ReplayArgs),
     /// Run a grid of Vref × To × plant × seed in parallel and tabulate it against the paper.
     Sweep(cmd::sweep::SweepArgs),
+    /// Run a suite of worlds × seeds × plants × trackers for CI: a table, JUnit XML, and
+    /// exit 1 if any run fails.
+    Check(cmd::check::CheckArgs),
     /// Fit physics parameters to the paper's Table 1 (Nelder–Mead) and write them as a
     /// `[dynamics]` fragment.
     Calibrate(cmd::calibrate::CalibrateArgs),
@@ -77,6 +80,7 @@ fn main() -> ExitCode {
         Some(Command::Replay(args)) => cmd::replay::replay(args),
         Some(Command::Sweep(args)) => cmd::sweep::sweep(args),
         Some(Command::Calibrate(args)) => cmd::calibrate::calibrate(args),
+        Some(Command::Check(args)) => cmd::check::check(args),
         Some(Command::Worlds { json }) => cmd::list_worlds(json).map(|()| Outcome::Pass),
         Some(Command::Schema { name }) => cmd::print_schema(&name).map(|()| Outcome::Pass),
         Some(Command::Completions { shell }) => completions(shell).map(|()| Outcome::Pass),

@@ -2,6 +2,7 @@
 //! it, calling the library and returning an [`Outcome`] for `main` to map to an exit code.
 
 pub(crate) mod calibrate;
+pub(crate) mod check;
 pub(crate) mod replay;
 pub(crate) mod run;
 pub(crate) mod sweep;

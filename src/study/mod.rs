@@ -3,6 +3,7 @@
 
 pub mod aggregate;
 pub mod calibrate;
+pub mod check;
 pub mod grid;
 pub mod paper;
 pub mod sweep;

@@ -59,6 +59,29 @@ pub struct WorldFile {
     pub criteria: Criteria,
     #[serde(default)]
     pub metrics: SettleRule,
+    /// The suite `tracksim check` runs of this world, when no flag says otherwise.
+    #[serde(default, skip_serializing_if = "CheckFile::is_empty")]
+    pub check: CheckFile,
+}
+
+/// `[check]`: the runs of this world that `tracksim check` makes, every seed on every
+/// plant with every tracker; an empty list means the world's own value. `--seeds`,
+/// `--plant` and `--tracker` replace these.
+#[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct CheckFile {
+    #[serde(default)]
+    pub seeds: Vec<u64>,
+    #[serde(default)]
+    pub plants: Vec<PlantKind>,
+    #[serde(default)]
+    pub trackers: Vec<crate::control::TrackerKind>,
+}
+
+impl CheckFile {
+    pub fn is_empty(&self) -> bool {
+        self.seeds.is_empty() && self.plants.is_empty() && self.trackers.is_empty()
+    }
 }
 
 /// `[map] yaml = "…"`: a map_server YAML, relative to the world file.

@@ -1,0 +1,434 @@
+//! `tracksim check`: a suite of runs for CI, every world × seed × plant × tracker, judged
+//! by each world's criteria, with a table and a JUnit report.
+//!
+//! A suite is data: the worlds named on the command line (files, folders of `.toml`,
+//! built-in names), each with the seeds, plants and trackers of its `[check]` table unless
+//! a flag replaces them. The runs are independent and go in parallel; their results come
+//! back in the suite's order, so the table and the JUnit file list them the same way on
+//! every machine.
+
+use crate::control::TrackerKind;
+use crate::report::{RunReport, Status};
+use crate::world::{self, Overrides, PlantKind, World, WorldError};
+use rayon::prelude::*;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// The most runs one suite may hold.
+pub const MAX_RUNS: usize = 100_000;
+
+/// What the command line fixes for every world; `None` leaves each world's `[check]`.
+#[derive(Debug, Clone, Default)]
+pub struct Axes {
+    pub seeds: Option<Vec<u64>>,
+    pub plants: Option<Vec<PlantKind>>,
+    pub trackers: Option<Vec<TrackerKind>>,
+}
+
+/// Why a suite cannot be built: bad input, each naming what.
+#[derive(Debug, thiserror::Error)]
+pub enum SuiteError {
+    #[error(transparent)]
+    World(#[from] WorldError),
+    #[error("{path}: {source}")]
+    Folder {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("{0}: a folder with no world file (.toml) in it")]
+    EmptyFolder(PathBuf),
+    #[error("the suite holds {0} runs; at most {MAX_RUNS}")]
+    TooLarge(usize),
+    #[error("the suite is empty")]
+    Empty,
+}
+
+/// One run of the suite: its world with the seed, plant and tracker set.
+#[derive(Debug, Clone)]
+pub struct Case {
+    /// Where the world came from: its file, or its built-in name.
+    pub source: String,
+    pub world: World,
+}
+
+impl Case {
+    /// `<world>-s<seed>-<plant>-<tracker>`: unique in a suite of distinct world names,
+    /// and the name of its log.
+    pub fn id(&self) -> String {
+        format!(
+            "{}-s{}-{}-{}",
+            self.world.name,
+            self.world.seed,
+            self.world.plant.name(),
+            self.world.tracker.name()
+        )
+    }
+}
+
+/// The world files a path stands for: itself, a folder's `.toml` files in name order, or
+/// a built-in world.
+fn world_sources(path: &str) -> Result<Vec<String>, SuiteError> {
+    let p = Path::new(path);
+    if !p.is_dir() {
+        return Ok(vec![path.to_string()]);
+    }
+    let entries = std::fs::read_dir(p).map_err(|source| SuiteError::Folder {
+        path: p.to_owned(),
+        source,
+    })?;
+    let mut files: Vec<PathBuf> = entries
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|f| f.extension().is_some_and(|x| x == "toml") && f.is_file())
+        .collect();
+    files.sort();
+    if files.is_empty() {
+        return Err(SuiteError::EmptyFolder(p.to_owned()));
+    }
+    Ok(files.iter().map(|f| f.display().to_string()).collect())
+}
+
+/// The flag's list, else the world's `[check]` list, else the world's own value.
+fn or_own<T: Clone>(given: &Option<Vec<T>>, listed: &[T], own: T) -> Vec<T> {
+    match given {
+        Some(v) => v.clone(),
+        None if listed.is_empty() => vec![own],
+        None => listed.to_vec(),
+    }
+}
+
+/// Every case of `paths`: world by world in the order given, then seed, plant, tracker.
+/// Each world is loaded, and each case's world checked, before any run.
+pub fn suite(paths: &[String], axes: &Axes) -> Result<Vec<Case>, SuiteError> {
+    let mut cases = Vec::new();
+    for path in paths {
+        for source in world_sources(path)? {
+            let world = world::load(&source)?;
+            let c = &world.file.check;
+            let seeds = or_own(&axes.seeds, &c.seeds, world.seed);
+            let plants = or_own(&axes.plants, &c.plants, world.plant);
+            let trackers = or_own(&axes.trackers, &c.trackers, world.tracker);
+            let n = cases.len() + seeds.len() * plants.len() * trackers.len();
+            if n > MAX_RUNS {
+                return Err(SuiteError::TooLarge(n));
+            }
+            for &seed in &seeds {
+                for &plant in &plants {
+                    for &tracker in &trackers {
+                        let world = world.with_overrides(&Overrides {
+                            seed: Some(seed),
+                            plant: Some(plant),
+                            tracker: Some(tracker),
+                            ..Overrides::default()
+                        })?;
+                        cases.push(Case {
+                            source: source.clone(),
+                            world,
+                        });
+                    }
+                }
+            }
+        }
+    }
+    if cases.is_empty() {
+        return Err(SuiteError::Empty);
+    }
+    Ok(cases)
+}
+
+/// How one case ended.
+#[derive(Debug, Clone)]
+pub enum Outcome {
+    /// It ran: its report (and its log's path, if recorded).
+    Ran(Box<RunReport>),
+    /// Its log could not be written: the run is not judged.
+    Error(String),
+    /// Not run: `--fail-fast` after an earlier failure, or Ctrl-C.
+    Skipped,
+}
+
+impl Outcome {
+    pub fn passed(&self) -> bool {
+        matches!(self, Outcome::Ran(r) if r.status == Status::Pass)
+    }
+}
+
+/// How the runs go: in parallel on `jobs` threads; recorded to `logs/<id>.mcap` if
+/// `logs` is given; after a failure, the runs not yet started are skipped if `fail_fast`.
+pub struct Options<'a> {
+    pub jobs: usize,
+    pub logs: Option<&'a Path>,
+    pub fail_fast: bool,
+    /// Set by Ctrl-C: the runs not yet started are skipped, those running end early.
+    pub stop: Option<std::sync::Arc<AtomicBool>>,
+}
+
+/// Runs every case; outcomes in the cases' order. `done` hears of each as it ends.
+pub fn run(
+    cases: &[Case],
+    options: &Options<'_>,
+    done: &(dyn Fn(&Case, &Outcome) + Sync),
+) -> std::io::Result<Vec<Outcome>> {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(options.jobs.max(1))
+        .build()
+        .map_err(std::io::Error::other)?;
+    let failed = AtomicBool::new(false);
+    let stopped = || {
+        (options.fail_fast && failed.load(Ordering::Relaxed))
+            || options
+                .stop
+                .as_ref()
+                .is_some_and(|s| s.load(Ordering::Relaxed))
+    };
+    Ok(pool.install(|| {
+        cases
+            .par_iter()
+            .map(|case| {
+                if stopped() {
+                    return Outcome::Skipped;
+                }
+                let outcome = run_case(case, options);
+                if !outcome.passed() {
+                    failed.store(true, Ordering::Relaxed);
+                }
+                done(case, &outcome);
+                outcome
+            })
+            .collect()
+    }))
+}
+
+fn run_case(case: &Case, options: &Options<'_>) -> Outcome {
+    let world = &case.world;
+    let Some(dir) = options.logs else {
+        let mut observer = StopFlag(options.stop.clone());
+        return Outcome::Ran(Box::new(crate::run::run_with(world, &mut observer).report));
+    };
+    let path = dir.join(format!("{}.mcap", case.id()));
+    let recorded = crate::record::LogFile::claim(&path)
+        .map_err(|e| e.to_string())
+        .and_then(|log| {
+            crate::run::run_recorded(world, log, options.stop.clone(), Default::default())
+                .map_err(|e| format!("recording {}: {e}", path.display()))
+        });
+    match recorded {
+        Ok(outcome) => Outcome::Ran(Box::new(outcome.report)),
+        Err(e) => Outcome::Error(e),
+    }
+}
+
+/// Stops an unrecorded run on Ctrl-C.
+struct StopFlag(Option<std::sync::Arc<AtomicBool>>);
+
+impl crate::sim::Observer for StopFlag {
+    fn should_stop(&self) -> bool {
+        self.0.as_ref().is_some_and(|s| s.load(Ordering::Relaxed))
+    }
+}
+
+/// What a case's criteria judged, as `name=value` in the criterion's unit.
+pub fn judged(report: &RunReport) -> String {
+    report
+        .criteria
+        .iter()
+        .map(|v| {
+            let value = v.value.map_or_else(|| "—".into(), |x| short(v.name, x));
+            format!("{}={value}", v.name)
+        })
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+/// A criterion's value for the table: lengths in mm, counts as integers.
+fn short(name: &str, x: f64) -> String {
+    if name.ends_with("_m") {
+        format!("{:.1}mm", x * 1e3)
+    } else if name.ends_with("_rad") {
+        format!("{:.2}°", x.to_degrees())
+    } else if name.ends_with("_s") {
+        format!("{x:.2}s")
+    } else {
+        format!("{x:.0}")
+    }
+}
+
+fn status(outcome: &Outcome) -> &'static str {
+    match outcome {
+        Outcome::Ran(r) => match r.status {
+            Status::Pass => "PASS",
+            Status::Fail => "FAIL",
+            Status::Interrupted => "INTERRUPTED",
+        },
+        Outcome::Error(_) => "ERROR",
+        Outcome::Skipped => "SKIPPED",
+    }
+}
+
+fn reasons(outcome: &Outcome) -> String {
+    match outcome {
+        Outcome::Ran(r) => r.failure_reasons.join("; "),
+        Outcome::Error(e) => e.clone(),
+        Outcome::Skipped => String::new(),
+    }
+}
+
+/// The suite's table, Markdown: one row per case, then the counts.
+pub fn table(cases: &[Case], outcomes: &[Outcome]) -> String {
+    let mut s = String::from(
+        "| world | seed | plant | tracker | status | judged | reasons |\n|---|---|---|---|---|---|---|\n",
+    );
+    for (case, outcome) in cases.iter().zip(outcomes) {
+        let judged = match outcome {
+            Outcome::Ran(r) => judged(r),
+            _ => String::new(),
+        };
+        s.push_str(&format!(
+            "| {} | {} | {} | {} | {} | {} | {} |\n",
+            case.world.name,
+            case.world.seed,
+            case.world.plant.name(),
+            case.world.tracker.name(),
+            status(outcome),
+            judged,
+            reasons(outcome).replace('|', "\\|")
+        ));
+    }
+    let count = |name: &str| outcomes.iter().filter(|o| status(o) == name).count();
+    s.push_str(&format!(
+        "\n{} runs: {} passed, {} failed, {} errors, {} skipped\n",
+        outcomes.len(),
+        count("PASS"),
+        count("FAIL") + count("INTERRUPTED"),
+        count("ERROR"),
+        count("SKIPPED")
+    ));
+    s
+}
+
+/// The suite as JUnit XML (quick-junit): one test suite per world, one test case per run,
+/// a failed criterion's reasons as its failure message, the log's path in its system-out.
+pub fn junit(cases: &[Case], outcomes: &[Outcome]) -> String {
+    use quick_junit::{NonSuccessKind, Report, TestCase, TestCaseStatus, TestSuite};
+    let mut report = Report::new("tracksim check");
+    let mut suites: Vec<TestSuite> = Vec::new();
+    for (case, outcome) in cases.iter().zip(outcomes) {
+        let name = format!(
+            "seed {} plant {} tracker {}",
+            case.world.seed,
+            case.world.plant.name(),
+            case.world.tracker.name()
+        );
+        let status = match outcome {
+            Outcome::Ran(r) if r.status == Status::Pass => TestCaseStatus::success(),
+            Outcome::Ran(r) => {
+                let mut s = TestCaseStatus::non_success(NonSuccessKind::Failure);
+                s.set_message(reasons(outcome))
+                    .set_type(match r.status {
+                        Status::Interrupted => "interrupted",
+                        _ => "criteria",
+                    })
+                    .set_description(judged(r));
+                s
+            }
+            Outcome::Error(e) => {
+                let mut s = TestCaseStatus::non_success(NonSuccessKind::Error);
+                s.set_message(e.clone()).set_type("io");
+                s
+            }
+            Outcome::Skipped => TestCaseStatus::skipped(),
+        };
+        let mut test = TestCase::new(name, status);
+        test.set_classname(format!("tracksim.{}", case.world.name));
+        if let Outcome::Ran(r) = outcome {
+            test.set_time(std::time::Duration::from_secs_f64(r.wall_time_s.max(0.0)));
+            let mut out = format!("world: {}\n", case.source);
+            if let Some(log) = &r.log {
+                out.push_str(&format!("log: {log}\n"));
+            }
+            test.set_system_out(out);
+        }
+        match suites.last_mut() {
+            Some(s) if s.name.as_str() == case.world.name => {
+                s.add_test_case(test);
+            }
+            _ => {
+                let mut suite = TestSuite::new(case.world.name.clone());
+                suite.add_test_case(test);
+                suites.push(suite);
+            }
+        }
+    }
+    report.add_test_suites(suites);
+    report.to_string().expect("a report of strings serialises")
+}
+
+/// The suite's outcome as JSON: each case's id, status and report (or error).
+pub fn json(cases: &[Case], outcomes: &[Outcome]) -> serde_json::Value {
+    let runs: Vec<serde_json::Value> = cases
+        .iter()
+        .zip(outcomes)
+        .map(|(case, outcome)| {
+            let mut v = serde_json::json!({
+                "id": case.id(),
+                "world": case.world.name,
+                "source": case.source,
+                "seed": case.world.seed,
+                "plant": case.world.plant,
+                "tracker": case.world.tracker,
+                "status": status(outcome).to_lowercase(),
+            });
+            match outcome {
+                Outcome::Ran(r) => {
+                    v["report"] = serde_json::to_value(r).expect("a report serialises")
+                }
+                Outcome::Error(e) => v["error"] = e.clone().into(),
+                Outcome::Skipped => {}
+            }
+            v
+        })
+        .collect();
+    let passed = outcomes.iter().filter(|o| o.passed()).count();
+    serde_json::json!({
+        "runs": runs,
+        "passed": passed,
+        "total": outcomes.len(),
+        "status": if passed == outcomes.len() { "pass" } else { "fail" },
+    })
+}
+
+/// `--seeds`: a comma list (`0,1,5`) or a half-open range `A..B` (`0..4` is 0, 1, 2, 3).
+pub fn parse_seeds(text: &str) -> Result<Vec<u64>, String> {
+    let number = |s: &str| {
+        s.trim()
+            .parse::<u64>()
+            .map_err(|_| format!("--seeds: `{s}` is not a seed (a whole number ≥ 0)"))
+    };
+    let seeds: Vec<u64> = match text.split_once("..") {
+        Some((a, b)) => {
+            let (a, b) = (number(a)?, number(b)?);
+            if b <= a {
+                return Err(format!("--seeds: {a}..{b} is empty (A..B runs A to B − 1)"));
+            }
+            if b - a > MAX_RUNS as u64 {
+                return Err(format!("--seeds: {a}..{b} is more than {MAX_RUNS} seeds"));
+            }
+            (a..b).collect()
+        }
+        None => text.split(',').map(number).collect::<Result<_, _>>()?,
+    };
+    Ok(seeds)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn seeds_are_a_list_or_a_half_open_range() {
+        assert_eq!(parse_seeds("0,1,5").unwrap(), vec![0, 1, 5]);
+        assert_eq!(parse_seeds("2..5").unwrap(), vec![2, 3, 4]);
+        for bad in ["", "1,,2", "-1", "5..5", "3..1", "a..4", "0..1000000000"] {
+            assert!(parse_seeds(bad).is_err(), "{bad}");
+        }
+    }
+}
