@@ -245,6 +245,7 @@ fn bad_suites_are_refused_before_any_run() {
         (vec![empty.to_str().unwrap()], "no world file"),
         (vec!["line", "--plant", "hovercraft"], "hovercraft"),
         (vec![broken.to_str().unwrap()], "broken.toml:1"),
+        (vec!["line", "line"], "twice"),
     ] {
         let mut all = vec!["check"];
         all.extend(&args);

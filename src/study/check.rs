@@ -41,6 +41,12 @@ pub enum SuiteError {
     TooLarge(usize),
     #[error("the suite is empty")]
     Empty,
+    #[error("world `{name}` is in the suite twice ({first} and {second}): a run's name and log would be ambiguous")]
+    Twice {
+        name: String,
+        first: String,
+        second: String,
+    },
 }
 
 /// One run of the suite: its world with the seed, plant and tracker set.
@@ -100,9 +106,17 @@ fn or_own<T: Clone>(given: &Option<Vec<T>>, listed: &[T], own: T) -> Vec<T> {
 /// Each world is loaded, and each case's world checked, before any run.
 pub fn suite(paths: &[String], axes: &Axes) -> Result<Vec<Case>, SuiteError> {
     let mut cases = Vec::new();
+    let mut seen: std::collections::BTreeMap<String, String> = Default::default();
     for path in paths {
         for source in world_sources(path)? {
             let world = world::load(&source)?;
+            if let Some(first) = seen.insert(world.name.clone(), source.clone()) {
+                return Err(SuiteError::Twice {
+                    name: world.name,
+                    first,
+                    second: source,
+                });
+            }
             let c = &world.file.check;
             let seeds = or_own(&axes.seeds, &c.seeds, world.seed);
             let plants = or_own(&axes.plants, &c.plants, world.plant);
