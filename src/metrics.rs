@@ -53,8 +53,9 @@ pub struct Metrics {
     pub detour_length_m: f64,
     /// Max error over the settled samples at which the avoider was idle, m.
     pub max_error_clear_m: Option<f64>,
-    /// Whether the avoider bent the command at any settled sample: then the errors above
-    /// include its detour, and the summary says so. Not in the JSON, whose readers have
+    /// Whether the avoider changed the command at any settled sample (turned it away,
+    /// slowed it for the path ahead, capped its speed): then the errors above include its
+    /// detour, and the summary says so. Not in the JSON, whose readers have
     /// `max_error_clear_m` beside `max_error_m`.
     #[serde(skip)]
     pub avoider_acted: bool,
@@ -180,7 +181,9 @@ pub fn evaluate(world: &World, trace: &Trace) -> Metrics {
         min_clearance_m: min_of(samples.iter().filter_map(|s| s.clearance_m)),
         detour_length_m: trace.distance_driven_m - reference_length,
         max_error_clear_m: max_of(settled.iter().filter(idle).map(|s| s.error_m)),
-        avoider_acted: !settled.iter().all(|s| idle(&s)),
+        avoider_acted: settled
+            .iter()
+            .any(|s| s.v_out != s.out.v || s.w_out != s.out.w),
         settle_time_s: settled.first().map(|s| s.t),
         max_error_m,
         rms_error_m,

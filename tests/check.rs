@@ -246,6 +246,11 @@ fn bad_suites_are_refused_before_any_run() {
         (vec!["line", "--plant", "hovercraft"], "hovercraft"),
         (vec![broken.to_str().unwrap()], "broken.toml:1"),
         (vec!["line", "line"], "twice"),
+        (vec!["line", "--seeds", "1,1"], "seed 1 is listed twice"),
+        (
+            vec!["line", "--plant", "physics,physics"],
+            "plant physics is listed twice",
+        ),
     ] {
         let mut all = vec!["check"];
         all.extend(&args);
@@ -279,4 +284,46 @@ fn the_default_suite_is_the_worlds_folder() {
         out.contains("| only | 0 | kinematic |") && out.contains("1 runs: 1 passed"),
         "{out}"
     );
+}
+
+/// The verdict stands when nobody reads the table (`check | true` under pipefail), and a
+/// log that cannot be written is an I/O error (74), with --fail-fast too, not a failure.
+#[test]
+fn a_closed_stdout_or_an_unwritable_log_keeps_the_right_exit_code() {
+    let bin = env!("CARGO_BIN_EXE_tracksim");
+    let o = Command::new("bash")
+        .args([
+            "-c",
+            &format!("set -o pipefail; '{bin}' check closed_room line --seeds 0..3 | true"),
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+
+    let dir = scratch("check", "io");
+    let logs = dir.join("logs");
+    // A folder where the first run's log would go.
+    std::fs::create_dir_all(logs.join("line-s0-kinematic-scaglia2010.mcap")).unwrap();
+    for extra in [&[][..], &["--fail-fast"][..]] {
+        let mut args = vec![
+            "check",
+            "line",
+            "--seeds",
+            "0,1",
+            "--jobs",
+            "1",
+            "--logs",
+            logs.to_str().unwrap(),
+        ];
+        args.extend(extra);
+        let o = tracksim(&args);
+        assert_exit(&o, 74);
+        assert!(stdout(&o).contains("1 errors"), "{}", stdout(&o));
+        let _ = std::fs::remove_file(logs.join("line-s1-kinematic-scaglia2010.mcap"));
+    }
 }

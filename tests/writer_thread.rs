@@ -47,7 +47,7 @@ fn record<W: tracksim::record::sink::LogWrite>(world: &World, sink: W) -> (W, u6
     (sink, outcome.trace.ticks)
 }
 
-/// A writer slower than the simulation holds it back (two batches in flight at most) but
+/// A writer slower than the simulation holds it back (one batch queued at most) but
 /// writes the same bytes as one that keeps up.
 #[test]
 fn a_slow_disk_writes_the_same_bytes() {

@@ -100,21 +100,27 @@ pub(crate) fn check(args: CheckArgs) -> Result<Outcome> {
         std::fs::write(junit, check::junit(&cases, &outcomes))
             .with_context(|| format!("writing {}", junit.display()))?;
     }
-    let mut out = std::io::stdout().lock();
-    if args.json {
-        let json = check::json(&cases, &outcomes);
-        writeln!(out, "{}", serde_json::to_string_pretty(&json)?)?;
+    let text = if args.json {
+        serde_json::to_string_pretty(&check::json(&cases, &outcomes))? + "\n"
     } else {
-        write!(out, "{}", check::table(&cases, &outcomes))?;
+        check::table(&cases, &outcomes)
+    };
+    // The verdict stands even if stdout was closed (`tracksim check | head`): a gate that
+    // failed must not exit 0 because nobody read the table.
+    if let Err(e) = std::io::stdout().lock().write_all(text.as_bytes()) {
+        if e.kind() != std::io::ErrorKind::BrokenPipe {
+            return Err(e.into());
+        }
     }
     let ran = |o: &&check::Outcome| matches!(o, check::Outcome::Ran(_));
     Ok(if stop.load(Ordering::Relaxed) {
         Outcome::Interrupted
     } else if outcomes.iter().all(check::Outcome::passed) {
         Outcome::Pass
-    } else if outcomes.iter().filter(ran).any(|o| !o.passed()) || args.fail_fast {
+    } else if outcomes.iter().filter(ran).any(|o| !o.passed()) {
         Outcome::Fail
     } else {
+        // No run failed a criterion: a log could not be written (the rest may be skipped).
         Outcome::IoError
     })
 }

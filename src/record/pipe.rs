@@ -6,8 +6,9 @@
 //! all happen beside it, as rosbag2's recorder writes from a cache consumer thread of its
 //! own (`rosbag2_cpp/cache/cache_consumer.cpp`). Entries go over in batches, one per
 //! simulated second (the recorder's flush, which also closes the chunk), through a channel
-//! of [`BATCHES_IN_FLIGHT`]: the writer is never further behind than that, and memory
-//! stays bounded by what two seconds log.
+//! that queues [`BATCHES_QUEUED`]: besides the batch being filled, at most that many wait
+//! and one is being written, so the writer is never more than two seconds behind and
+//! memory stays bounded by what a few seconds log.
 //!
 //! The thread calls the profile with the same arguments, in the same order, as the
 //! recorder would on its own thread, so the bytes do not depend on where, or how fast,
@@ -24,8 +25,9 @@ use crate::sim::Sample;
 use std::sync::mpsc::{channel, sync_channel, Receiver, Sender, SyncSender};
 use std::thread::JoinHandle;
 
-/// Batches handed over and not yet written before the simulation waits for the writer.
-pub const BATCHES_IN_FLIGHT: usize = 2;
+/// Batches queued for the writer, besides the one it is writing, before the simulation
+/// waits for it.
+pub const BATCHES_QUEUED: usize = 1;
 
 /// One thing to log, at its log time in ns. Large payloads are boxed so that the many
 /// small entries (ticks, wheels) stay small.
@@ -70,7 +72,7 @@ impl<W: LogWrite, P: Profile> Pipe<W, P> {
     /// Moves `sink` (its channels declared) and `profile` to a writer thread. `dt_ns`: the
     /// tick, to time the profile's ticks.
     pub fn start(sink: Sink<W>, profile: P, dt_ns: u64) -> Result<Self, RecordError> {
-        let (to_writer, batches) = sync_channel(BATCHES_IN_FLIGHT);
+        let (to_writer, batches) = sync_channel(BATCHES_QUEUED);
         let (give_back, written) = channel();
         let writer = std::thread::Builder::new()
             .name("tracksim-log-writer".into())

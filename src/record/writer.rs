@@ -1,9 +1,9 @@
 //! The recorder: an [`Observer`] of the simulation loop that writes every run to MCAP.
 //!
 //! Chunked, zstd-compressed, with CRCs; flushed (the open chunk closed and written) every
-//! simulated second, on the sink's writer thread ([`super::sink`]), so a killed run keeps
-//! all but its last second or two (the one being simulated, and the one the writer may
-//! still be compressing). Time stamps are simulated time (tick · dt in ns), never the wall
+//! simulated second, on the log's writer thread ([`super::pipe`]), so a killed run keeps
+//! all but its last seconds: the one being simulated, and at most one queued and one
+//! being written when the disk is slower than the run (usually none). Time stamps are simulated time (tick · dt in ns), never the wall
 //! clock, so the same world and seed give the same bytes. The run's wall time is therefore
 //! not in the log at all.
 
@@ -77,7 +77,8 @@ impl<W: LogWrite, P: Profile> Recorder<W, P> {
             pipe: Pipe::start(sink, profile, dt_ns)?,
             world: world.clone(),
             dt_ns,
-            flush_ticks: (1.0 / world.dt).round() as u64,
+            // Every simulated second, or every tick where a tick is longer than that.
+            flush_ticks: ((1.0 / world.dt).round() as u64).max(1),
             collisions_logged: 0,
             map_cells_sent: 0,
             goal_logged: false,

@@ -41,6 +41,12 @@ pub enum SuiteError {
     TooLarge(usize),
     #[error("the suite is empty")]
     Empty,
+    #[error("{world}: {what} {value} is listed twice (a case would run twice under one name)")]
+    Repeated {
+        world: String,
+        what: &'static str,
+        value: String,
+    },
     #[error("world `{name}` is in the suite twice ({first} and {second}): a run's name and log would be ambiguous")]
     Twice {
         name: String,
@@ -102,6 +108,26 @@ fn or_own<T: Clone>(given: &Option<Vec<T>>, listed: &[T], own: T) -> Vec<T> {
     }
 }
 
+/// A seed, plant or tracker listed twice would run the same case twice, under one name.
+fn once<T: PartialEq + std::fmt::Debug>(
+    source: &str,
+    what: &'static str,
+    list: &[T],
+) -> Result<(), SuiteError> {
+    match list
+        .iter()
+        .enumerate()
+        .find(|(i, x)| list[..*i].contains(x))
+    {
+        Some((_, x)) => Err(SuiteError::Repeated {
+            world: source.to_string(),
+            what,
+            value: format!("{x:?}").to_lowercase(),
+        }),
+        None => Ok(()),
+    }
+}
+
 /// Every case of `paths`: world by world in the order given, then seed, plant, tracker.
 /// Each world is loaded, and each case's world checked, before any run.
 pub fn suite(paths: &[String], axes: &Axes) -> Result<Vec<Case>, SuiteError> {
@@ -121,6 +147,9 @@ pub fn suite(paths: &[String], axes: &Axes) -> Result<Vec<Case>, SuiteError> {
             let seeds = or_own(&axes.seeds, &c.seeds, world.seed);
             let plants = or_own(&axes.plants, &c.plants, world.plant);
             let trackers = or_own(&axes.trackers, &c.trackers, world.tracker);
+            once(&source, "seed", &seeds)?;
+            once(&source, "plant", &plants)?;
+            once(&source, "tracker", &trackers)?;
             let n = cases.len() + seeds.len() * plants.len() * trackers.len();
             if n > MAX_RUNS {
                 return Err(SuiteError::TooLarge(n));
@@ -336,12 +365,17 @@ pub fn junit(cases: &[Case], outcomes: &[Outcome]) -> String {
             Outcome::Ran(r) if r.status == Status::Pass => TestCaseStatus::success(),
             Outcome::Ran(r) => {
                 let mut s = TestCaseStatus::non_success(NonSuccessKind::Failure);
-                s.set_message(reasons(outcome))
-                    .set_type(match r.status {
-                        Status::Interrupted => "interrupted",
-                        _ => "criteria",
-                    })
-                    .set_description(judged(r));
+                let why = reasons(outcome);
+                s.set_message(if why.is_empty() {
+                    "interrupted (Ctrl-C) before the run ended".to_string()
+                } else {
+                    why
+                })
+                .set_type(match r.status {
+                    Status::Interrupted => "interrupted",
+                    _ => "criteria",
+                })
+                .set_description(judged(r));
                 s
             }
             Outcome::Error(e) => {
@@ -353,14 +387,14 @@ pub fn junit(cases: &[Case], outcomes: &[Outcome]) -> String {
         };
         let mut test = TestCase::new(name, status);
         test.set_classname(format!("tracksim.{}", case.world.name));
+        let mut out = format!("world: {}\n", case.source);
         if let Outcome::Ran(r) = outcome {
             test.set_time(std::time::Duration::from_secs_f64(r.wall_time_s.max(0.0)));
-            let mut out = format!("world: {}\n", case.source);
             if let Some(log) = &r.log {
                 out.push_str(&format!("log: {log}\n"));
             }
-            test.set_system_out(out);
         }
+        test.set_system_out(out);
         match suites.last_mut() {
             Some(s) if s.name.as_str() == case.world.name => {
                 s.add_test_case(test);
