@@ -196,7 +196,7 @@ fn summary_rank(name: &str) -> u8 {
 }
 
 /// A criterion's unit, from its name (as in the world file): counts have none.
-fn criterion_unit(name: &str) -> Option<&'static str> {
+pub fn criterion_unit(name: &str) -> Option<&'static str> {
     [("_m", "m"), ("_rad", "rad"), ("_s", "s")]
         .into_iter()
         .find(|(suffix, _)| name.ends_with(suffix))

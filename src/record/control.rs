@@ -4,8 +4,8 @@
 //! run's report), one `/wheels` message per onboard servo cycle, and `/run/summary` at
 //! the end.
 
+use super::sink::{LogWrite, Sink};
 use crate::plant::{PlantStats, WheelTelemetry};
-use crate::record::sink::LogWrite;
 use serde::{Deserialize, Serialize};
 
 /// One onboard servo cycle, every [`super::WHEELS_EVERY_CYCLES`]th.
@@ -80,9 +80,7 @@ pub const TELEMETRY: [Telemetry; 3] = [
 
 /// Declares the telemetry channels as JSON with their JSON Schemas (the Foxglove
 /// profile's way).
-pub fn add_telemetry_channels<W: LogWrite>(
-    sink: &mut super::sink::Sink<W>,
-) -> Result<(), super::RecordError> {
+pub fn add_telemetry_channels<W: LogWrite>(sink: &mut Sink<W>) -> Result<(), super::RecordError> {
     for (topic, title, schema) in TELEMETRY {
         sink.add_json_channel(topic, title, &schema())?;
     }

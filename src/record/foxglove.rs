@@ -12,12 +12,11 @@
 //! | `/control`, `/wheels`, `/run/summary` | JSON telemetry |
 
 use super::profile::{Level, Profile};
-use super::sink::{SchemaSpec, Sink};
+use super::sink::{LogWrite, SchemaSpec, Sink};
 use super::topics;
 use super::writer::RecordError;
 use crate::map::MapGrid;
 use crate::pose::{Pose, Vec2};
-use crate::record::sink::LogWrite;
 use crate::sensors::laser::Scan;
 use crate::sim::Sample;
 use crate::world::World;

@@ -10,11 +10,10 @@
 //! Both carry tracksim's own telemetry (`/control`, `/wheels`, `/run/summary`) as JSON, so
 //! `tracksim replay` reads either.
 
-use super::sink::Sink;
+use super::sink::{LogWrite, Sink};
 use super::writer::RecordError;
 use crate::map::MapGrid;
 use crate::pose::Pose;
-use crate::record::sink::LogWrite;
 use crate::sensors::laser::Scan;
 use crate::sim::Sample;
 use crate::world::World;

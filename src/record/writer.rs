@@ -3,16 +3,15 @@
 //! Chunked, zstd-compressed, with CRCs; flushed (the open chunk closed and written) every
 //! simulated second, on the log's writer thread ([`super::pipe`]), so a killed run keeps
 //! all but its last seconds: the one being simulated, and at most one queued and one
-//! being written when the disk is slower than the run (usually none). Time stamps are simulated time (tick · dt in ns), never the wall
-//! clock, so the same world and seed give the same bytes. The run's wall time is therefore
-//! not in the log at all.
+//! being written when the disk is slower than the run (usually none). Time stamps are
+//! simulated time (tick · dt in ns), never the wall clock, so the same world and seed give
+//! the same bytes. The run's wall time is therefore not in the log at all.
 
 use super::control::{SummaryMessage, WheelsMessage};
 use super::foxglove::Foxglove;
 use super::pipe::{Entry, Pipe};
 use super::profile::{Level, Profile};
-use super::sink::Sink;
-use crate::record::sink::LogWrite;
+use super::sink::{LogWrite, Sink};
 use crate::report::RunReport;
 use crate::sensors::laser::Scan;
 use crate::sim::{Observer, Sample, SimState, Trace};
@@ -99,7 +98,7 @@ impl<W: LogWrite, P: Profile> Recorder<W, P> {
         }
     }
 
-    fn on_sample_inner(&mut self, sample: &Sample) {
+    fn sample(&mut self, sample: &Sample) {
         let t = log_time(sample.tick, self.dt_ns);
         self.pipe.push(Entry::Sample(t, Box::new(sample.clone())));
         let c = &self.world.criteria;
@@ -252,7 +251,7 @@ pub(crate) fn run_metadata(world: &World) -> Metadata {
 
 impl<W: LogWrite, P: Profile> Observer for Recorder<W, P> {
     fn on_sample(&mut self, sample: &Sample, _state: &SimState) {
-        self.on_sample_inner(sample);
+        self.sample(sample);
     }
 
     fn on_sample_complete(&mut self, sample: &Sample) {

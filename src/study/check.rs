@@ -284,14 +284,11 @@ pub fn judged(report: &RunReport) -> String {
 
 /// A criterion's value for the table: lengths in mm, counts as integers.
 fn short(name: &str, x: f64) -> String {
-    if name.ends_with("_m") {
-        format!("{:.1}mm", x * 1e3)
-    } else if name.ends_with("_rad") {
-        format!("{:.2}°", x.to_degrees())
-    } else if name.ends_with("_s") {
-        format!("{x:.2}s")
-    } else {
-        format!("{x:.0}")
+    match crate::report::criterion_unit(name) {
+        Some("m") => format!("{:.1}mm", x * 1e3),
+        Some("rad") => format!("{:.2}°", x.to_degrees()),
+        Some(unit) => format!("{x:.2}{unit}"),
+        None => format!("{x:.0}"),
     }
 }
 

@@ -4,8 +4,7 @@
 //! Fast-CDR have it; `cdr-encoding` counts from the start of its own output, so the
 //! header is written before it.
 
-use crate::record::sink::LogWrite;
-use crate::record::sink::Sink;
+use crate::record::sink::{LogWrite, Sink};
 use crate::record::RecordError;
 use byteorder::LittleEndian;
 

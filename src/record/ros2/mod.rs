@@ -26,12 +26,11 @@ pub mod definitions;
 pub mod msg;
 
 use super::profile::{Level, Profile};
-use super::sink::{SchemaSpec, Sink};
+use super::sink::{LogWrite, SchemaSpec, Sink};
 use super::topics::logged_range;
 use super::writer::RecordError;
 use crate::map::MapGrid;
 use crate::pose::{rotate, wrap_to_pi, Pose};
-use crate::record::sink::LogWrite;
 use crate::sensors::laser::Scan;
 use crate::sim::Sample;
 use crate::world::World;
