@@ -8,10 +8,11 @@
 
 pub mod avoid;
 pub mod control;
+pub mod figure;
 pub mod map;
 pub mod metrics;
+pub mod page;
 pub mod plant;
-pub mod plot;
 pub mod pose;
 pub mod record;
 pub mod reference;

@@ -65,16 +65,30 @@ fn three_shards_merged_equal_the_unsharded_sweep() {
     let b = std::fs::read_to_string(merged.join("table.csv")).unwrap();
     assert_eq!(a, b);
     assert_eq!(a.lines().count(), 1 + 8);
-    // The figures, with our two To series and the paper's table on each.
-    for plant in ["physics", "kinematic"] {
-        let svg = std::fs::read_to_string(merged.join(format!("max_error_{plant}.svg"))).unwrap();
-        let doc = roxmltree::Document::parse(&svg).unwrap();
-        let series = doc
-            .descendants()
-            .filter(|n| n.tag_name().name() == "polyline")
-            .count();
-        assert!(series >= 3, "{plant}: {series} series");
+    // The figure: a panel per plant, our two To series and the paper's table on each,
+    // the same drawn from the shards as from the whole.
+    let svg = std::fs::read_to_string(merged.join("max_error.svg")).unwrap();
+    for part in [
+        "physics plant",
+        "kinematic plant",
+        "tracksim, To = 0.1 s",
+        "tracksim, To = 0.05 s",
+        "tracksim between samples, To = 0.1 s",
+        "paper, Table 1",
+        "paper, Table 2",
+    ] {
+        assert!(svg.contains(part), "{part}");
     }
+    let doc = roxmltree::Document::parse(&svg).unwrap();
+    let series = doc
+        .descendants()
+        .filter(|n| n.tag_name().name() == "polyline")
+        .count();
+    assert!(series >= 4, "{series} series");
+    assert_eq!(
+        svg,
+        std::fs::read_to_string(whole.join("max_error.svg")).unwrap()
+    );
 }
 
 /// `Command::output` on a thread, so several processes run at once.
@@ -370,10 +384,10 @@ fn trackers_are_an_axis_of_the_grid_each_row_the_number_of_its_run() {
             "{tracker}"
         );
     }
-    // One line per tracker in the figure, named.
-    let svg = std::fs::read_to_string(dir.join("max_error_physics.svg")).unwrap();
+    // One panel per tracker in the figure, named.
+    let svg = std::fs::read_to_string(dir.join("max_error.svg")).unwrap();
     for name in names {
-        assert!(svg.contains(&format!("{name}, To = 0.1 s")), "{name}");
+        assert!(svg.contains(&format!("physics plant, {name}")), "{name}");
     }
     let csv = std::fs::read_to_string(dir.join("table.csv")).unwrap();
     assert!(csv.starts_with("tracker,plant,"), "{csv}");

@@ -16,9 +16,16 @@ pub(crate) struct ReplayArgs {
     /// Write one CSV per telemetry topic into DIR.
     #[arg(long, value_name = "DIR")]
     csv: Option<PathBuf>,
-    /// Write the paper's figures as SVG into DIR.
+    /// Write the run's figures into DIR (in the formats of --format).
     #[arg(long, value_name = "DIR")]
     plots: Option<PathBuf>,
+    /// The figures' formats: a comma list of svg, png (2100 px wide: 7 in at 300 dpi), pdf.
+    #[arg(long, value_name = "svg,png,pdf", default_value = "svg")]
+    format: String,
+    /// Write DIR/report.html, one self-contained page of the run (with its figures, also
+    /// written beside it).
+    #[arg(long, value_name = "DIR")]
+    report: Option<PathBuf>,
     /// Re-run the simulation from the log's metadata and compare every message.
     #[arg(long)]
     verify: bool,
@@ -33,6 +40,8 @@ pub(crate) struct ReplayArgs {
 pub(crate) fn replay(args: ReplayArgs) -> Result<Outcome> {
     // A log that cannot be read or understood is bad input, like a bad world file.
     let loaded = tracksim::replay::load(&args.log).map_err(|e| BadInput(e.to_string()))?;
+    let formats = tracksim::figure::export::parse_formats(&args.format)
+        .map_err(|e| BadInput(format!("--format: {e}")))?;
     let mut out = std::io::stdout().lock();
     if let (Some(a), Some(b)) = (&args.recover, &args.export_ros2) {
         if a == b {
@@ -72,9 +81,22 @@ pub(crate) fn replay(args: ReplayArgs) -> Result<Outcome> {
             writeln!(out, "wrote {f}")?;
         }
     }
-    if let Some(dir) = &args.plots {
-        for f in tracksim::plot::write_figures(&loaded, dir)? {
-            writeln!(out, "wrote {f}")?;
+    if args.plots.is_some() || args.report.is_some() {
+        let drawn = tracksim::figure::run_figures(&loaded)?;
+        if let Some(dir) = &args.plots {
+            for f in tracksim::figure::write(&drawn, dir, &formats)? {
+                writeln!(out, "wrote {}", f.display())?;
+            }
+        }
+        if let Some(dir) = &args.report {
+            for f in tracksim::figure::write(&drawn, dir, &formats)? {
+                writeln!(out, "wrote {}", f.display())?;
+            }
+            let page =
+                tracksim::page::run::render(&loaded, &args.log.display().to_string(), &drawn);
+            let path = dir.join(tracksim::page::REPORT);
+            std::fs::write(&path, page).with_context(|| format!("writing {}", path.display()))?;
+            writeln!(out, "wrote {}", path.display())?;
         }
     }
     if let Some(damage) = loaded.contents.damage_text() {

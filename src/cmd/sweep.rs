@@ -65,6 +65,79 @@ pub(crate) struct SweepArgs {
     /// alone (and all off), tabulated per Vref.
     #[arg(long)]
     budget: bool,
+    #[command(flatten)]
+    figures: FigureArgs,
+}
+
+/// How a sweep's figure is drawn and written.
+#[derive(Args, Clone)]
+pub(crate) struct FigureArgs {
+    /// The figure's formats: a comma list of svg, png (2100 px wide: 7 in at 300 dpi), pdf.
+    #[arg(long, value_name = "svg,png,pdf", default_value = "svg")]
+    format: String,
+    /// A logarithmic error axis.
+    #[arg(long)]
+    log_y: bool,
+    /// A run whose max error is above this (mm) lost the track: the figure draws it at
+    /// its top edge and leaves it out of the mean.
+    #[arg(long, value_name = "MM", default_value_t = tracksim::figure::sweep::LOST_ABOVE_MM)]
+    lost_above_mm: f64,
+}
+
+impl FigureArgs {
+    fn parse(
+        &self,
+    ) -> Result<(
+        tracksim::figure::sweep::SweepStyle,
+        Vec<tracksim::figure::Format>,
+    )> {
+        let formats = tracksim::figure::export::parse_formats(&self.format)
+            .map_err(|e| BadInput(format!("--format: {e}")))?;
+        if !(self.lost_above_mm.is_finite() && self.lost_above_mm > 0.0) {
+            return Err(BadInput(format!(
+                "--lost-above-mm: must be a finite number > 0, got {}",
+                self.lost_above_mm
+            ))
+            .into());
+        }
+        let style = tracksim::figure::sweep::SweepStyle {
+            lost_above_mm: self.lost_above_mm,
+            log_y: self.log_y,
+        };
+        Ok((style, formats))
+    }
+}
+
+/// Writes the tables, the figure and `report.html` of `results` into `out`.
+fn publish(
+    out: &Path,
+    dirs: &[PathBuf],
+    only: Option<&[tracksim::study::grid::GridPoint]>,
+    figures: &FigureArgs,
+) -> Result<Vec<tracksim::study::sweep::Row>> {
+    use tracksim::study::sweep;
+    let (style, formats) = figures.parse()?;
+    let results = sweep::gather(dirs, only)?;
+    let rows = sweep::write_tables_of(&results, out)
+        .with_context(|| format!("writing tables in {}", out.display()))?;
+    let study = sweep::StudyRecord::read(dirs);
+    let world = study.as_ref().map_or_else(
+        || {
+            out.file_name()
+                .map_or("sweep".into(), |n| n.to_string_lossy().into_owned())
+        },
+        |s| s.world.clone(),
+    );
+    tracksim::page::sweep::write(
+        out,
+        &world,
+        study.as_ref(),
+        &results,
+        &rows,
+        style,
+        &formats,
+    )?;
+    Ok(rows)
 }
 
 #[derive(Subcommand)]
@@ -80,6 +153,8 @@ pub(crate) enum SweepCommand {
         /// Print the table as JSON rows instead of Markdown.
         #[arg(long)]
         json: bool,
+        #[command(flatten)]
+        figures: FigureArgs,
     },
 }
 
@@ -95,7 +170,13 @@ fn print_table(rows: &[tracksim::study::sweep::Row], json: bool) -> Result<()> {
 
 pub(crate) fn sweep(args: SweepArgs) -> Result<Outcome> {
     use tracksim::study::{grid, sweep};
-    if let Some(SweepCommand::Merge { dirs, out, json }) = args.command {
+    if let Some(SweepCommand::Merge {
+        dirs,
+        out,
+        json,
+        figures,
+    }) = args.command
+    {
         for dir in &dirs {
             if !dir.join("points").is_dir() {
                 return Err(BadInput(format!(
@@ -106,9 +187,15 @@ pub(crate) fn sweep(args: SweepArgs) -> Result<Outcome> {
             }
         }
         let out = out.unwrap_or_else(|| dirs[0].clone());
-        let rows = sweep::write_tables(&dirs, &out, None)
-            .with_context(|| format!("writing tables in {}", out.display()))?;
-        tracksim::plot::write_sweep_figures(&rows, &out)?;
+        // The figure's flags are checked before anything is written.
+        figures.parse()?;
+        // The merged directory keeps the study, so that it can be merged or read again.
+        if let Some(study) = sweep::StudyRecord::read(&dirs) {
+            if !out.join(sweep::STUDY_FILE).exists() {
+                study.write(&out)?;
+            }
+        }
+        let rows = publish(&out, &dirs, None, &figures)?;
         print_table(&rows, json)?;
         return Ok(Outcome::Pass);
     }
@@ -144,6 +231,8 @@ pub(crate) fn sweep(args: SweepArgs) -> Result<Outcome> {
         args.seeds,
     )
     .map_err(bad)?;
+    // Bad figure flags are bad input, found before any run.
+    args.figures.parse()?;
     let points = grid::grid(&world.name, &axes, &variant);
     let shard = match (args.shard, args.shards) {
         (Some(s), _) => Some(grid::parse_shard(&s).map_err(bad)?),
@@ -216,6 +305,9 @@ pub(crate) fn sweep(args: SweepArgs) -> Result<Outcome> {
         sets,
     };
     check(&study, &points)?;
+    sweep::StudyRecord::of(&study)
+        .write(&out)
+        .with_context(|| format!("writing {}", out.join(sweep::STUDY_FILE).display()))?;
     let bar = progress::Progress::bar("sweep", points.len() as u64);
     let counts = sweep::run(&study, &points, &out, options, &|line: &str| bar.step(line))
         .with_context(|| format!("writing results in {}", out.display()))?;
@@ -227,8 +319,12 @@ pub(crate) fn sweep(args: SweepArgs) -> Result<Outcome> {
         counts.skipped,
         out.display()
     );
-    let rows = sweep::write_tables(std::slice::from_ref(&out), &out, Some(&points))?;
-    tracksim::plot::write_sweep_figures(&rows, &out)?;
+    let rows = publish(
+        &out,
+        std::slice::from_ref(&out),
+        Some(&points),
+        &args.figures,
+    )?;
     print_table(&rows, args.json)?;
     // The worlds were checked: a point that failed could not be run or recorded.
     Ok(if counts.failed > 0 {

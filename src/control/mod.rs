@@ -331,6 +331,34 @@ pub struct TrackerGains {
 }
 
 impl TrackerGains {
+    /// The gains of `kind` as a caption writes them: "kx = 0.9, ky = 0.9, kθ = 0.9".
+    pub fn describe(&self, kind: TrackerKind) -> String {
+        let value = match kind {
+            TrackerKind::Scaglia2010 => serde_json::to_value(self.scaglia2010),
+            TrackerKind::Kanayama1990 => serde_json::to_value(self.kanayama1990),
+            TrackerKind::Pointahead => serde_json::to_value(self.pointahead),
+            TrackerKind::PurePursuit => serde_json::to_value(self.pure_pursuit),
+        };
+        let Ok(serde_json::Value::Object(fields)) = value else {
+            return String::new();
+        };
+        fields
+            .iter()
+            .map(|(name, v)| {
+                // Four decimals are a gain's precision in a caption (w_max is π·5/9).
+                let value = v.as_f64().map_or_else(
+                    || v.to_string(),
+                    |x| {
+                        let s = format!("{x:.4}");
+                        s.trim_end_matches('0').trim_end_matches('.').to_string()
+                    },
+                );
+                format!("{} = {value}", name.replace("theta", "θ"))
+            })
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+
     /// Checks every baseline's gains; an error names the field as the world file does
     /// (`tracker.kanayama1990.ky`). The paper's gains are checked with the file's own
     /// (each in (0, 1)).

@@ -335,17 +335,35 @@ fn cell(v: Option<f64>) -> String {
     v.map_or_else(|| "—".into(), |x| format!("{x:.4}"))
 }
 
-/// A row's cells, in the tables' column order, numbers written by `number`.
-fn cells(r: &Row, number: impl Fn(Option<f64>) -> String) -> Vec<String> {
-    let mut out = vec![
-        r.tracker.to_string(),
-        r.plant.to_string(),
-        r.to.to_string(),
-        r.vref.to_string(),
-        r.ours.seeds.to_string(),
-        r.ours.failed.to_string(),
-    ];
-    out.extend(
+/// The tables' columns: (CSV name, Markdown and HTML heading).
+pub const COLUMNS: [(&str, &str); 13] = [
+    ("tracker", "tracker"),
+    ("plant", "plant"),
+    ("to_s", "To (s)"),
+    ("vref_m_per_s", "Vref (m/s)"),
+    ("seeds", "seeds"),
+    ("failed", "failed"),
+    ("max_error_mm", "max error (mm)"),
+    ("min_mm", "min"),
+    ("max_mm", "max"),
+    ("truth_mm", "by truth (mm)"),
+    ("inter_sample_mm", "inter-sample (mm)"),
+    ("paper_mm", "paper (mm)"),
+    ("ratio", "ours / paper"),
+];
+
+/// A row's cells in [`COLUMNS`] order: the six that name the cell, then the seven
+/// figures.
+pub fn row_cells(r: &Row) -> ([String; 6], [Option<f64>; 7]) {
+    (
+        [
+            r.tracker.to_string(),
+            r.plant.to_string(),
+            r.to.to_string(),
+            r.vref.to_string(),
+            r.ours.seeds.to_string(),
+            r.ours.failed.to_string(),
+        ],
         [
             r.ours.mean_mm,
             r.ours.min_mm,
@@ -354,16 +372,23 @@ fn cells(r: &Row, number: impl Fn(Option<f64>) -> String) -> Vec<String> {
             r.inter_sample_mm,
             r.paper_mm,
             r.ratio,
-        ]
-        .map(&number),
-    );
+        ],
+    )
+}
+
+/// A row's cells, in the tables' column order, numbers written by `number`.
+fn cells(r: &Row, number: impl Fn(Option<f64>) -> String) -> Vec<String> {
+    let (names, figures) = row_cells(r);
+    let mut out = names.to_vec();
+    out.extend(figures.map(&number));
     out
 }
 
 pub fn markdown(rows: &[Row]) -> String {
-    let mut s = String::from(
-        "| tracker | plant | To (s) | Vref (m/s) | seeds | failed | max error (mm) | min | max | by truth (mm) | inter-sample (mm) | paper (mm) | ours / paper |\n\
-         |---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+    let mut s = format!(
+        "| {} |\n|{}\n",
+        COLUMNS.map(|c| c.1).join(" | "),
+        "---|".repeat(COLUMNS.len())
     );
     for r in rows {
         s.push_str(&format!("| {} |\n", cells(r, cell).join(" | ")));
@@ -371,11 +396,17 @@ pub fn markdown(rows: &[Row]) -> String {
     s
 }
 
+/// A figure as `table.csv` writes it: in full (Rust's shortest round-trip form), empty
+/// when there is none.
+pub fn csv_number(v: Option<f64>) -> String {
+    v.map_or(String::new(), |x| format!("{x}"))
+}
+
 pub fn csv(rows: &[Row]) -> String {
-    let mut s = String::from("tracker,plant,to_s,vref_m_per_s,seeds,failed,max_error_mm,min_mm,max_mm,truth_mm,inter_sample_mm,paper_mm,ratio\n");
-    let number = |v: Option<f64>| v.map_or(String::new(), |x| format!("{x}"));
+    let mut s = COLUMNS.map(|c| c.0).join(",");
+    s.push('\n');
     for r in rows {
-        s.push_str(&cells(r, number).join(","));
+        s.push_str(&cells(r, csv_number).join(","));
         s.push('\n');
     }
     s
@@ -390,12 +421,23 @@ pub fn write_tables(
     out: &Path,
     only: Option<&[GridPoint]>,
 ) -> std::io::Result<Vec<Row>> {
+    let results = gather(dirs, only)?;
+    write_tables_of(&results, out)
+}
+
+/// The results in `dirs`: every point there, or `only` those of one grid.
+pub fn gather(dirs: &[PathBuf], only: Option<&[GridPoint]>) -> std::io::Result<Vec<PointResult>> {
     let mut results = collect(dirs)?;
     if let Some(points) = only {
         let ids: std::collections::BTreeSet<&str> = points.iter().map(|p| p.id.as_str()).collect();
         results.retain(|r| ids.contains(r.point.id.as_str()));
     }
-    let rows = table(&results);
+    Ok(results)
+}
+
+/// Writes `table.md` and `table.csv` of `results` into `out`; returns the rows.
+pub fn write_tables_of(results: &[PointResult], out: &Path) -> std::io::Result<Vec<Row>> {
+    let rows = table(results);
     std::fs::create_dir_all(out)?;
     std::fs::write(out.join("table.md"), markdown(&rows))?;
     std::fs::write(out.join("table.csv"), csv(&rows))?;
@@ -460,4 +502,55 @@ pub fn budget_markdown(variants: &[(String, Vec<Row>)]) -> String {
         s.push('\n');
     }
     s
+}
+
+/// What a sweep directory keeps of its study (`study.json`), for `merge` and the report:
+/// the resolved world and the `--set` values.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StudyRecord {
+    pub world: String,
+    pub world_toml: String,
+    pub sets: Vec<Setting>,
+    pub tracksim_version: String,
+}
+
+/// The study file's name in a sweep directory.
+pub const STUDY_FILE: &str = "study.json";
+
+impl StudyRecord {
+    pub fn of(study: &Study) -> Self {
+        Self {
+            world: study.world_name.clone(),
+            world_toml: study.world_text.clone(),
+            sets: study.sets.clone(),
+            tracksim_version: env!("CARGO_PKG_VERSION").into(),
+        }
+    }
+
+    /// Writes `out/study.json` (through a temporary file, so a killed sweep leaves the
+    /// old one or the new one).
+    pub fn write(&self, out: &Path) -> std::io::Result<()> {
+        std::fs::create_dir_all(out)?;
+        let path = out.join(STUDY_FILE);
+        let tmp = path.with_extension("json.tmp");
+        std::fs::write(
+            &tmp,
+            serde_json::to_vec_pretty(self).map_err(std::io::Error::other)?,
+        )?;
+        std::fs::rename(&tmp, &path)
+    }
+
+    /// The study of the first of `dirs` that has a readable one (a sweep from before
+    /// study files has none).
+    pub fn read(dirs: &[PathBuf]) -> Option<Self> {
+        dirs.iter().find_map(|d| {
+            let bytes = std::fs::read(d.join(STUDY_FILE)).ok()?;
+            serde_json::from_slice(&bytes).ok()
+        })
+    }
+
+    /// The world, parsed again (for its description and gains).
+    pub fn parsed_world(&self) -> Option<world::World> {
+        world::parse(&self.world, "<study.json>", &self.world_toml).ok()
+    }
 }

@@ -1,0 +1,99 @@
+//! Figures: a run's (from its log) and a sweep's, in one style, as SVG, PNG or PDF.
+//!
+//! - [`style`]: the one figure style (text size, palette, line styles, tick numbers).
+//! - [`chart`]: a figure as data, and its drawing with plotters' SVG backend.
+//! - [`run`] and [`sweep`]: what the figures of a run and of a sweep show.
+//! - [`export`]: the same SVG as PNG (resvg) and PDF (svg2pdf), with the shipped font.
+
+pub mod chart;
+pub mod export;
+pub mod run;
+pub mod style;
+pub mod sweep;
+
+pub use export::Format;
+use std::path::{Path, PathBuf};
+
+#[derive(Debug, thiserror::Error)]
+#[error("drawing {path}: {reason}")]
+pub struct FigureError {
+    pub path: String,
+    pub reason: String,
+}
+
+/// A figure drawn: its file stem, title, caption and SVG text.
+#[derive(Debug, Clone)]
+pub struct Drawn {
+    pub stem: String,
+    pub title: String,
+    pub caption: Vec<String>,
+    pub svg: String,
+}
+
+/// Draws `figure` as the file `stem`.
+pub fn draw(stem: &str, figure: &chart::Figure) -> Result<Drawn, FigureError> {
+    let svg = chart::svg(figure).map_err(|reason| FigureError {
+        path: format!("{stem}.svg"),
+        reason,
+    })?;
+    Ok(Drawn {
+        stem: stem.into(),
+        title: figure.title.clone(),
+        caption: figure.caption.clone(),
+        svg,
+    })
+}
+
+/// Writes each figure into `dir` in each format; returns the files written.
+pub fn write(drawn: &[Drawn], dir: &Path, formats: &[Format]) -> Result<Vec<PathBuf>, FigureError> {
+    let failed = |path: &Path, reason: String| FigureError {
+        path: path.display().to_string(),
+        reason,
+    };
+    std::fs::create_dir_all(dir).map_err(|e| failed(dir, e.to_string()))?;
+    let mut files = Vec::new();
+    for d in drawn {
+        for &format in formats {
+            let path = dir.join(format!("{}.{}", d.stem, format.extension()));
+            let bytes = match format {
+                Format::Svg => Ok(d.svg.clone().into_bytes()),
+                Format::Png => export::png(&d.svg),
+                Format::Pdf => export::pdf(&d.svg),
+            }
+            .map_err(|e| failed(&path, e.to_string()))?;
+            std::fs::write(&path, bytes).map_err(|e| failed(&path, e.to_string()))?;
+            files.push(path);
+        }
+    }
+    Ok(files)
+}
+
+/// A run's figures, drawn.
+pub fn run_figures(replay: &crate::replay::Replay) -> Result<Vec<Drawn>, FigureError> {
+    run::figures(replay)
+        .iter()
+        .map(|(stem, f)| draw(stem, f))
+        .collect()
+}
+
+/// A run's figures, written into `dir` in `formats`; returns the files.
+pub fn write_run_figures(
+    replay: &crate::replay::Replay,
+    dir: &Path,
+    formats: &[Format],
+) -> Result<Vec<PathBuf>, FigureError> {
+    write(&run_figures(replay)?, dir, formats)
+}
+
+/// The file stem of a sweep's figure.
+pub const SWEEP_FIGURE: &str = "max_error";
+
+/// A sweep's figure, drawn, and the runs it clipped as lost.
+pub fn sweep_figure(
+    results: &[crate::study::sweep::PointResult],
+    gains: Option<&crate::control::TrackerGains>,
+    style: sweep::SweepStyle,
+) -> Result<(Drawn, Vec<sweep::LostRun>), FigureError> {
+    let f = sweep::figure(results, gains, style);
+    Ok((draw(SWEEP_FIGURE, &f.figure)?, f.lost))
+}

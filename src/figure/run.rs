@@ -1,0 +1,309 @@
+//! The figures of one run, from its log: the path in the room, e(t), x(t) and y(t), the
+//! headings, the tracker's own quantities, V(t) and W(t), the wheel torques.
+
+use super::chart::{Figure, Mark, Panel, Series, YAxis};
+use super::style::{self, Dash, Stroke};
+use crate::pose::Vec2;
+use crate::replay::Replay;
+use crate::scene::Obstacle;
+use crate::sim::Sample;
+
+/// Width of a run's time-series figures, px.
+const WIDTH: u32 = 900;
+
+/// A run's figures, by file stem, in the order a reader takes them.
+pub fn figures(replay: &Replay) -> Vec<(&'static str, Figure)> {
+    let s = &replay.outcome.trace.samples;
+    let series = |f: fn(&Sample) -> f64| s.iter().map(|x| (x.t, f(x))).collect::<Vec<_>>();
+    let mut out = vec![("xy", xy(replay))];
+    let tracker_pose = match replay.world.pose_source {
+        crate::world::PoseSource::Truth => "truth",
+        crate::world::PoseSource::Odometry => "odometry",
+    };
+    let mut error = Panel::new("t (s)", "tracking error e (mm)");
+    error.y_axis = YAxis::FromZero;
+    let mm = |f: fn(&Sample) -> f64| s.iter().map(|x| (x.t, 1e3 * f(x))).collect::<Vec<_>>();
+    error.series = vec![
+        Series::line("e, true pose", style::TRUTH, mm(|x| x.error_truth_m)),
+        Series::line(
+            format!("e, tracker's pose ({tracker_pose})"),
+            style::ODOMETRY,
+            mm(|x| x.error_m),
+        ),
+    ];
+    out.push(("error", time_figure("tracking error e(t)", vec![error])));
+
+    let mut x = Panel::new("t (s)", "x (m)");
+    x.series = vec![
+        Series::line(
+            "reference",
+            style::REFERENCE,
+            series(|x| x.reference.position.x),
+        ),
+        Series::line("true pose", style::TRUTH, series(|x| x.pose_in_world.x)),
+        Series::line(
+            format!("tracker's pose ({tracker_pose})"),
+            style::ODOMETRY,
+            series(|x| x.pose.x),
+        ),
+    ];
+    let mut y = Panel::new("t (s)", "y (m)");
+    y.series = vec![
+        Series::line(
+            "reference",
+            style::REFERENCE,
+            series(|x| x.reference.position.y),
+        ),
+        Series::line("true pose", style::TRUTH, series(|x| x.pose_in_world.y)),
+        Series::line(
+            format!("tracker's pose ({tracker_pose})"),
+            style::ODOMETRY,
+            series(|x| x.pose.y),
+        ),
+    ];
+    out.push(("xy_t", time_figure("x(t) and y(t)", vec![x, y])));
+
+    // The tracker's angles (θez and θd of the paper, θe of Kanayama's: names starting
+    // with "theta") beside θ; its other quantities in a figure of their own, a panel per
+    // unit.
+    let diagnostics = tracker_diagnostics(s);
+    let mut headings = Panel::new("t (s)", "angle (rad)");
+    headings.series = vec![
+        Series::line("θref", style::REFERENCE, series(|x| x.reference.heading)),
+        Series::line(
+            "θ, true pose",
+            style::TRUTH,
+            series(|x| x.pose_in_world.theta),
+        ),
+        Series::line(
+            format!("θ, tracker's pose ({tracker_pose})"),
+            style::ODOMETRY,
+            series(|x| x.pose.theta),
+        ),
+    ];
+    let angles = diagnostics.iter().filter(|d| d.unit == "rad");
+    for (k, d) in angles.enumerate() {
+        headings.series.push(Series::line(
+            d.label.clone(),
+            Stroke::new(style::series_colour(k + 2), Dash::nth(k)),
+            d.points.clone(),
+        ));
+    }
+    out.push((
+        "headings",
+        time_figure("θ, θref and the tracker's angles", vec![headings]),
+    ));
+    let mut panels: Vec<Panel> = Vec::new();
+    for unit in ["m", "1/m"] {
+        let mine: Vec<_> = diagnostics.iter().filter(|d| d.unit == unit).collect();
+        if mine.is_empty() {
+            continue;
+        }
+        let quantity = if unit == "m" { "length" } else { "curvature" };
+        let mut p = Panel::new("t (s)", &format!("{quantity} ({unit})"));
+        for (k, d) in mine.iter().enumerate() {
+            p.series.push(Series::line(
+                d.label.clone(),
+                Stroke::nth(k),
+                d.points.clone(),
+            ));
+        }
+        panels.push(p);
+    }
+    if !panels.is_empty() {
+        out.push((
+            "tracker",
+            time_figure("the tracker's own quantities", panels),
+        ));
+    }
+
+    // The tracker's command dashed over what was sent: they part where the avoider acted.
+    let mut v = Panel::new("t (s)", "V (m/s)");
+    v.series = vec![
+        Series::line("sent to the robot", style::TRUTH, series(|x| x.v_out)),
+        Series::line("the tracker's command", Stroke::nth(1), series(|x| x.out.v)),
+    ];
+    let mut w = Panel::new("t (s)", "W (rad/s)");
+    w.series = vec![
+        Series::line("sent to the robot", style::TRUTH, series(|x| x.w_out)),
+        Series::line("the tracker's command", Stroke::nth(1), series(|x| x.out.w)),
+    ];
+    out.push((
+        "v_w",
+        time_figure("V(t) and W(t) sent to the robot", vec![v, w]),
+    ));
+
+    let wheels = replay.wheels();
+    if !wheels.is_empty() {
+        let mut p = Panel::new("t (s)", "wheel torque (N·m)");
+        p.series = vec![
+            Series::line(
+                "right",
+                Stroke::new(style::okabe_ito::BLUE, Dash::Solid),
+                wheels
+                    .iter()
+                    .map(|w| (w.t, f64::from(w.right.torque)))
+                    .collect(),
+            ),
+            Series::line(
+                "left",
+                Stroke::new(style::okabe_ito::VERMILLION, Dash::Dashed),
+                wheels
+                    .iter()
+                    .map(|w| (w.t, f64::from(w.left.torque)))
+                    .collect(),
+            ),
+        ];
+        out.push(("wheels", time_figure("wheel torques", vec![p])));
+    }
+    out
+}
+
+/// Panels stacked over a shared time axis.
+fn time_figure(title: &str, panels: Vec<Panel>) -> Figure {
+    let stacked = panels.len() > 1;
+    Figure {
+        title: title.into(),
+        width: WIDTH,
+        panel_height: if stacked { 330 } else { 450 },
+        columns: 1,
+        panels,
+        caption: Vec::new(),
+    }
+}
+
+/// One of the tracker's logged quantities over time, with its unit.
+struct Diagnostic {
+    label: String,
+    unit: &'static str,
+    points: Vec<(f64, f64)>,
+}
+
+/// The unit of a tracker quantity, by its name as the trackers log them (angles start
+/// with "theta", pure pursuit's curvature is 1/m; every other one is a length).
+fn unit_of(name: &str) -> &'static str {
+    if name.starts_with("theta") {
+        "rad"
+    } else if name == "curvature" {
+        "1/m"
+    } else {
+        "m"
+    }
+}
+
+fn tracker_diagnostics(s: &[Sample]) -> Vec<Diagnostic> {
+    let Some(first) = s.first() else {
+        return Vec::new();
+    };
+    let d = &first.out.diagnostics;
+    d.values
+        .iter()
+        .map(|(n, _)| Diagnostic {
+            label: format!("{} {n}", d.tracker),
+            unit: unit_of(n),
+            points: s
+                .iter()
+                .filter_map(|x| x.out.diagnostics.get(n).map(|v| (x.t, v)))
+                .collect(),
+        })
+        .collect()
+}
+
+fn rectangle(o: &Obstacle) -> Vec<(f64, f64)> {
+    let h = o.half_extents;
+    [
+        (-1.0, -1.0),
+        (1.0, -1.0),
+        (1.0, 1.0),
+        (-1.0, 1.0),
+        (-1.0, -1.0),
+    ]
+    .iter()
+    .map(|(a, b)| {
+        let corner = o.pose.transform_point(Vec2::new(a * h.x, b * h.y));
+        (corner.x, corner.y)
+    })
+    .collect()
+}
+
+/// The path in the room: reference dotted, truth solid, odometry dashed over it (so the
+/// truth shows through), walls and boxes, the obstacle map's cells.
+fn xy(replay: &Replay) -> Figure {
+    let samples = &replay.outcome.trace.samples;
+    let pick = |f: fn(&Sample) -> (f64, f64)| samples.iter().map(f).collect::<Vec<_>>();
+    let mut p = Panel::new("x (m)", "y (m)");
+    p.equal_axes = true;
+    for (k, o) in replay.world.obstacles.iter().enumerate() {
+        p.series.push(Series {
+            name: (k == 0).then(|| "walls and boxes".to_string()),
+            mark: Mark::Outline,
+            points: rectangle(o),
+        });
+    }
+    let map = map_points(replay);
+    if !map.is_empty() {
+        p.series.push(Series {
+            name: Some("obstacle map (odometry frame)".into()),
+            mark: Mark::Cells(style::GREY),
+            points: map,
+        });
+    }
+    p.series.extend([
+        Series::line(
+            "reference",
+            style::REFERENCE,
+            pick(|s| (s.reference.position.x, s.reference.position.y)),
+        ),
+        Series::line(
+            "true pose",
+            style::TRUTH,
+            pick(|s| (s.pose_in_world.x, s.pose_in_world.y)),
+        ),
+        Series::line(
+            "odometry",
+            style::ODOMETRY,
+            pick(|s| (s.pose_in_odom.x, s.pose_in_odom.y)),
+        ),
+    ]);
+    Figure {
+        title: "path against the reference".into(),
+        width: 800,
+        panel_height: 760,
+        columns: 1,
+        panels: vec![p],
+        caption: Vec::new(),
+    }
+}
+
+/// The obstacle map's occupied cells' centres, from the last `/map` grid of a Foxglove
+/// log (`topics::map_grid`: row-major bytes from the grid's corner, one per cell, in
+/// odom); none from a ROS 2 log.
+fn map_points(replay: &Replay) -> Vec<(f64, f64)> {
+    use foxglove::messages::Grid;
+    use foxglove::Decode;
+    let Some(grid) = replay
+        .contents
+        .on("/map")
+        .filter_map(|m| Grid::decode(m.data.as_slice()).ok())
+        .last()
+    else {
+        return Vec::new();
+    };
+    let (Some(cell), Some(corner)) = (grid.cell_size, grid.pose.and_then(|p| p.position)) else {
+        return Vec::new();
+    };
+    let stride = grid.row_stride.max(1) as usize;
+    let step = grid.cell_stride.max(1) as usize;
+    grid.data
+        .iter()
+        .enumerate()
+        .filter(|(k, &v)| k % step == 0 && v > 0)
+        .map(|(k, _)| {
+            let (row, col) = (k / stride, (k % stride) / step);
+            (
+                corner.x + (col as f64 + 0.5) * cell.x,
+                corner.y + (row as f64 + 0.5) * cell.y,
+            )
+        })
+        .collect()
+}
