@@ -39,10 +39,22 @@ pub fn run_recorded(
     stop: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
     profile: LogProfile,
 ) -> Result<RunOutcome, crate::record::RecordError> {
+    run_recorded_with(world, log, stop, profile, &mut NoObserver)
+}
+
+/// [`run_recorded`] with `watch` observing the run beside the recorder (a progress
+/// display: `sim::SimClock`). It cannot change the log or the report: observers only read.
+pub fn run_recorded_with(
+    world: &World,
+    log: crate::record::LogFile,
+    stop: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
+    profile: LogProfile,
+    watch: &mut dyn Observer,
+) -> Result<RunOutcome, crate::record::RecordError> {
     let file = std::io::BufWriter::new(log.writer()?);
     let (mut outcome, sink) = match profile {
-        LogProfile::Foxglove => record::<Foxglove, _>(world, file, stop)?,
-        LogProfile::Ros2 => record::<Ros2, _>(world, file, stop)?,
+        LogProfile::Foxglove => record::<Foxglove, _>(world, file, stop, watch)?,
+        LogProfile::Ros2 => record::<Ros2, _>(world, file, stop, watch)?,
     };
     // Flush before closing: a BufWriter dropped unflushed would swallow a write error.
     sink.into_inner().map_err(|e| e.into_error())?.sync_all()?;
@@ -52,14 +64,16 @@ pub fn run_recorded(
     Ok(outcome)
 }
 
-/// One run of `world` recorded in profile `P` onto `sink`; the outcome and the sink.
+/// One run of `world` recorded in profile `P` onto `sink`, `watch` observing it too; the
+/// outcome and the sink.
 fn record<P: Profile, W: LogWrite>(
     world: &World,
     sink: W,
     stop: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
+    watch: &mut dyn Observer,
 ) -> Result<(RunOutcome, W), crate::record::RecordError> {
     let mut recorder = Recorder::<W, P>::start(world, sink, stop)?;
-    let outcome = run_with(world, &mut recorder);
+    let outcome = run_with(world, &mut (&mut recorder, watch));
     let (sink, _) = recorder.finish(&outcome.trace, &outcome.report)?;
     Ok((outcome, sink))
 }
@@ -71,8 +85,8 @@ pub fn record_to_memory(
 ) -> Result<Vec<u8>, crate::record::RecordError> {
     let sink = std::io::Cursor::new(Vec::new());
     let (_, sink) = match profile {
-        LogProfile::Foxglove => record::<Foxglove, _>(world, sink, None)?,
-        LogProfile::Ros2 => record::<Ros2, _>(world, sink, None)?,
+        LogProfile::Foxglove => record::<Foxglove, _>(world, sink, None, &mut NoObserver)?,
+        LogProfile::Ros2 => record::<Ros2, _>(world, sink, None, &mut NoObserver)?,
     };
     Ok(sink.into_inner())
 }

@@ -121,6 +121,86 @@ pub trait Observer {
 pub struct NoObserver;
 impl Observer for NoObserver {}
 
+/// A borrowed observer watches as the observer itself, so one can go into a pair.
+impl<O: Observer + ?Sized> Observer for &mut O {
+    fn on_sample(&mut self, sample: &Sample, state: &SimState) {
+        (**self).on_sample(sample, state)
+    }
+    fn on_sample_complete(&mut self, sample: &Sample) {
+        (**self).on_sample_complete(sample)
+    }
+    fn on_scan(&mut self, scan: &Scan, state: &SimState) {
+        (**self).on_scan(scan, state)
+    }
+    fn on_tick(&mut self, tick: u64, state: &SimState) {
+        (**self).on_tick(tick, state)
+    }
+    fn on_end(&mut self, state: &SimState) {
+        (**self).on_end(state)
+    }
+    fn should_stop(&self) -> bool {
+        (**self).should_stop()
+    }
+}
+
+/// Two observers of one run (the recorder and a progress display, say): each is told
+/// everything, the first before the second; the run stops if either asks. Observers only
+/// read the state, so adding one changes nothing the other sees.
+impl<A: Observer, B: Observer> Observer for (A, B) {
+    fn on_sample(&mut self, sample: &Sample, state: &SimState) {
+        self.0.on_sample(sample, state);
+        self.1.on_sample(sample, state);
+    }
+    fn on_sample_complete(&mut self, sample: &Sample) {
+        self.0.on_sample_complete(sample);
+        self.1.on_sample_complete(sample);
+    }
+    fn on_scan(&mut self, scan: &Scan, state: &SimState) {
+        self.0.on_scan(scan, state);
+        self.1.on_scan(scan, state);
+    }
+    fn on_tick(&mut self, tick: u64, state: &SimState) {
+        self.0.on_tick(tick, state);
+        self.1.on_tick(tick, state);
+    }
+    fn on_end(&mut self, state: &SimState) {
+        self.0.on_end(state);
+        self.1.on_end(state);
+    }
+    fn should_stop(&self) -> bool {
+        self.0.should_stop() || self.1.should_stop()
+    }
+}
+
+/// Tells `on_time` the simulated time, s, every `every_s` of it (every tick if a tick is
+/// longer): for a progress display, which then costs the loop one integer test a tick.
+pub struct SimClock<F: FnMut(f64)> {
+    dt: f64,
+    every_ticks: u64,
+    on_time: F,
+}
+
+impl<F: FnMut(f64)> SimClock<F> {
+    /// A clock for runs of `world`.
+    pub fn new(world: &World, every_s: f64, on_time: F) -> Self {
+        Self {
+            dt: world.dt,
+            every_ticks: ((every_s / world.dt).round() as u64).max(1),
+            on_time,
+        }
+    }
+}
+
+impl<F: FnMut(f64)> Observer for SimClock<F> {
+    fn on_tick(&mut self, tick: u64, _state: &SimState) {
+        // The plant is now at (tick + 1)·dt; computed from the tick, as the loop's time is.
+        let done = tick + 1;
+        if done.is_multiple_of(self.every_ticks) {
+            (self.on_time)(done as f64 * self.dt);
+        }
+    }
+}
+
 /// The registry of plants: the one place that turns a plant kind into a plant.
 pub fn build_plant(world: &World) -> Box<dyn Plant> {
     match world.plant {

@@ -437,3 +437,45 @@ fn completions_name_the_subcommands_and_their_flags() {
     let o = tracksim(&["completions", "tcsh"]);
     assert_eq!(o.status.code(), Some(2));
 }
+
+/// `text` without its `simulated … s wall` line, the one line that differs run to run.
+fn without_wall_time(text: &str) -> String {
+    text.lines()
+        .filter(|l| !l.contains(" s wall "))
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+#[test]
+fn a_long_run_off_a_terminal_prints_no_progress() {
+    // Long enough in wall time (seconds) that a terminal would have shown the bar; here
+    // stderr is a pipe, as in CI, so nothing at all may appear on it.
+    let p = world_file("long", "lab", |t| {
+        assert!(t.contains("duration = 50.0"), "lab's duration moved");
+        t.replace("duration = 50.0", "duration = 4000.0")
+    });
+    let o = tracksim(&["run", p.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(o.stderr.is_empty(), "stderr: {:?}", stderr(&o));
+    let out = String::from_utf8_lossy(&o.stdout);
+    let wall_s: f64 = out
+        .split(" s wall ")
+        .next()
+        .and_then(|head| head.rsplit(' ').next())
+        .and_then(|s| s.parse().ok())
+        .unwrap_or_else(|| panic!("no wall time in {out}"));
+    assert!(wall_s > 2.0, "the run took only {wall_s} s: make it longer");
+    // No bar drawn on stdout either: no carriage returns, no escape sequences.
+    assert!(!out.contains(['\r', '\x1b']), "{out:?}");
+    assert!(out.trim_end().ends_with("PASS"), "{out}");
+
+    // And stdout is the summary as it was, word for word (its wall time aside).
+    let o = tracksim(&["run", "lab"]);
+    assert!(o.stderr.is_empty(), "stderr: {:?}", stderr(&o));
+    let world = tracksim::world::load("lab").unwrap();
+    let summary = tracksim::run::run(&world).report.summary();
+    assert_eq!(
+        without_wall_time(&String::from_utf8_lossy(&o.stdout)),
+        without_wall_time(&summary),
+    );
+}

@@ -670,3 +670,26 @@ fn the_scene_is_resent_each_second_the_path_sent_once_and_the_map_is_a_grid() {
     assert_eq!(grid.data.len() % grid.column_count as usize, 0);
     assert_eq!(grid.frame_id, "odom");
 }
+
+#[test]
+fn a_run_watched_by_a_clock_records_the_same_log_and_hears_its_time() {
+    // What `tracksim run` does for its progress bar: a clock beside the recorder.
+    let world = lab_physics();
+    let path = scratch("watched").join("watched.mcap");
+    let mut heard = Vec::new();
+    let mut clock = tracksim::sim::SimClock::new(&world, 0.1, |t| heard.push(t));
+    let log = tracksim::record::LogFile::claim(&path).unwrap();
+    let watched =
+        tracksim::run::run_recorded_with(&world, log, None, Default::default(), &mut clock)
+            .unwrap();
+    let unwatched = tracksim::run::record_to_memory(&world, Default::default()).unwrap();
+    assert!(
+        std::fs::read(&path).unwrap() == unwatched,
+        "watching changed the log"
+    );
+    assert_eq!(watched.trace.ticks, 50_000);
+    // Every 0.1 s of the 50 s, to the end, from the tick count (no accumulated float).
+    assert_eq!(heard.len(), 500);
+    assert!((heard[0] - 0.1).abs() < 1e-12 && (heard[499] - 50.0).abs() < 1e-9);
+    assert!(heard.windows(2).all(|w| w[0] < w[1]));
+}

@@ -1,6 +1,7 @@
 //! `tracksim run`: one world headless, recorded, judged by its criteria.
 
 use super::{BadInput, Outcome};
+use crate::progress::RunBar;
 use anyhow::{Context, Result};
 use clap::Args;
 use std::io::Write;
@@ -9,6 +10,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use tracksim::record::{ClaimError, LogFile};
 use tracksim::report::Status;
+use tracksim::sim::SimClock;
 use tracksim::world::{self, Overrides};
 
 #[derive(Args, Default)]
@@ -57,6 +59,11 @@ impl RunArgs {
         }
     }
 }
+
+/// Simulated seconds between updates of the bar: one per 100 ticks at a 1 ms tick, each
+/// a clock read and an atomic store (indicatif redraws at its own rate), so the loop does
+/// not notice.
+const BAR_EVERY_S: f64 = 0.1;
 
 /// Watches a run only to stop it on Ctrl-C (when nothing is recorded).
 struct StopOnSignal(Arc<AtomicBool>);
@@ -108,24 +115,35 @@ pub(crate) fn run(args: RunArgs) -> Result<Outcome> {
         ctrlc::set_handler(move || stop.store(true, Ordering::Relaxed))
             .context("installing the Ctrl-C handler")?;
     }
+    // A bar on a terminal for a long run (none off one: nothing is added to stderr there),
+    // told the simulated time every BAR_EVERY_S of it. Dropped on an error, it is cleared.
+    let mut bar = RunBar::new(world.duration);
+    let mut clock = SimClock::new(&world, BAR_EVERY_S, |t_s| {
+        if let Some(bar) = &mut bar {
+            bar.at(t_s);
+        }
+    });
     let (outcome, log) = if args.no_log {
         (
-            tracksim::run::run_with(&world, &mut StopOnSignal(stop.clone())),
+            tracksim::run::run_with(&world, &mut (StopOnSignal(stop.clone()), &mut clock)),
             None,
         )
     } else {
         let claimed = claim_log(&world.name, args.out.as_deref())?;
         let part = claimed.part().display().to_string();
-        let outcome = tracksim::run::run_recorded(
+        let outcome = tracksim::run::run_recorded_with(
             &world,
             claimed,
             Some(stop.clone()),
             args.profile.unwrap_or_default(),
+            &mut clock,
         )
         .with_context(|| format!("recording {part}"))?;
         let path = outcome.report.log.clone().map(PathBuf::from);
         (outcome, path)
     };
+    // Cleared before the summary, which must not share a line with it.
+    drop(bar);
     let report = &outcome.report;
     let mut out = std::io::stdout().lock();
     if args.json {
