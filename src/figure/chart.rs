@@ -355,7 +355,7 @@ fn draw_panel(
         digits_width(longest, sizes.text_px) + sizes.label_px * 2.2
     };
     let title_h = if panel.title.is_some() {
-        sizes.label_px * 1.8
+        sizes.text_px * 1.8
     } else {
         0.0
     };
@@ -377,7 +377,8 @@ fn draw_panel(
         .x_label_area_size(x_area as u32)
         .y_label_area_size(y_area as u32);
     if let Some(title) = &panel.title {
-        builder.caption(title.clone(), font(sizes.label_px));
+        // At the tick labels' size: a third of a 7 in figure holds 30 characters of it.
+        builder.caption(title.clone(), font(sizes.text_px));
     }
     match panel.y_axis {
         YAxis::Log => {

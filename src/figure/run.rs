@@ -33,34 +33,30 @@ pub fn figures(replay: &Replay) -> Vec<(&'static str, Figure)> {
     ];
     out.push(("error", time_figure("tracking error e(t)", vec![error])));
 
-    let mut x = Panel::new("t (s)", "x (m)");
-    x.series = vec![
-        Series::line(
-            "reference",
-            style::REFERENCE,
-            series(|x| x.reference.position.x),
-        ),
-        Series::line("true pose", style::TRUTH, series(|x| x.pose_in_world.x)),
-        Series::line(
-            format!("tracker's pose ({tracker_pose})"),
-            style::ODOMETRY,
-            series(|x| x.pose.x),
-        ),
-    ];
-    let mut y = Panel::new("t (s)", "y (m)");
-    y.series = vec![
-        Series::line(
-            "reference",
-            style::REFERENCE,
-            series(|x| x.reference.position.y),
-        ),
-        Series::line("true pose", style::TRUTH, series(|x| x.pose_in_world.y)),
-        Series::line(
-            format!("tracker's pose ({tracker_pose})"),
-            style::ODOMETRY,
-            series(|x| x.pose.y),
-        ),
-    ];
+    // x(t) and y(t), each against the reference, by truth and by the tracker's pose.
+    let position = |axis: &str, of: fn(Vec2) -> f64| {
+        let mut p = Panel::new("t (s)", &format!("{axis} (m)"));
+        let along = |f: &dyn Fn(&Sample) -> Vec2| s.iter().map(|x| (x.t, of(f(x)))).collect();
+        p.series = vec![
+            Series::line(
+                "reference",
+                style::REFERENCE,
+                along(&|x| x.reference.position),
+            ),
+            Series::line(
+                "true pose",
+                style::TRUTH,
+                along(&|x| x.pose_in_world.position()),
+            ),
+            Series::line(
+                format!("tracker's pose ({tracker_pose})"),
+                style::ODOMETRY,
+                along(&|x| x.pose.position()),
+            ),
+        ];
+        p
+    };
+    let (x, y) = (position("x", |v| v.x), position("y", |v| v.y));
     out.push(("xy_t", time_figure("x(t) and y(t)", vec![x, y])));
 
     // The tracker's angles (θez and θd of the paper, θe of Kanayama's: names starting

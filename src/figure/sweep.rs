@@ -112,16 +112,14 @@ pub fn figure(
                 .filter(|r| r.point.plant == plant && r.point.tracker == tracker)
                 .collect();
             let dynamic = plant.has_firmware();
-            let y_label = if dynamic {
-                "max tracking error (mm)"
-            } else {
-                "max error between samples (mm)"
-            };
-            let mut panel = Panel::new("Vref (m/s)", y_label);
+            // The axis label stays short enough for a third of a 7 in figure; the
+            // panel's title says which error it is.
+            let mut panel = Panel::new("Vref (m/s)", "max error (mm)");
+            let which = if dynamic { "" } else { " (between samples)" };
             panel.title = Some(if trackers.len() > 1 {
-                format!("{plant} plant, {tracker}")
+                format!("{plant} plant, {tracker}{which}")
             } else {
-                format!("{plant} plant")
+                format!("{plant} plant{which}")
             });
             panel.y_axis = if style_of.log_y {
                 YAxis::Log
@@ -266,7 +264,7 @@ pub fn figure(
         figure: Figure {
             title: "max error against Vref".into(),
             width,
-            panel_height: (width as f64 / columns as f64 * 0.75) as u32,
+            panel_height: (width as f64 / columns as f64 * 0.95) as u32,
             columns,
             panels,
             caption,

@@ -56,7 +56,7 @@ fn settings(p: &SweepPage) -> Markup {
             tr { th { "trackers" } td { (values(p.results, |r| r.point.tracker)) } }
             tr { th { "To (s)" } td { (values(p.results, |r| r.point.to)) } }
             tr { th { "Vref (m/s)" } td { (vrefs.iter().map(f64::to_string).collect::<Vec<_>>().join(", ")) } }
-            tr { th { "seeds" } td { (seeds) } }
+            tr { th { "seeds run" } td { (seeds) } }
             tr { th { "points" } td { (p.results.len()) } }
             tr { th { "lost the track" } td { "max error above " (p.style.lost_above_mm) " mm" } }
             @if let Some(s) = p.study {
