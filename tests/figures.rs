@@ -319,6 +319,19 @@ fn png_and_pdf_are_the_svg_at_seven_inches() {
             assert!(img.pixels().any(|p| p.0[0] < 64), "{}", svg_path.display());
             let pdf = std::fs::read(svg_path.with_extension("pdf")).unwrap();
             assert!(pdf.starts_with(b"%PDF-"), "{}", svg_path.display());
+            // 7 in wide, so that its text is at least 8 pt at its own size.
+            let text = String::from_utf8_lossy(&pdf);
+            let media_box: Vec<f64> = text
+                .split_once("/MediaBox [")
+                .and_then(|(_, rest)| rest.split_once(']'))
+                .map(|(numbers, _)| numbers.split_whitespace().map(number).collect())
+                .unwrap_or_default();
+            assert_eq!(media_box.len(), 4, "{}", svg_path.display());
+            assert!((media_box[2] - 504.0).abs() < 0.01, "{media_box:?}");
+            assert!(
+                (media_box[3] - 504.0 * height / width).abs() < 0.01,
+                "{media_box:?}"
+            );
             assert!(
                 pdf.windows(5).rev().take(64).any(|w| w == b"%%EOF"),
                 "{}",
@@ -588,5 +601,181 @@ mod report_html {
             paper.contains(&none) || paper.contains("Table 1"),
             "{paper}"
         );
+    }
+}
+
+/// The review's cases: what the figures must hold on grids other than the default.
+mod odd_grids {
+    use super::*;
+
+    fn elements<'a>(doc: &'a roxmltree::Document, tag: &str) -> Vec<roxmltree::Node<'a, 'a>> {
+        doc.descendants()
+            .filter(|n| n.tag_name().name() == tag)
+            .collect()
+    }
+
+    #[test]
+    fn the_papers_markers_are_hollow_and_ours_filled_whatever_the_to_values() {
+        let dir = scratch("three_to");
+        let o = tracksim(&[
+            "sweep",
+            "circle",
+            "--plant",
+            "physics",
+            "--to",
+            "0.2,0.15,0.1,0.05",
+            "--vref",
+            "0.2,0.4",
+            "--out",
+            dir.to_str().unwrap(),
+        ]);
+        assert_exit(&o, 0);
+        let svg = std::fs::read_to_string(dir.join("max_error.svg")).unwrap();
+        let doc = roxmltree::Document::parse(&svg).unwrap();
+        // Nothing but text is filled black: the paper's markers are outlines.
+        for tag in ["circle", "polygon", "rect"] {
+            let black = elements(&doc, tag)
+                .iter()
+                .filter(|n| n.attribute("fill") == Some("#000000"))
+                .count();
+            assert_eq!(black, 0, "{tag}s filled black");
+        }
+        // Table 1 at To = 0.1 s, the third To: hollow diamonds, 8 and one in the legend.
+        let outlines = elements(&doc, "polyline")
+            .iter()
+            .filter(|n| n.attribute("stroke") == Some("#000000"))
+            .filter(|n| n.attribute("points").unwrap().split_whitespace().count() == 5)
+            .count();
+        assert_eq!(outlines, 8 + 1);
+        // Ours are filled, in the series colours; no To is drawn with the lost runs'
+        // triangle (no run is lost here, so no triangle at all).
+        let filled = elements(&doc, "polygon").len() + elements(&doc, "circle").len();
+        assert!(filled >= 4 * 2, "{filled}");
+        let triangles = elements(&doc, "polygon")
+            .iter()
+            .filter(|n| n.attribute("points").unwrap().split_whitespace().count() == 3)
+            .count();
+        assert_eq!(triangles, 0);
+    }
+
+    fn numeric_labels(svg: &str) -> Vec<String> {
+        let doc = roxmltree::Document::parse(svg).unwrap();
+        doc.descendants()
+            .filter(|n| n.tag_name().name() == "text")
+            .filter_map(|n| n.text())
+            .map(|t| t.trim().to_string())
+            .filter(|t| t.replace('−', "-").parse::<f64>().is_ok())
+            .collect()
+    }
+
+    #[test]
+    fn flat_and_near_zero_series_get_ticks_that_differ_and_read_plainly() {
+        let dir = scratch("line");
+        let log = dir.join("line.mcap");
+        assert_exit(
+            &tracksim(&[
+                "run",
+                "line",
+                "--plant",
+                "kinematic",
+                "--out",
+                log.to_str().unwrap(),
+            ]),
+            0,
+        );
+        let plots = dir.join("plots");
+        let o = tracksim(&[
+            "replay",
+            log.to_str().unwrap(),
+            "--plots",
+            plots.to_str().unwrap(),
+        ]);
+        assert_exit(&o, 0);
+        // One panel: every tick label differs (the heading is flat at 0.885067 rad).
+        let headings =
+            numeric_labels(&std::fs::read_to_string(plots.join("headings.svg")).unwrap());
+        let mut unique = headings.clone();
+        unique.sort();
+        unique.dedup();
+        assert_eq!(unique.len(), headings.len(), "{headings:?}");
+        // W is round-off about zero: no tick reads like 1.292e−26.
+        let v_w = numeric_labels(&std::fs::read_to_string(plots.join("v_w.svg")).unwrap());
+        assert!(v_w.iter().all(|t| !t.contains('e')), "{v_w:?}");
+        assert!(v_w.contains(&"0".to_string()), "{v_w:?}");
+    }
+
+    #[test]
+    fn stacked_panels_share_their_time_axis() {
+        let plots = lab_report().join("plots");
+        for name in ["v_w", "xy_t"] {
+            let svg = std::fs::read_to_string(plots.join(format!("{name}.svg"))).unwrap();
+            let doc = roxmltree::Document::parse(&svg).unwrap();
+            let frames: Vec<(String, String)> = elements(&doc, "rect")
+                .iter()
+                .filter(|n| {
+                    n.attribute("fill") == Some("none") && n.attribute("stroke") == Some("#000000")
+                })
+                .map(|n| {
+                    (
+                        n.attribute("x").unwrap().into(),
+                        n.attribute("width").unwrap().into(),
+                    )
+                })
+                .collect();
+            assert_eq!(frames.len(), 2, "{name}");
+            assert_eq!(frames[0], frames[1], "{name}: panels' x and width");
+        }
+    }
+
+    #[test]
+    fn shards_writing_one_directory_at_once_all_succeed() {
+        let dir = scratch("shards_at_once");
+        // Started together, then waited for: the four write study.json at once.
+        let children: Vec<_> = (0..4)
+            .map(|s| {
+                std::process::Command::new(env!("CARGO_BIN_EXE_tracksim"))
+                    .args(["sweep", "circle", "--plant", "kinematic"])
+                    .args(["--vref", "0.2,0.3,0.4,0.5", "--to", "0.1"])
+                    .args(["--shard", &format!("{s}/4"), "--out", dir.to_str().unwrap()])
+                    .stdout(std::process::Stdio::piped())
+                    .stderr(std::process::Stdio::piped())
+                    .spawn()
+                    .unwrap()
+            })
+            .collect();
+        for c in children {
+            let o = c.wait_with_output().unwrap();
+            assert_exit(&o, 0);
+        }
+        assert!(dir.join("study.json").is_file());
+    }
+
+    #[test]
+    fn an_empty_merge_is_bad_input() {
+        let dir = scratch("empty_merge");
+        std::fs::create_dir_all(dir.join("points")).unwrap();
+        let o = tracksim(&["sweep", "merge", dir.to_str().unwrap()]);
+        assert_exit(&o, 2);
+        assert!(String::from_utf8_lossy(&o.stderr).contains("no point results"));
+        assert!(!dir.join("report.html").exists());
+    }
+
+    #[test]
+    fn a_runs_page_writes_bounds_as_signs_and_counts_as_integers() {
+        let html =
+            std::fs::read_to_string(lab_report().join("report").join("report.html")).unwrap();
+        let doc = scraper::Html::parse_document(&html);
+        let row = scraper::Selector::parse("table#criteria tr").unwrap();
+        let td = scraper::Selector::parse("td").unwrap();
+        for r in doc.select(&row).skip(1) {
+            let cells: Vec<String> = r.select(&td).map(|c| c.text().collect()).collect();
+            assert!(cells[2] == "≤" || cells[2] == "≥", "{cells:?}");
+        }
+        let steps = doc
+            .select(&scraper::Selector::parse("table#figures-table tr").unwrap())
+            .find(|r| r.text().collect::<String>().starts_with("steps"))
+            .map(|r| r.select(&td).nth(1).unwrap().text().collect::<String>())
+            .unwrap();
+        assert!(steps.parse::<u64>().is_ok(), "{steps}");
     }
 }

@@ -20,8 +20,8 @@ pub(crate) struct ReplayArgs {
     #[arg(long, value_name = "DIR")]
     plots: Option<PathBuf>,
     /// The figures' formats: a comma list of svg, png (2100 px wide: 7 in at 300 dpi), pdf.
-    #[arg(long, value_name = "svg,png,pdf", default_value = "svg")]
-    format: String,
+    #[arg(long, value_name = "svg,png,pdf")]
+    format: Option<String>,
     /// Write DIR/report.html, one self-contained page of the run (with its figures, also
     /// written beside it).
     #[arg(long, value_name = "DIR")]
@@ -40,7 +40,13 @@ pub(crate) struct ReplayArgs {
 pub(crate) fn replay(args: ReplayArgs) -> Result<Outcome> {
     // A log that cannot be read or understood is bad input, like a bad world file.
     let loaded = tracksim::replay::load(&args.log).map_err(|e| BadInput(e.to_string()))?;
-    let formats = tracksim::figure::export::parse_formats(&args.format)
+    if args.format.is_some() && args.plots.is_none() && args.report.is_none() {
+        return Err(BadInput(
+            "--format: there are no figures to write without --plots or --report".into(),
+        )
+        .into());
+    }
+    let formats = tracksim::figure::export::parse_formats(args.format.as_deref().unwrap_or("svg"))
         .map_err(|e| BadInput(format!("--format: {e}")))?;
     let mut out = std::io::stdout().lock();
     if let (Some(a), Some(b)) = (&args.recover, &args.export_ros2) {

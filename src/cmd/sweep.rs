@@ -189,11 +189,20 @@ pub(crate) fn sweep(args: SweepArgs) -> Result<Outcome> {
         let out = out.unwrap_or_else(|| dirs[0].clone());
         // The figure's flags are checked before anything is written.
         figures.parse()?;
-        // The merged directory keeps the study, so that it can be merged or read again.
+        if sweep::collect(&dirs)?.is_empty() {
+            return Err(BadInput(format!(
+                "no point results in {}",
+                dirs.iter()
+                    .map(|d| d.display().to_string())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ))
+            .into());
+        }
+        // The merged directory keeps the study its page was made from, so that it can
+        // be merged or read again.
         if let Some(study) = sweep::StudyRecord::read(&dirs) {
-            if !out.join(sweep::STUDY_FILE).exists() {
-                study.write(&out)?;
-            }
+            study.write(&out)?;
         }
         let rows = publish(&out, &dirs, None, &figures)?;
         print_table(&rows, json)?;

@@ -247,12 +247,33 @@ pub fn svg(fig: &Figure) -> Result<String, Error> {
                 .map_err(err)?;
         }
         let (grid, bottom) = rest.split_vertically(grid_h as u32);
-        for (area, panel) in grid
+        let panel_w = width / columns as f64 - 2.0 * margin;
+        let title_lines = fig
+            .panels
+            .iter()
+            .filter_map(|p| p.title.as_ref())
+            .map(|t| wrap(t, sizes.text_px, panel_w).len())
+            .max()
+            .unwrap_or(0);
+        let column_y_area = |c: usize| {
+            fig.panels
+                .iter()
+                .skip(c)
+                .step_by(columns)
+                .map(|p| y_area_of(p, &sizes))
+                .fold(0.0, f64::max)
+        };
+        for (k, (area, panel)) in grid
             .split_evenly((grid_rows, columns))
             .iter()
             .zip(&fig.panels)
+            .enumerate()
         {
-            draw_panel(area, panel, &sizes)?;
+            let layout = PanelLayout {
+                y_area: column_y_area(k % columns),
+                title_lines,
+            };
+            draw_panel(area, panel, &sizes, &layout)?;
         }
         let (legend, caption_area) = bottom.split_vertically(legend_h as u32);
         for (k, row) in rows.iter().enumerate() {
@@ -309,15 +330,29 @@ fn ranges(panel: &Panel, plot_px: (f64, f64)) -> ((f64, f64), (f64, f64)) {
             (0.0, 1.0)
         };
     }
+    // A flat series still gets an axis a thousandth of its size wide, so that its ticks
+    // differ ("0.885067" five times is no axis).
+    let widen = |(a, b): (f64, f64)| {
+        let least = 1e-3 * a.abs().max(b.abs()).max(1.0);
+        if b - a >= least {
+            (a, b)
+        } else {
+            let mid = (a + b) / 2.0;
+            (mid - least / 2.0, mid + least / 2.0)
+        }
+    };
     let pad = |(a, b): (f64, f64), f: f64| {
-        let d = (b - a).abs().max(1e-9 * a.abs().max(1.0)) * f;
+        let (a, b) = widen((a, b));
+        let d = (b - a) * f;
         (a - d, b + d)
     };
     let x = pad(xs, 0.04);
     let y = match panel.y_axis {
         YAxis::Fit => pad(ys, 0.05),
         YAxis::FromZero => (0.0_f64.min(ys.0), pad(ys, 0.08).1),
-        YAxis::Log => (ys.0 / 1.3, ys.1 * 1.3),
+        // Down to the decade below the data, so that the lowest labelled tick is on it
+        // (plotters labels a log axis from its first power of ten).
+        YAxis::Log => (10f64.powf((ys.0 / 1.3).log10().floor()), ys.1 * 1.3),
     };
     if !panel.equal_axes {
         return (x, y);
@@ -332,64 +367,86 @@ fn ranges(panel: &Panel, plot_px: (f64, f64)) -> ((f64, f64), (f64, f64)) {
     )
 }
 
+/// Room for a panel's y tick labels and its rotated axis label, px: the longest tick of
+/// a rough y range.
+fn y_area_of(panel: &Panel, sizes: &Sizes) -> f64 {
+    let digits = if panel.y_axis == YAxis::Log {
+        // A log axis's ticks run over decades: "0.0001", "1e−5", "1000".
+        6
+    } else {
+        let y = ranges(panel, (1.0, 1.0)).1;
+        let step = (y.1 - y.0) / 6.0;
+        [y.0, y.1, (y.0 + y.1) / 2.0, y.1 - (y.1 - y.0) / 7.0]
+            .iter()
+            .map(|v| style::tick_on(round_to(*v, step), step).chars().count())
+            .max()
+            .unwrap_or(1)
+            .max(1)
+    };
+    digits_width(digits, sizes.text_px) + sizes.label_px * 2.2
+}
+
+/// What the panels of a figure share, so that they line up: the y label room of their
+/// column, the height of the tallest title.
+struct PanelLayout {
+    y_area: f64,
+    title_lines: usize,
+}
+
 fn draw_panel(
     area: &DrawingArea<SVGBackend, Shift>,
     panel: &Panel,
     sizes: &Sizes,
+    layout: &PanelLayout,
 ) -> Result<(), Error> {
-    let (w, h) = area.dim_in_pixel();
+    let (w, _) = area.dim_in_pixel();
     let margin = f64::from(sizes.margin_px);
-    let x_area = sizes.text_px * 1.6 + sizes.label_px * 1.8;
-    // Room for the longest tick label of a rough y range, then the rotated axis label.
-    let y_area_for = |y: (f64, f64)| {
-        let longest = [y.0, y.1, (y.0 + y.1) / 2.0, y.1 - (y.1 - y.0) / 7.0]
+    let line_h = sizes.text_px * 1.4;
+    let title_h =
+        layout.title_lines as f64 * line_h + if layout.title_lines > 0 { margin } else { 0.0 };
+    let (title_area, area) = area.split_vertically(title_h as u32);
+    // Titles at the tick labels' size, wrapped to the panel, centred.
+    if let Some(title) = &panel.title {
+        for (k, line) in wrap(title, sizes.text_px, f64::from(w) - 2.0 * margin)
             .iter()
-            .map(|v| {
-                style::tick(round_to(*v, (y.1 - y.0) / 10.0))
-                    .chars()
-                    .count()
-            })
-            .max()
-            .unwrap_or(1)
-            .max(1);
-        digits_width(longest, sizes.text_px) + sizes.label_px * 2.2
-    };
-    let title_h = if panel.title.is_some() {
-        sizes.text_px * 1.8
-    } else {
-        0.0
-    };
-    let rough = ranges(panel, (1.0, 1.0));
-    // A log axis's ticks run over decades: "0.0001", "1e−5", "1000".
-    let y_area = if panel.y_axis == YAxis::Log {
-        digits_width(6, sizes.text_px) + sizes.label_px * 2.2
-    } else {
-        y_area_for(rough.1)
-    };
+            .enumerate()
+        {
+            title_area
+                .draw(&Text::new(
+                    line.clone(),
+                    (
+                        (f64::from(w) / 2.0) as i32,
+                        (margin + (k as f64 + 0.5) * line_h) as i32,
+                    ),
+                    font(sizes.text_px).pos(Pos::new(HPos::Center, VPos::Center)),
+                ))
+                .map_err(err)?;
+        }
+    }
+    let (w, h) = area.dim_in_pixel();
+    let x_area = sizes.text_px * 1.6 + sizes.label_px * 1.8;
+    let y_area = layout.y_area;
     let plot_px = (
         f64::from(w) - y_area - 2.0 * margin,
-        f64::from(h) - x_area - title_h - 2.0 * margin,
+        f64::from(h) - x_area - 2.0 * margin,
     );
     let ((x0, x1), (y0, y1)) = ranges(panel, (plot_px.0.max(1.0), plot_px.1.max(1.0)));
-    let mut builder = ChartBuilder::on(area);
+    let mut builder = ChartBuilder::on(&area);
     builder
         .margin(sizes.margin_px)
         .x_label_area_size(x_area as u32)
         .y_label_area_size(y_area as u32);
-    if let Some(title) = &panel.title {
-        // At the tick labels' size: a third of a 7 in figure holds 30 characters of it.
-        builder.caption(title.clone(), font(sizes.text_px));
-    }
+    let steps = ((x1 - x0) / 6.0, (y1 - y0) / 6.0);
     match panel.y_axis {
         YAxis::Log => {
             let chart = builder
                 .build_cartesian_2d(x0..x1, (y0..y1).log_scale())
                 .map_err(err)?;
-            fill_panel(chart, panel, sizes, y1)
+            fill_panel(chart, panel, sizes, y1, steps)
         }
         _ => {
             let chart = builder.build_cartesian_2d(x0..x1, y0..y1).map_err(err)?;
-            fill_panel(chart, panel, sizes, y1)
+            fill_panel(chart, panel, sizes, y1, steps)
         }
     }
 }
@@ -410,6 +467,7 @@ fn fill_panel<Y>(
     panel: &Panel,
     sizes: &Sizes,
     y_top: f64,
+    (x_step, y_step): (f64, f64),
 ) -> Result<(), Error>
 where
     Y: Ranged<ValueType = f64> + ValueFormatter<f64>,
@@ -425,12 +483,16 @@ where
         .x_labels(6)
         // plotters' log axis keeps only the decades it is given labels for.
         .y_labels(if panel.y_axis == YAxis::Log { 24 } else { 6 })
-        .x_label_formatter(&|v| style::tick(*v))
+        .x_label_formatter(&|v| style::tick_on(*v, x_step))
         .y_label_formatter(&|v| {
-            if panel.y_axis == YAxis::Log && !style::one_two_five(*v) {
-                String::new()
+            if panel.y_axis == YAxis::Log {
+                if style::one_two_five(*v) {
+                    style::tick(*v)
+                } else {
+                    String::new()
+                }
             } else {
-                style::tick(*v)
+                style::tick_on(*v, y_step)
             }
         })
         .bold_line_style(style::LIGHT_GREY.stroke_width(1))
@@ -463,31 +525,23 @@ where
                 Mark::Line(stroke) => draw_line(&mut chart, pts, *stroke, lw)?,
                 Mark::MarkedLine { stroke, shape } => {
                     draw_line(&mut chart, pts.clone(), *stroke, lw)?;
-                    draw_markers(&mut chart, pts, *shape, r, stroke.colour.filled())?;
+                    draw_markers(&mut chart, pts, *shape, r, (stroke.colour, false, lw))?;
                 }
                 Mark::Points {
                     shape,
                     colour,
                     hollow,
-                } => {
-                    let st = if *hollow {
-                        colour.stroke_width(lw)
-                    } else {
-                        colour.filled()
-                    };
-                    draw_markers(&mut chart, pts, *shape, r, st)?;
-                }
+                } => draw_markers(&mut chart, pts, *shape, r, (*colour, *hollow, lw))?,
                 Mark::Clipped(colour) => {
                     let at_top = s.points.iter().map(|&(x, _)| (x, y_top));
-                    chart
-                        .draw_series(at_top.map(|c| TriangleMarker::new(c, r + 2, colour.filled())))
-                        .map_err(err)?;
+                    draw_markers(&mut chart, at_top, Shape::Triangle, r, (*colour, false, lw))?;
                 }
                 Mark::Cells(colour) => {
+                    let h = (lw / 2).max(1) as i32;
                     chart
                         .draw_series(pts.map(|c| {
                             EmptyElement::at(c)
-                                + Rectangle::new([(-1, -1), (1, 1)], colour.filled())
+                                + Rectangle::new([(-h, -h), (h, h)], colour.filled())
                         }))
                         .map_err(err)?;
                 }
@@ -542,37 +596,73 @@ fn draw_markers<Y>(
     pts: impl Iterator<Item = (f64, f64)>,
     shape: Shape,
     r: u32,
-    st: ShapeStyle,
+    (colour, hollow, lw): (RGBColor, bool, u32),
 ) -> Result<(), Error>
 where
     Y: Ranged<ValueType = f64> + ValueFormatter<f64>,
 {
-    let r = r as i32;
+    let (r, st) = (r as i32, marker_style(colour, hollow, lw));
+    match corners(shape, r) {
+        None => chart
+            .draw_series(pts.map(|c| EmptyElement::at(c) + Circle::new((0, 0), r, st)))
+            .map(|_| ()),
+        Some(k) if hollow => chart
+            .draw_series(pts.map(|c| EmptyElement::at(c) + PathElement::new(closed(&k), st)))
+            .map(|_| ()),
+        Some(k) => chart
+            .draw_series(pts.map(|c| EmptyElement::at(c) + Polygon::new(k.clone(), st)))
+            .map(|_| ()),
+    }
+    .map_err(err)
+}
+
+/// A marker, filled or hollow (its outline only). Plotters' own triangle always fills
+/// and a path never does, so every shape but the circle is drawn from its corners: as a
+/// polygon when filled, a closed path when hollow.
+fn marker_style(colour: RGBColor, hollow: bool, lw: u32) -> ShapeStyle {
+    if hollow {
+        colour.stroke_width(lw)
+    } else {
+        colour.filled()
+    }
+}
+
+/// A marker's corners round its centre, px; `None` for the circle.
+fn corners(shape: Shape, r: i32) -> Option<Vec<(i32, i32)>> {
     match shape {
-        Shape::Circle => chart
-            .draw_series(pts.map(|c| Circle::new(c, r, st)))
-            .map(|_| ()),
-        Shape::Square => chart
-            .draw_series(pts.map(|c| EmptyElement::at(c) + Rectangle::new([(-r, -r), (r, r)], st)))
-            .map(|_| ()),
-        Shape::Triangle => chart
-            .draw_series(pts.map(|c| TriangleMarker::new(c, r + 1, st)))
-            .map(|_| ()),
-        Shape::Diamond => chart
-            .draw_series(pts.map(|c| {
-                EmptyElement::at(c)
-                    + PathElement::new(
-                        vec![
-                            (0, -r - 1),
-                            (r + 1, 0),
-                            (0, r + 1),
-                            (-r - 1, 0),
-                            (0, -r - 1),
-                        ],
-                        st,
-                    )
-            }))
-            .map(|_| ()),
+        Shape::Circle => None,
+        Shape::Square => Some(vec![(-r, -r), (r, -r), (r, r), (-r, r)]),
+        Shape::Triangle => {
+            let t = f64::from(r + 2);
+            let (dx, dy) = ((t * 0.87).round() as i32, (t * 0.5).round() as i32);
+            Some(vec![(0, -(t as i32)), (dx, dy), (-dx, dy)])
+        }
+        Shape::Diamond => {
+            let d = r + 2;
+            Some(vec![(0, -d), (d, 0), (0, d), (-d, 0)])
+        }
+    }
+}
+
+fn closed(corners: &[(i32, i32)]) -> Vec<(i32, i32)> {
+    let mut out = corners.to_vec();
+    out.extend(corners.first().copied());
+    out
+}
+
+/// A marker at a pixel of the legend.
+fn legend_marker(
+    area: &DrawingArea<SVGBackend, Shift>,
+    at: (i32, i32),
+    shape: Shape,
+    r: i32,
+    (colour, hollow, lw): (RGBColor, bool, u32),
+) -> Result<(), Error> {
+    let st = marker_style(colour, hollow, lw);
+    match corners(shape, r) {
+        None => area.draw(&Circle::new(at, r, st)),
+        Some(k) if hollow => area.draw(&(EmptyElement::at(at) + PathElement::new(closed(&k), st))),
+        Some(k) => area.draw(&(EmptyElement::at(at) + Polygon::new(k, st))),
     }
     .map_err(err)
 }
@@ -616,35 +706,17 @@ fn draw_legend_entry(
         .map_err(err)?;
     }
     if let Some((shape, colour, hollow)) = shape {
-        let st = if hollow {
-            colour.stroke_width(lw)
-        } else {
-            colour.filled()
-        };
-        match shape {
-            Shape::Circle => area.draw(&Circle::new(mid, r, st)),
-            Shape::Square => area.draw(&Rectangle::new(
-                [(mid.0 - r, mid.1 - r), (mid.0 + r, mid.1 + r)],
-                st,
-            )),
-            Shape::Triangle => area.draw(&TriangleMarker::new(mid, r + 1, st)),
-            Shape::Diamond => area.draw(&PathElement::new(
-                vec![
-                    (mid.0, mid.1 - r - 1),
-                    (mid.0 + r + 1, mid.1),
-                    (mid.0, mid.1 + r + 1),
-                    (mid.0 - r - 1, mid.1),
-                    (mid.0, mid.1 - r - 1),
-                ],
-                st,
-            )),
-        }
-        .map_err(err)?;
+        legend_marker(area, mid, shape, r, (colour, hollow, lw))?;
+    }
+    if let Mark::Clipped(colour) = mark {
+        legend_marker(area, mid, Shape::Triangle, r, (*colour, false, lw))?;
     }
     match mark {
-        Mark::Clipped(colour) => area.draw(&TriangleMarker::new(mid, r + 2, colour.filled())),
         Mark::Cells(colour) => area.draw(&Rectangle::new(
-            [(mid.0 - 2, mid.1 - 2), (mid.0 + 2, mid.1 + 2)],
+            [
+                (mid.0 - lw as i32, mid.1 - lw as i32),
+                (mid.0 + lw as i32, mid.1 + lw as i32),
+            ],
             colour.filled(),
         )),
         Mark::Outline => area.draw(&PathElement::new(line, BLACK.stroke_width(lw))),

@@ -224,14 +224,20 @@ pub fn png(svg: &str) -> Result<Vec<u8>, ExportError> {
     })
 }
 
-/// The SVG as a one-page PDF of the SVG's size (one SVG pixel = one point), its text
+/// The width of a PDF page, pt: 7 in, a paper's full text width, so that a figure's
+/// text (at least 1/63 of its width) is at least 8 pt at the PDF's own size.
+pub const PDF_WIDTH_PT: f32 = 504.0;
+
+/// The SVG as a one-page PDF [`PDF_WIDTH_PT`] wide, the height in proportion, its text
 /// set in an embedded subset of [`FONT_FAMILY`].
 pub fn pdf(svg: &str) -> Result<Vec<u8>, ExportError> {
     let tree = parse(svg)?;
+    // svg2pdf maps `dpi` SVG pixels to an inch (72 pt).
+    let dpi = tree.size().width() * 72.0 / PDF_WIDTH_PT;
     let bytes = svg2pdf::to_pdf(
         &tree,
         svg2pdf::ConversionOptions::default(),
-        svg2pdf::PageOptions::default(),
+        svg2pdf::PageOptions { dpi },
     )
     .map_err(|e| ExportError::Render {
         format: Format::Pdf,
@@ -428,8 +434,8 @@ mod tests {
         assert!(contains(&pdf, b"/FontFile2") || contains(&pdf, b"/FontFile3"));
         assert!(contains(&pdf, b"DejaVuSans"), "the font's name");
         assert!(contains(&pdf, b"/ToUnicode"), "the text is searchable");
-        // The page is the SVG's size in points.
-        assert!(contains(&pdf, b"/MediaBox [0 0 900 500]"));
+        // 7 in wide (504 pt), the height in proportion.
+        assert!(contains(&pdf, b"/MediaBox [0 0 504 280]"));
         assert!(!contains(&pdf, b"/CreationDate") && !contains(&pdf, b"/ID"));
     }
 

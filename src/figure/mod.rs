@@ -15,8 +15,10 @@ pub use export::Format;
 use std::path::{Path, PathBuf};
 
 #[derive(Debug, thiserror::Error)]
-#[error("drawing {path}: {reason}")]
+#[error("{action} {path}: {reason}")]
 pub struct FigureError {
+    /// "drawing" or "writing".
+    pub action: &'static str,
     pub path: String,
     pub reason: String,
 }
@@ -33,6 +35,7 @@ pub struct Drawn {
 /// Draws `figure` as the file `stem`.
 pub fn draw(stem: &str, figure: &chart::Figure) -> Result<Drawn, FigureError> {
     let svg = chart::svg(figure).map_err(|reason| FigureError {
+        action: "drawing",
         path: format!("{stem}.svg"),
         reason,
     })?;
@@ -47,6 +50,7 @@ pub fn draw(stem: &str, figure: &chart::Figure) -> Result<Drawn, FigureError> {
 /// Writes each figure into `dir` in each format; returns the files written.
 pub fn write(drawn: &[Drawn], dir: &Path, formats: &[Format]) -> Result<Vec<PathBuf>, FigureError> {
     let failed = |path: &Path, reason: String| FigureError {
+        action: "writing",
         path: path.display().to_string(),
         reason,
     };

@@ -8,8 +8,9 @@ use crate::replay::Replay;
 use crate::scene::Obstacle;
 use crate::sim::Sample;
 
-/// Width of a run's time-series figures, px.
-const WIDTH: u32 = 900;
+/// Width of a run's time-series figures, px. Plotters rounds SVG coordinates to whole
+/// pixels, so figures are drawn large: at 1800 px a step is 0.1 mm of a 7 in print.
+const WIDTH: u32 = 1800;
 
 /// A run's figures, by file stem, in the order a reader takes them.
 pub fn figures(replay: &Replay) -> Vec<(&'static str, Figure)> {
@@ -161,7 +162,7 @@ fn time_figure(title: &str, panels: Vec<Panel>) -> Figure {
     Figure {
         title: title.into(),
         width: WIDTH,
-        panel_height: if stacked { 330 } else { 450 },
+        panel_height: if stacked { 660 } else { 900 },
         columns: 1,
         panels,
         caption: Vec::new(),
@@ -263,8 +264,8 @@ fn xy(replay: &Replay) -> Figure {
     ]);
     Figure {
         title: "path against the reference".into(),
-        width: 800,
-        panel_height: 760,
+        width: 1600,
+        panel_height: 1520,
         columns: 1,
         panels: vec![p],
         caption: Vec::new(),

@@ -80,7 +80,9 @@ impl Stroke {
     /// The n-th series without a role: colour and dash both change, so neighbours differ
     /// in greyscale too.
     pub fn nth(n: usize) -> Self {
-        Self::new(series_colour(n), Dash::nth(n))
+        // The dash steps once more every round of the palette, so that the first 18
+        // series all differ.
+        Self::new(series_colour(n), Dash::nth(n + n / SERIES.len()))
     }
 }
 
@@ -91,23 +93,20 @@ pub const ODOMETRY: Stroke = Stroke::new(okabe_ito::VERMILLION, Dash::Dashed);
 /// What the robot was asked to follow: dotted.
 pub const REFERENCE: Stroke = Stroke::new(okabe_ito::BLACK, Dash::Dotted);
 
-/// Marker shapes; filled ones are ours, hollow ones the paper's.
+/// Marker shapes; filled ones are ours, hollow ones the paper's. The triangle is kept
+/// for runs that lost the track (drawn on a panel's top edge).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Shape {
     Circle,
     Square,
-    Triangle,
     Diamond,
+    Triangle,
 }
 
 impl Shape {
+    /// The n-th marker of a series: never the lost runs' triangle.
     pub fn nth(n: usize) -> Shape {
-        [
-            Shape::Circle,
-            Shape::Square,
-            Shape::Triangle,
-            Shape::Diamond,
-        ][n % 4]
+        [Shape::Circle, Shape::Square, Shape::Diamond][n % 3]
     }
 }
 
@@ -161,15 +160,29 @@ pub fn tick(v: f64) -> String {
     }
     let a = v.abs();
     let text = if a != 0.0 && !(1e-4..1e7).contains(&a) {
-        let s = format!("{v:e}");
+        // Rust normalises the mantissa after rounding it: −9.99999e−11 is "−1.000e−10".
+        let s = format!("{v:.3e}");
         let (m, e) = s.split_once('e').unwrap_or((&s, "0"));
-        let m: f64 = m.parse().unwrap_or(0.0);
-        format!("{}e{e}", trim(&format!("{m:.3}")))
+        format!("{}e{e}", trim(m))
     } else {
         trim(&format!("{v:.6}"))
     };
     let text = if text == "-0" { "0".to_string() } else { text };
     text.replace('-', "−")
+}
+
+/// A tick label for `v` on an axis whose ticks are about `step` apart: rounded to the
+/// step's precision (one digit more), so that a tick at 1e−26 on an axis of 0.1 steps
+/// reads "0" and ticks 0.0002 apart read "0.8852", not "0.885067".
+pub fn tick_on(v: f64, step: f64) -> String {
+    if !(step.is_finite() && step > 0.0) {
+        return tick(v);
+    }
+    if v.abs() < step * 1e-6 {
+        return "0".into();
+    }
+    let decimals = ((-step.log10().floor()).max(0.0) as usize + 1).min(15);
+    tick(format!("{v:.decimals$}").parse().unwrap_or(v))
 }
 
 /// Whether `v` is 1, 2 or 5 times a power of ten: the ticks a log axis labels (the
@@ -212,6 +225,17 @@ mod tests {
         assert_eq!(tick(2.5e-5), "2.5e−5");
         assert_eq!(tick(0.0001), "0.0001");
         assert_eq!(tick(f64::NAN), "");
+        assert_eq!(tick(-9.99999e-11), "−1e−10");
+    }
+
+    #[test]
+    fn ticks_are_as_precise_as_their_step() {
+        assert_eq!(tick_on(1.292e-26, 0.2), "0");
+        assert_eq!(tick_on(0.885_200_000_01, 0.0002), "0.8852");
+        assert_eq!(tick_on(0.885, 0.0002), "0.885");
+        assert_eq!(tick_on(5000.0, 1000.0), "5000");
+        assert_eq!(tick_on(0.30000000000000004, 0.1), "0.3");
+        assert_eq!(tick_on(-2.5e-5, 5e-6), "−2.5e−5");
     }
 
     #[test]
@@ -236,7 +260,17 @@ mod tests {
 
     #[test]
     fn neighbouring_series_differ_in_more_than_colour() {
-        for n in 0..6 {
+        let looks: std::collections::BTreeSet<_> = (0..18)
+            .map(|n| {
+                (
+                    Stroke::nth(n).colour.0,
+                    Stroke::nth(n).colour.2,
+                    Stroke::nth(n).dash as u8,
+                )
+            })
+            .collect();
+        assert_eq!(looks.len(), 18);
+        for n in 0..5 {
             let (a, b) = (Stroke::nth(n), Stroke::nth(n + 1));
             assert_ne!(a.dash, b.dash);
             assert_ne!(a.colour, b.colour);

@@ -7,7 +7,7 @@
 //! the panel's top edge, left out of the mean and the band, and counted in the caption.
 
 use super::chart::{Band, Figure, Mark, Panel, Series, YAxis};
-use super::style::{self, Dash, Shape, Stroke};
+use super::style::{self, Shape, Stroke};
 use crate::control::{TrackerGains, TrackerKind};
 use crate::study::paper;
 use crate::study::sweep::PointResult;
@@ -91,11 +91,10 @@ pub fn figure(
         }
     }
     let shape = |to: f64| Shape::nth(shapes_of.iter().position(|t| close(*t, to)).unwrap_or(0));
-    let seeds = results
-        .iter()
-        .map(|r| r.point.seed)
-        .collect::<std::collections::BTreeSet<_>>()
-        .len();
+    // Seeds that gave a figure, per point (fewest, most), and what could not be drawn.
+    let mut seeds = (usize::MAX, 0);
+    let failed = results.iter().filter(|r| error_mm(r).is_none()).count();
+    let mut not_positive = 0;
     let (v_lo, v_hi) = results
         .iter()
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), r| {
@@ -138,9 +137,16 @@ pub fn figure(
                 let (mut line, mut band, mut clipped) = (Vec::new(), Vec::new(), Vec::new());
                 for &v in &vrefs {
                     let mut kept = Vec::new();
+                    let mut measured = 0;
                     for r in at_to.iter().filter(|r| close(r.point.vref, v)) {
                         let Some(e) = error_mm(r) else { continue };
                         runs += 1;
+                        measured += 1;
+                        if style_of.log_y && e <= 0.0 {
+                            // Not on a log axis; counted in the caption.
+                            not_positive += 1;
+                            continue;
+                        }
                         if e > style_of.lost_above_mm {
                             // Side by side per To, so that one To's triangle does not
                             // hide another's at the same Vref.
@@ -154,6 +160,9 @@ pub fn figure(
                             kept.push(e);
                         }
                     }
+                    if measured > 0 {
+                        seeds = (seeds.0.min(measured), seeds.1.max(measured));
+                    }
                     if let Some(mean) = crate::study::aggregate::mean(&kept) {
                         line.push((v, mean));
                         let lo = kept.iter().copied().fold(f64::INFINITY, f64::min);
@@ -161,7 +170,7 @@ pub fn figure(
                         band.push((v, lo, hi));
                     }
                 }
-                let stroke = Stroke::new(style::series_colour(k), Dash::nth(k));
+                let stroke = Stroke::nth(k);
                 let who = if dynamic {
                     "tracksim"
                 } else {
@@ -225,12 +234,29 @@ pub fn figure(
         }
     }
     let columns = plants.len().max(1);
-    let width = (640 * columns as u32).max(900);
+    // Drawn large, as a run's figures are (`run::WIDTH`).
+    let width = (1280 * columns as u32).max(1800);
+    let seed_text = match seeds {
+        (1, 1) => "1 seed".to_string(),
+        (a, b) if a == b => format!("{a} seeds"),
+        (a, b) if a <= b => format!("{a} to {b} seeds"),
+        _ => "no seed".to_string(),
+    };
     let mut caption = vec![format!(
-        "Lines: the mean over {seeds} seed{} of each point's max error{}; hollow markers: the paper's tables at their own points.",
-        if seeds == 1 { "" } else { "s" },
-        if seeds > 1 { ", band: min to max over the seeds" } else { "" },
+        "Lines: the mean over {seed_text} of each point's max error{}; hollow markers: the paper's tables at their own points.",
+        if seeds.1 > 1 { ", band: min to max over the seeds" } else { "" },
     )];
+    if failed > 0 {
+        caption.push(format!(
+            "{failed} of {} points failed to run or measured no error, and are not drawn.",
+            results.len()
+        ));
+    }
+    if not_positive > 0 {
+        caption.push(format!(
+            "{not_positive} runs with a max error of 0 are not drawn on the log axis."
+        ));
+    }
     caption.push(if lost.is_empty() {
         format!(
             "No run lost the track (max error above {} mm).",

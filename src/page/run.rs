@@ -4,8 +4,23 @@
 use super::{document, figure, number};
 use crate::figure::Drawn;
 use crate::replay::Replay;
+use crate::report::{criterion_unit, Bound};
 use crate::study::paper;
 use maud::{html, Markup};
+
+/// A figure's cell: counts (names without a unit suffix, whole numbers) as integers,
+/// the rest to six decimals, as the summary writes them.
+fn figure_cell(name: &str, v: Option<f64>) -> Markup {
+    let whole = v.is_some_and(|x| x.fract() == 0.0 && x.abs() < 1e15);
+    number(
+        v,
+        if criterion_unit(name).is_none() && whole {
+            0
+        } else {
+            6
+        },
+    )
+}
 
 fn settings(r: &Replay, log: &str) -> Markup {
     let w = &r.world;
@@ -48,9 +63,9 @@ fn verdict(r: &Replay) -> Markup {
             @for v in &rep.criteria {
                 tr.fail[!v.pass] {
                     td { code { (v.name) } }
-                    (number(v.value, 6))
-                    td { (format!("{:?}", v.bound).to_lowercase()) }
-                    (number(Some(v.limit), 6))
+                    (figure_cell(v.name, v.value))
+                    td { (match v.bound { Bound::AtMost => "≤", Bound::AtLeast => "≥" }) }
+                    (figure_cell(v.name, Some(v.limit)))
                     td { @if v.pass { "pass" } @else { "fail" } }
                 }
             }
@@ -73,7 +88,7 @@ fn figures_table(r: &Replay) -> Markup {
     html! {
         table #figures-table {
             tr { th { "figure" } th { "value" } }
-            @for (name, x) in &numbers { tr { td { code { (name) } } (number(Some(*x), 6)) } }
+            @for (name, x) in &numbers { tr { td { code { (name) } } (figure_cell(name, Some(*x))) } }
         }
     }
 }

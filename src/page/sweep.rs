@@ -2,6 +2,7 @@
 //! whole table, and the points that failed or lost the track.
 
 use super::{document, figure, number};
+use crate::figure::style::tick;
 use crate::figure::sweep::{LostRun, SweepStyle};
 use crate::figure::Drawn;
 use crate::study::sweep::{row_cells, PointResult, Row, StudyRecord, COLUMNS};
@@ -58,7 +59,7 @@ fn settings(p: &SweepPage) -> Markup {
             tr { th { "Vref (m/s)" } td { (vrefs.iter().map(f64::to_string).collect::<Vec<_>>().join(", ")) } }
             tr { th { "seeds run" } td { (seeds) } }
             tr { th { "points" } td { (p.results.len()) } }
-            tr { th { "lost the track" } td { "max error above " (p.style.lost_above_mm) " mm" } }
+            tr { th { "lost the track" } td { "max error above " (tick(p.style.lost_above_mm)) " mm" } }
             @if let Some(s) = p.study {
                 tr { th { "--set" } td {
                     @if s.sets.is_empty() { "none" }
@@ -128,9 +129,9 @@ fn failures(p: &SweepPage) -> Markup {
             } }
         }
         h3 { "Runs that lost the track (" (p.lost.len()) ")" }
-        @if p.lost.is_empty() { p { "None: every run stayed within " (p.style.lost_above_mm) " mm." } }
+        @if p.lost.is_empty() { p { "None: every run stayed within " (tick(p.style.lost_above_mm)) " mm." } }
         @else {
-            p { "Their max error is above " (p.style.lost_above_mm) " mm; the figure draws them at its top edge and leaves them out of its mean (the tables keep them)." }
+            p { "Their max error is above " (tick(p.style.lost_above_mm)) " mm; the figure draws them at its top edge and leaves them out of its mean (the tables keep them)." }
             ul #lost { @for l in p.lost {
                 li { code { (l.id) } ": " (format!("{:.1}", l.error_mm)) " mm" }
             } }
@@ -182,6 +183,7 @@ pub fn write(
     });
     let path = out.join(super::REPORT);
     std::fs::write(&path, page).map_err(|e| crate::figure::FigureError {
+        action: "writing",
         path: path.display().to_string(),
         reason: e.to_string(),
     })?;

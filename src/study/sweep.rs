@@ -532,7 +532,9 @@ impl StudyRecord {
     pub fn write(&self, out: &Path) -> std::io::Result<()> {
         std::fs::create_dir_all(out)?;
         let path = out.join(STUDY_FILE);
-        let tmp = path.with_extension("json.tmp");
+        // Shards of one sweep write the same study into one directory at once: each
+        // through its own temporary file.
+        let tmp = path.with_extension(format!("json.{}.tmp", std::process::id()));
         std::fs::write(
             &tmp,
             serde_json::to_vec_pretty(self).map_err(std::io::Error::other)?,
