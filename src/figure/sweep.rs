@@ -244,7 +244,7 @@ pub fn figure(
     };
     let mut caption = vec![format!(
         "Lines: the mean over {seed_text} of each point's max error{}; hollow markers: the paper's tables at their own points.",
-        if seeds.1 > 1 { ", band: min to max over the seeds" } else { "" },
+        if seeds.1 > 1 { ", band: min to max over the seeds, where they differ" } else { "" },
     )];
     if failed > 0 {
         caption.push(format!(
@@ -290,7 +290,9 @@ pub fn figure(
         figure: Figure {
             title: "max error against Vref".into(),
             width,
-            panel_height: (width as f64 / columns as f64 * 0.95) as u32,
+            // One panel is a landscape figure; side by side, panels are near square.
+            panel_height: (width as f64 / columns as f64 * if columns == 1 { 0.6 } else { 0.95 })
+                as u32,
             columns,
             panels,
             caption,
