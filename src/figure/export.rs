@@ -6,9 +6,9 @@
 //! built on usvg 0.45, so resvg is held at 0.45.1). Text is laid out with
 //! [`FONT_FAMILY`] alone: no system font is ever looked at, and every generic family
 //! (`sans-serif`, `serif`, `monospace`, …) and any family name that is not DejaVu Sans
-//! falls back to it. The PNG is rasterised at [`PNG_WIDTH_PX`] wide; the PDF keeps the
-//! SVG's size as its page (one SVG pixel = one PDF point) with its text as real,
-//! searchable text in an embedded subset of the font.
+//! falls back to it. The PNG is rasterised at [`PNG_WIDTH_PX`] wide; the PDF's page is
+//! [`PDF_WIDTH_PT`] wide, the height in proportion, with its text as real, searchable
+//! text in an embedded subset of the font.
 //!
 //! The same SVG gives byte-identical PNG and PDF: resvg and tiny-skia draw without
 //! randomness, and svg2pdf writes neither a date nor a document /ID (its document info
@@ -21,7 +21,6 @@
 //! `<image>` elements are drawn only from `data:` URLs holding an SVG; nothing is read
 //! from disk. Plotters' SVG backend writes none for tracksim's figures.
 //!
-//! This module stands alone (no other tracksim module is used).
 
 use resvg::tiny_skia;
 use resvg::usvg;
