@@ -779,3 +779,48 @@ mod odd_grids {
         assert!(steps.parse::<u64>().is_ok(), "{steps}");
     }
 }
+
+#[test]
+fn a_long_runs_time_series_are_thinned_to_the_pixels_they_fill() {
+    let dir = scratch("long_run");
+    let world = dir.join("long_circle.toml");
+    let text = tracksim::world::builtin_text("circle")
+        .unwrap()
+        .replace("duration = 35.0", "duration = 3000.0");
+    std::fs::write(&world, text).unwrap();
+    let log = dir.join("long.mcap");
+    assert_exit(
+        &tracksim(&[
+            "run",
+            world.to_str().unwrap(),
+            "--out",
+            log.to_str().unwrap(),
+        ]),
+        0,
+    );
+    let plots = dir.join("plots");
+    assert_exit(
+        &tracksim(&[
+            "replay",
+            log.to_str().unwrap(),
+            "--plots",
+            plots.to_str().unwrap(),
+        ]),
+        0,
+    );
+    let svg = std::fs::read_to_string(plots.join("error.svg")).unwrap();
+    let doc = roxmltree::Document::parse(&svg).unwrap();
+    let (_, _, width, _) = frame(&doc);
+    let longest = doc
+        .descendants()
+        .filter(|n| n.tag_name().name() == "polyline")
+        .map(|n| n.attribute("points").unwrap().split_whitespace().count())
+        .max()
+        .unwrap();
+    // 30 000 samples; at most four points a pixel column, and still a line.
+    assert!(
+        longest <= 4 * width as usize + 4,
+        "{longest} points over {width} px"
+    );
+    assert!(longest > 100, "{longest}");
+}

@@ -522,7 +522,11 @@ where
         for s in panel.series.iter().filter(|s| order(&s.mark) == pass) {
             let pts = s.points.iter().copied();
             match &s.mark {
-                Mark::Line(stroke) => draw_line(&mut chart, pts, *stroke, lw)?,
+                Mark::Line(stroke) => {
+                    let plot_w = chart.plotting_area().dim_in_pixel().0;
+                    let thinned = thin(&s.points, (x_range_of(&chart), plot_w));
+                    draw_line(&mut chart, thinned.iter().copied(), *stroke, lw)?
+                }
                 Mark::MarkedLine { stroke, shape } => {
                     draw_line(&mut chart, pts.clone(), *stroke, lw)?;
                     draw_markers(&mut chart, pts, *shape, r, (stroke.colour, false, lw))?;
@@ -562,6 +566,62 @@ where
         )))
         .map_err(err)?;
     Ok(())
+}
+
+fn x_range_of<Y>(chart: &PanelChart<'_, '_, Y>) -> (f64, f64)
+where
+    Y: Ranged<ValueType = f64> + ValueFormatter<f64>,
+{
+    let r = chart.x_range();
+    (r.start, r.end)
+}
+
+/// A time series thinned to what `px` pixel columns over `x` can show: in each column,
+/// the first, lowest, highest and last point, in their order. The line drawn is the same
+/// to the pixel (every column keeps its extremes and its ends), and a run of hours no
+/// longer writes a line of millions of points. Left as it is when x goes backwards (a
+/// path) or there are at most four points a column.
+fn thin(
+    points: &[(f64, f64)],
+    ((x0, x1), px): ((f64, f64), u32),
+) -> std::borrow::Cow<'_, [(f64, f64)]> {
+    use std::borrow::Cow;
+    let columns = px.max(1) as usize;
+    let ordered = points.windows(2).all(|w| w[0].0 <= w[1].0);
+    let span = x1 - x0;
+    if points.len() <= 4 * columns || !ordered || !(span.is_finite() && span > 0.0) {
+        return Cow::Borrowed(points);
+    }
+    let column = |x: f64| {
+        (((x - x0) / (x1 - x0) * columns as f64).floor().max(0.0) as usize).min(columns - 1)
+    };
+    let mut out = Vec::with_capacity(4 * columns);
+    let mut start = 0;
+    while start < points.len() {
+        let c = column(points[start].0);
+        let mut end = start;
+        while end + 1 < points.len() && column(points[end + 1].0) == c {
+            end += 1;
+        }
+        let bucket = &points[start..=end];
+        let lowest = (0..bucket.len())
+            .min_by(|&a, &b| bucket[a].1.total_cmp(&bucket[b].1))
+            .unwrap_or(0);
+        let highest = (0..bucket.len())
+            .max_by(|&a, &b| bucket[a].1.total_cmp(&bucket[b].1))
+            .unwrap_or(0);
+        let mut keep = [0, lowest, highest, bucket.len() - 1];
+        keep.sort_unstable();
+        let mut last = usize::MAX;
+        for k in keep {
+            if k != last {
+                out.push(bucket[k]);
+                last = k;
+            }
+        }
+        start = end + 1;
+    }
+    Cow::Owned(out)
 }
 
 fn draw_line<Y>(
@@ -743,6 +803,39 @@ mod tests {
         for l in &lines {
             assert!(text_width(l, 16.0) <= 300.0 || !l.contains(' '), "{l}");
         }
+    }
+
+    #[test]
+    fn a_thinned_series_keeps_each_columns_ends_and_extremes() {
+        let points: Vec<(f64, f64)> = (0..100_000)
+            .map(|k| {
+                let t = k as f64 * 1e-3;
+                (t, (t * 7.0).sin() + if k == 51_234 { 5.0 } else { 0.0 })
+            })
+            .collect();
+        let thinned = thin(&points, ((0.0, 100.0), 500));
+        assert!(thinned.len() <= 4 * 500, "{}", thinned.len());
+        assert_eq!(thinned.first(), points.first());
+        assert_eq!(thinned.last(), points.last());
+        // The one spike survives, and the extremes per column are the originals'.
+        assert!(thinned.iter().any(|p| p.1 > 4.0));
+        for c in 0..500 {
+            // Columns as `thin` cuts them.
+            let column = |v: &[(f64, f64)]| {
+                v.iter()
+                    .filter(|p| ((p.0 / 100.0 * 500.0).floor() as usize).min(499) == c)
+                    .map(|p| p.1)
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), y| {
+                        (lo.min(y), hi.max(y))
+                    })
+            };
+            assert_eq!(column(&thinned), column(&points), "column {c}");
+        }
+        assert!(thinned.windows(2).all(|w| w[0].0 <= w[1].0));
+        // A path (x going back) and a short series are drawn as they are.
+        let path = vec![(0.0, 0.0), (1.0, 1.0), (0.5, 2.0)];
+        assert_eq!(thin(&path, ((0.0, 1.0), 1)).len(), 3);
+        assert_eq!(thin(&points[..100], ((0.0, 1.0), 500)).len(), 100);
     }
 
     #[test]
