@@ -27,6 +27,11 @@ pub(crate) enum Outcome {
 #[error("{0}")]
 pub(crate) struct BadInput(String);
 
+/// A `--format` list (svg, png, pdf); a bad one is bad input.
+pub(crate) fn parse_formats(list: &str) -> Result<Vec<tracksim::figure::Format>, BadInput> {
+    tracksim::figure::export::parse_formats(list).map_err(|e| BadInput(format!("--format: {e}")))
+}
+
 pub(crate) fn jobs_or_cores(jobs: Option<usize>) -> usize {
     jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
 }

@@ -46,8 +46,7 @@ pub(crate) fn replay(args: ReplayArgs) -> Result<Outcome> {
         )
         .into());
     }
-    let formats = tracksim::figure::export::parse_formats(args.format.as_deref().unwrap_or("svg"))
-        .map_err(|e| BadInput(format!("--format: {e}")))?;
+    let formats = super::parse_formats(args.format.as_deref().unwrap_or("svg"))?;
     let mut out = std::io::stdout().lock();
     if let (Some(a), Some(b)) = (&args.recover, &args.export_ros2) {
         if a == b {
@@ -95,14 +94,10 @@ pub(crate) fn replay(args: ReplayArgs) -> Result<Outcome> {
             }
         }
         if let Some(dir) = &args.report {
-            for f in tracksim::figure::write(&drawn, dir, &formats)? {
+            let log = args.log.display().to_string();
+            for f in tracksim::page::run::write(dir, &loaded, &log, &drawn, &formats)? {
                 writeln!(out, "wrote {}", f.display())?;
             }
-            let page =
-                tracksim::page::run::render(&loaded, &args.log.display().to_string(), &drawn);
-            let path = dir.join(tracksim::page::REPORT);
-            std::fs::write(&path, page).with_context(|| format!("writing {}", path.display()))?;
-            writeln!(out, "wrote {}", path.display())?;
         }
     }
     if let Some(damage) = loaded.contents.damage_text() {

@@ -91,8 +91,7 @@ impl FigureArgs {
         tracksim::figure::sweep::SweepStyle,
         Vec<tracksim::figure::Format>,
     )> {
-        let formats = tracksim::figure::export::parse_formats(&self.format)
-            .map_err(|e| BadInput(format!("--format: {e}")))?;
+        let formats = super::parse_formats(&self.format)?;
         if !(self.lost_above_mm.is_finite() && self.lost_above_mm > 0.0) {
             return Err(BadInput(format!(
                 "--lost-above-mm: must be a finite number > 0, got {}",

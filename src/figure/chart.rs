@@ -9,7 +9,7 @@
 use super::style::{self, Dash, Shape, Sizes, Stroke};
 use plotters::coord::ranged1d::ValueFormatter;
 use plotters::coord::types::RangedCoordf64;
-use plotters::coord::Shift;
+use plotters::coord::{CoordTranslate, Shift};
 use plotters::element::{DashedPathElement, DottedPathElement};
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
@@ -255,14 +255,10 @@ pub fn svg(fig: &Figure) -> Result<String, Error> {
             .map(|t| wrap(t, sizes.text_px, panel_w).len())
             .max()
             .unwrap_or(0);
-        let column_y_area = |c: usize| {
-            fig.panels
-                .iter()
-                .skip(c)
-                .step_by(columns)
-                .map(|p| y_area_of(p, &sizes))
-                .fold(0.0, f64::max)
-        };
+        let mut column_y_area = vec![0.0_f64; columns];
+        for (k, p) in fig.panels.iter().enumerate() {
+            column_y_area[k % columns] = column_y_area[k % columns].max(y_area_of(p, &sizes));
+        }
         for (k, (area, panel)) in grid
             .split_evenly((grid_rows, columns))
             .iter()
@@ -270,7 +266,7 @@ pub fn svg(fig: &Figure) -> Result<String, Error> {
             .enumerate()
         {
             let layout = PanelLayout {
-                y_area: column_y_area(k % columns),
+                y_area: column_y_area[k % columns],
                 title_lines,
             };
             draw_panel(area, panel, &sizes, &layout)?;
@@ -520,25 +516,26 @@ where
     };
     for pass in 0..3 {
         for s in panel.series.iter().filter(|s| order(&s.mark) == pass) {
+            let area = chart.plotting_area();
             let pts = s.points.iter().copied();
             match &s.mark {
                 Mark::Line(stroke) => {
-                    let plot_w = chart.plotting_area().dim_in_pixel().0;
-                    let thinned = thin(&s.points, (x_range_of(&chart), plot_w));
-                    draw_line(&mut chart, thinned.iter().copied(), *stroke, lw)?
+                    let r = chart.x_range();
+                    let thinned = thin(&s.points, ((r.start, r.end), area.dim_in_pixel().0));
+                    draw_stroke(area, thinned.to_vec(), *stroke, lw)?
                 }
                 Mark::MarkedLine { stroke, shape } => {
-                    draw_line(&mut chart, pts.clone(), *stroke, lw)?;
-                    draw_markers(&mut chart, pts, *shape, r, (stroke.colour, false, lw))?;
+                    draw_stroke(area, pts.clone().collect(), *stroke, lw)?;
+                    draw_markers(area, pts, *shape, r, (stroke.colour, false, lw))?;
                 }
                 Mark::Points {
                     shape,
                     colour,
                     hollow,
-                } => draw_markers(&mut chart, pts, *shape, r, (*colour, *hollow, lw))?,
+                } => draw_markers(area, pts, *shape, r, (*colour, *hollow, lw))?,
                 Mark::Clipped(colour) => {
                     let at_top = s.points.iter().map(|&(x, _)| (x, y_top));
-                    draw_markers(&mut chart, at_top, Shape::Triangle, r, (*colour, false, lw))?;
+                    draw_markers(area, at_top, Shape::Triangle, r, (*colour, false, lw))?;
                 }
                 Mark::Cells(colour) => {
                     let h = (lw / 2).max(1) as i32;
@@ -566,14 +563,6 @@ where
         )))
         .map_err(err)?;
     Ok(())
-}
-
-fn x_range_of<Y>(chart: &PanelChart<'_, '_, Y>) -> (f64, f64)
-where
-    Y: Ranged<ValueType = f64> + ValueFormatter<f64>,
-{
-    let r = chart.x_range();
-    (r.start, r.end)
 }
 
 /// A time series thinned to what `px` pixel columns over `x` can show: in each column,
@@ -624,56 +613,56 @@ fn thin(
     Cow::Owned(out)
 }
 
-fn draw_line<Y>(
-    chart: &mut PanelChart<'_, '_, Y>,
-    pts: impl Iterator<Item = (f64, f64)> + Clone,
+/// A line through `pts` in `stroke`'s dash, on a panel's plotting area (data
+/// coordinates) or on the legend (pixels): one drawing for both, so that a legend's
+/// sample is the line it names.
+fn draw_stroke<CT: CoordTranslate>(
+    area: &DrawingArea<SVGBackend, CT>,
+    pts: Vec<CT::From>,
     stroke: Stroke,
     lw: u32,
 ) -> Result<(), Error>
 where
-    Y: Ranged<ValueType = f64> + ValueFormatter<f64>,
+    CT::From: Clone + 'static,
 {
     let st = stroke.colour.stroke_width(lw);
     match stroke.dash {
-        Dash::Solid => chart.draw_series(LineSeries::new(pts, st)).map(|_| ()),
-        Dash::Dashed => chart
-            .draw_series(DashedLineSeries::new(pts, 5 * lw, 3 * lw, st))
-            .map(|_| ()),
+        Dash::Solid => area.draw(&PathElement::new(pts, st)),
+        Dash::Dashed => area.draw(&DashedPathElement::new(pts, 5 * lw, 3 * lw, st)),
         Dash::Dotted => {
             let colour = stroke.colour;
-            chart
-                .draw_series(DottedLineSeries::new(pts, 0, 3 * lw, move |c| {
-                    Circle::new(c, lw, colour.filled())
-                }))
-                .map(|_| ())
+            area.draw(&DottedPathElement::new(pts, 0, 3 * lw, move |c| {
+                Circle::new(c, lw, colour.filled())
+            }))
         }
     }
     .map_err(err)
 }
 
-fn draw_markers<Y>(
-    chart: &mut PanelChart<'_, '_, Y>,
-    pts: impl Iterator<Item = (f64, f64)>,
+/// A marker at each of `pts`, on a panel's plotting area or on the legend.
+fn draw_markers<CT: CoordTranslate>(
+    area: &DrawingArea<SVGBackend, CT>,
+    pts: impl Iterator<Item = CT::From>,
     shape: Shape,
     r: u32,
     (colour, hollow, lw): (RGBColor, bool, u32),
 ) -> Result<(), Error>
 where
-    Y: Ranged<ValueType = f64> + ValueFormatter<f64>,
+    CT::From: Clone + 'static,
 {
     let (r, st) = (r as i32, marker_style(colour, hollow, lw));
-    match corners(shape, r) {
-        None => chart
-            .draw_series(pts.map(|c| EmptyElement::at(c) + Circle::new((0, 0), r, st)))
-            .map(|_| ()),
-        Some(k) if hollow => chart
-            .draw_series(pts.map(|c| EmptyElement::at(c) + PathElement::new(closed(&k), st)))
-            .map(|_| ()),
-        Some(k) => chart
-            .draw_series(pts.map(|c| EmptyElement::at(c) + Polygon::new(k.clone(), st)))
-            .map(|_| ()),
+    let corners = corners(shape, r);
+    for at in pts {
+        match &corners {
+            None => area.draw(&(EmptyElement::at(at) + Circle::new((0, 0), r, st))),
+            Some(k) if hollow => {
+                area.draw(&(EmptyElement::at(at) + PathElement::new(closed(k), st)))
+            }
+            Some(k) => area.draw(&(EmptyElement::at(at) + Polygon::new(k.clone(), st))),
+        }
+        .map_err(err)?;
     }
-    .map_err(err)
+    Ok(())
 }
 
 /// A marker, filled or hollow (its outline only). Plotters' own triangle always fills
@@ -710,23 +699,6 @@ fn closed(corners: &[(i32, i32)]) -> Vec<(i32, i32)> {
     out
 }
 
-/// A marker at a pixel of the legend.
-fn legend_marker(
-    area: &DrawingArea<SVGBackend, Shift>,
-    at: (i32, i32),
-    shape: Shape,
-    r: i32,
-    (colour, hollow, lw): (RGBColor, bool, u32),
-) -> Result<(), Error> {
-    let st = marker_style(colour, hollow, lw);
-    match corners(shape, r) {
-        None => area.draw(&Circle::new(at, r, st)),
-        Some(k) if hollow => area.draw(&(EmptyElement::at(at) + PathElement::new(closed(&k), st))),
-        Some(k) => area.draw(&(EmptyElement::at(at) + Polygon::new(k, st))),
-    }
-    .map_err(err)
-}
-
 fn draw_legend_entry(
     area: &DrawingArea<SVGBackend, Shift>,
     x: f64,
@@ -739,7 +711,7 @@ fn draw_legend_entry(
     let (x0, x1, yc) = (x as i32, (x + sample) as i32, y as i32);
     let mid = ((x + sample / 2.0) as i32, yc);
     let lw = sizes.line_px;
-    let r = sizes.marker_px as i32;
+    let r = sizes.marker_px;
     let line = vec![(x0, yc), (x1, yc)];
     let (stroke, shape) = match mark {
         Mark::Line(stroke) => (Some(*stroke), None),
@@ -752,24 +724,19 @@ fn draw_legend_entry(
         _ => (None, None),
     };
     if let Some(stroke) = stroke {
-        let st = stroke.colour.stroke_width(lw);
-        match stroke.dash {
-            Dash::Solid => area.draw(&PathElement::new(line.clone(), st)),
-            Dash::Dashed => area.draw(&DashedPathElement::new(line.clone(), 5 * lw, 3 * lw, st)),
-            Dash::Dotted => {
-                let colour = stroke.colour;
-                area.draw(&DottedPathElement::new(line.clone(), 0, 3 * lw, move |c| {
-                    Circle::new(c, lw, colour.filled())
-                }))
-            }
-        }
-        .map_err(err)?;
+        draw_stroke(area, line.clone(), stroke, lw)?;
     }
     if let Some((shape, colour, hollow)) = shape {
-        legend_marker(area, mid, shape, r, (colour, hollow, lw))?;
+        draw_markers(area, std::iter::once(mid), shape, r, (colour, hollow, lw))?;
     }
     if let Mark::Clipped(colour) = mark {
-        legend_marker(area, mid, Shape::Triangle, r, (*colour, false, lw))?;
+        draw_markers(
+            area,
+            std::iter::once(mid),
+            Shape::Triangle,
+            r,
+            (*colour, false, lw),
+        )?;
     }
     match mark {
         Mark::Cells(colour) => area.draw(&Rectangle::new(

@@ -59,12 +59,9 @@ pub fn write(drawn: &[Drawn], dir: &Path, formats: &[Format]) -> Result<Vec<Path
     for d in drawn {
         for &format in formats {
             let path = dir.join(format!("{}.{}", d.stem, format.extension()));
-            let bytes = match format {
-                Format::Svg => Ok(d.svg.clone().into_bytes()),
-                Format::Png => export::png(&d.svg),
-                Format::Pdf => export::pdf(&d.svg),
-            }
-            .map_err(|e| failed(&path, e.to_string()))?;
+            let bytes = format
+                .export(&d.svg)
+                .map_err(|e| failed(&path, e.to_string()))?;
             std::fs::write(&path, bytes).map_err(|e| failed(&path, e.to_string()))?;
             files.push(path);
         }

@@ -9,7 +9,8 @@
 use super::chart::{Band, Figure, Mark, Panel, Series, YAxis};
 use super::style::{self, Shape, Stroke};
 use crate::control::{TrackerGains, TrackerKind};
-use crate::study::paper;
+use crate::study::aggregate::OverSeeds;
+use crate::study::paper::{self, close};
 use crate::study::sweep::PointResult;
 use crate::world::PlantKind;
 
@@ -48,21 +49,14 @@ pub struct SweepFigure {
     pub lost: Vec<LostRun>,
 }
 
-/// The figure a sweep's error is read from on `plant`: the max error on a robot with
-/// firmware, beside Table 1; on the ideal unicycle, whose error at the sampling instants
-/// is round-off, the error between samples, beside Table 2.
-fn error_mm(r: &PointResult) -> Option<f64> {
-    let name = if r.point.plant.has_firmware() {
-        "max_error_m"
-    } else {
-        "inter_sample_max_error_m"
-    };
-    let e = r.report.as_ref()?.get(name)?.as_f64()?;
-    e.is_finite().then_some(1e3 * e)
-}
-
-fn close(a: f64, b: f64) -> bool {
-    (a - b).abs() < 1e-9
+/// The figure of a run that is drawn (`paper::compared_field`), m.
+fn error_m(r: &PointResult) -> Option<f64> {
+    let e = r
+        .report
+        .as_ref()?
+        .get(paper::compared_field(r.point.plant))?
+        .as_f64()?;
+    e.is_finite().then_some(e)
 }
 
 /// The sweep figure of `results`; `gains` are the world's (for the caption), if known.
@@ -93,7 +87,7 @@ pub fn figure(
     let shape = |to: f64| Shape::nth(shapes_of.iter().position(|t| close(*t, to)).unwrap_or(0));
     // Seeds that gave a figure, per point (fewest, most), and what could not be drawn.
     let mut seeds = (usize::MAX, 0);
-    let failed = results.iter().filter(|r| error_mm(r).is_none()).count();
+    let failed = results.iter().filter(|r| error_m(r).is_none()).count();
     let mut not_positive = 0;
     let (v_lo, v_hi) = results
         .iter()
@@ -139,7 +133,8 @@ pub fn figure(
                     let mut kept = Vec::new();
                     let mut measured = 0;
                     for r in at_to.iter().filter(|r| close(r.point.vref, v)) {
-                        let Some(e) = error_mm(r) else { continue };
+                        let Some(e_m) = error_m(r) else { continue };
+                        let e = 1e3 * e_m;
                         runs += 1;
                         measured += 1;
                         if style_of.log_y && e <= 0.0 {
@@ -157,16 +152,17 @@ pub fn figure(
                                 error_mm: e,
                             });
                         } else {
-                            kept.push(e);
+                            kept.push(e_m);
                         }
                     }
                     if measured > 0 {
                         seeds = (seeds.0.min(measured), seeds.1.max(measured));
                     }
-                    if let Some(mean) = crate::study::aggregate::mean(&kept) {
+                    let over = OverSeeds::of(kept.len(), 0, &kept, &[]);
+                    if let (Some(mean), Some(lo), Some(hi)) =
+                        (over.mean_mm, over.min_mm, over.max_mm)
+                    {
                         line.push((v, mean));
-                        let lo = kept.iter().copied().fold(f64::INFINITY, f64::min);
-                        let hi = kept.iter().copied().fold(f64::NEG_INFINITY, f64::max);
                         band.push((v, lo, hi));
                     }
                 }

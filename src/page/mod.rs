@@ -55,6 +55,20 @@ fn document(title: &str, body: Markup) -> String {
     .into_string()
 }
 
+/// Writes `page` as `dir/report.html`; returns its path.
+fn write_page(
+    dir: &std::path::Path,
+    page: &str,
+) -> Result<std::path::PathBuf, crate::figure::FigureError> {
+    let path = dir.join(REPORT);
+    std::fs::write(&path, page).map_err(|e| crate::figure::FigureError {
+        action: "writing",
+        path: path.display().to_string(),
+        reason: e.to_string(),
+    })?;
+    Ok(path)
+}
+
 /// A figure inline, with its caption.
 fn figure(d: &Drawn) -> Markup {
     html! {

@@ -96,18 +96,14 @@ fn figures_table(r: &Replay) -> Markup {
 fn beside_the_paper(r: &Replay) -> Markup {
     let rep = &r.outcome.report;
     let m = &rep.metrics;
-    let (paper_m, ours_m, what) = if rep.plant.has_firmware() {
-        (
-            paper::table_1(rep.vref_m_per_s, rep.to_s),
-            m.max_error_m,
-            "Table 1 (the real Pioneer 2DX on the circle, max error) beside this run's max error by the tracker's pose",
-        )
+    let paper_m = paper::figure_for(rep.plant, rep.vref_m_per_s, rep.to_s);
+    let ours_m = serde_json::to_value(m)
+        .ok()
+        .and_then(|v| v.get(paper::compared_field(rep.plant))?.as_f64());
+    let what = if rep.plant.has_firmware() {
+        "Table 1 (the real Pioneer 2DX on the circle, max error) beside this run's max error by the tracker's pose"
     } else {
-        (
-            paper::table_2(rep.vref_m_per_s, rep.to_s),
-            m.inter_sample_max_error_m,
-            "Table 2 (the paper's simulation of the ideal unicycle) beside this run's max error between samples",
-        )
+        "Table 2 (the paper's simulation of the ideal unicycle) beside this run's max error between samples"
     };
     html! {
         @if let Some(p) = paper_m {
@@ -140,4 +136,18 @@ pub fn render(replay: &Replay, log: &str, figures: &[Drawn]) -> String {
         }
     };
     document(&format!("tracksim run: {name}"), body)
+}
+
+/// Writes the run's figures, in `formats`, and its `report.html` into `dir`; returns
+/// the files written.
+pub fn write(
+    dir: &std::path::Path,
+    replay: &Replay,
+    log: &str,
+    figures: &[Drawn],
+    formats: &[crate::figure::Format],
+) -> Result<Vec<std::path::PathBuf>, crate::figure::FigureError> {
+    let mut files = crate::figure::write(figures, dir, formats)?;
+    files.push(super::write_page(dir, &render(replay, log, figures))?);
+    Ok(files)
 }

@@ -88,7 +88,7 @@ fn beside_the_paper(rows: &[Row]) -> Markup {
             table #paper {
                 tr { th { "tracker" } th { "plant" } th { "To (s)" } th { "Vref (m/s)" } th { "paper (mm)" } th { "tracksim (mm)" } th { "tracksim / paper" } }
                 @for r in &with_paper {
-                    @let ours = if r.plant.has_firmware() { r.ours.mean_mm } else { r.inter_sample_mm };
+                    @let ours = r.compared_mm();
                     tr {
                         td { (r.tracker) } td { (r.plant) } td.n { (r.to) } td.n { (r.vref) }
                         (number(r.paper_mm, 4)) (number(ours, 4)) (number(r.ratio, 3))
@@ -181,12 +181,6 @@ pub fn write(
         lost: &lost,
         style,
     });
-    let path = out.join(super::REPORT);
-    std::fs::write(&path, page).map_err(|e| crate::figure::FigureError {
-        action: "writing",
-        path: path.display().to_string(),
-        reason: e.to_string(),
-    })?;
-    files.push(path);
+    files.push(super::write_page(out, &page)?);
     Ok(files)
 }

@@ -23,7 +23,8 @@ pub const TABLE_2: [(f64, f64, f64); 4] = [
     (0.05, 0.7, 3.027e-4),
 ];
 
-fn close(a: f64, b: f64) -> bool {
+/// Whether two grid values (Vref, To) are the same value.
+pub(crate) fn close(a: f64, b: f64) -> bool {
     (a - b).abs() < 1e-9
 }
 
@@ -40,4 +41,26 @@ pub fn table_2(vref: f64, to: f64) -> Option<f64> {
         .iter()
         .find(|(t, v, _)| close(*t, to) && close(*v, vref))
         .map(|e| e.2)
+}
+
+/// The RunReport figure that compares with the paper's on `plant`: the max error on a
+/// robot with firmware (beside Table 1, the real robot); on the ideal unicycle, whose
+/// error at the sampling instants is round-off, the error between samples (beside
+/// Table 2, the paper's simulation).
+pub fn compared_field(plant: crate::world::PlantKind) -> &'static str {
+    if plant.has_firmware() {
+        "max_error_m"
+    } else {
+        "inter_sample_max_error_m"
+    }
+}
+
+/// The paper's figure for a run on `plant` at (Vref, To), m: Table 1 for a robot with
+/// firmware, Table 2 for the ideal unicycle.
+pub fn figure_for(plant: crate::world::PlantKind, vref: f64, to: f64) -> Option<f64> {
+    if plant.has_firmware() {
+        table_1(vref, to)
+    } else {
+        table_2(vref, to)
+    }
 }

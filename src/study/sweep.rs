@@ -251,6 +251,27 @@ pub fn collect(dirs: &[PathBuf]) -> std::io::Result<Vec<PointResult>> {
     Ok(all.into_values().collect())
 }
 
+/// Our figure beside the paper's, mm (`paper::compared_field`): the mean max error on a
+/// robot with firmware, the mean error between samples on the ideal unicycle.
+fn compared_mm(
+    plant: crate::world::PlantKind,
+    mean_mm: Option<f64>,
+    inter_sample_mm: Option<f64>,
+) -> Option<f64> {
+    if plant.has_firmware() {
+        mean_mm
+    } else {
+        inter_sample_mm
+    }
+}
+
+impl Row {
+    /// Our figure beside the paper's for this cell, mm.
+    pub fn compared_mm(&self) -> Option<f64> {
+        compared_mm(self.plant, self.ours.mean_mm, self.inter_sample_mm)
+    }
+}
+
 /// One row of the table: a (tracker, plant, To, Vref) cell over its seeds.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Row {
@@ -307,16 +328,8 @@ pub fn table(results: &[PointResult]) -> Vec<Row> {
             let mean_mm = ours.mean_mm;
             let inter_sample_mm =
                 aggregate::mean(&measured("inter_sample_max_error_m")).map(|e| 1e3 * e);
-            // A dynamic robot beside the real one (Table 1); the ideal unicycle's
-            // inter-sample error beside the paper's simulation (Table 2).
-            let (paper_mm, compared) = if p.plant.has_firmware() {
-                (paper::table_1(p.vref, p.to).map(|e| e * 1e3), mean_mm)
-            } else {
-                (
-                    paper::table_2(p.vref, p.to).map(|e| e * 1e3),
-                    inter_sample_mm,
-                )
-            };
+            let paper_mm = paper::figure_for(p.plant, p.vref, p.to).map(|e| e * 1e3);
+            let compared = compared_mm(p.plant, mean_mm, inter_sample_mm);
             Row {
                 tracker: p.tracker,
                 plant: p.plant,
