@@ -8,7 +8,7 @@
 //! with its quartiles.
 
 use std::time::Instant;
-use tracksim::world::{self, Overrides, PlantKind};
+use tracksim::world::{self, Overrides, PlantName};
 
 fn median_and_quartiles(mut x: Vec<f64>) -> (f64, f64, f64) {
     x.sort_by(f64::total_cmp);
@@ -24,21 +24,21 @@ fn main() {
     let lab = world::load("lab")
         .unwrap()
         .with_overrides(&Overrides {
-            plant: Some(PlantKind::Physics),
+            plant: Some(PlantName::PHYSICS),
             ..Overrides::default()
         })
         .unwrap();
     let path = std::env::temp_dir().join(format!("tracksim-cost-{}.mcap", std::process::id()));
     let unrecorded = || {
         let t = Instant::now();
-        std::hint::black_box(tracksim::run::run(&lab));
+        std::hint::black_box(tracksim::run::run(&lab).unwrap());
         t.elapsed().as_secs_f64()
     };
     let recorded = || {
         let t = Instant::now();
         let file = std::io::BufWriter::new(std::fs::File::create(&path).unwrap());
         let mut recorder = tracksim::record::Recorder::new(&lab, file, None).unwrap();
-        let outcome = tracksim::run::run_with(&lab, &mut recorder);
+        let outcome = tracksim::run::run_with(&lab, &mut recorder).unwrap();
         std::hint::black_box(recorder.finish(&outcome.trace, &outcome.report).unwrap());
         t.elapsed().as_secs_f64()
     };

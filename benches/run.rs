@@ -41,7 +41,7 @@ fn bench(c: &mut Criterion) {
     ] {
         let world = circle_60s(plant, rigid);
         group.bench_function(name, |b| {
-            b.iter(|| black_box(tracksim::sim::simulate(&world)))
+            b.iter(|| black_box(tracksim::sim::simulate(&world).unwrap()))
         });
     }
     group.finish();
@@ -66,7 +66,7 @@ fn bench(c: &mut Criterion) {
             .unwrap();
         let name = format!("{plant}_rapier_{}ms", (rigid * 1000.0) as u32);
         group.bench_function(name, |b| {
-            b.iter(|| black_box(tracksim::sim::simulate(&world)))
+            b.iter(|| black_box(tracksim::sim::simulate(&world).unwrap()))
         });
     }
     group.finish();
@@ -75,19 +75,21 @@ fn bench(c: &mut Criterion) {
     let lab = world::load("lab")
         .unwrap()
         .with_overrides(&Overrides {
-            plant: Some(tracksim::world::PlantKind::Physics),
+            plant: Some(tracksim::world::PlantName::PHYSICS),
             ..Overrides::default()
         })
         .unwrap();
     let mut group = c.benchmark_group("lab_50s_recording");
     group.sample_size(20);
-    group.bench_function("no_log", |b| b.iter(|| black_box(tracksim::run::run(&lab))));
+    group.bench_function("no_log", |b| {
+        b.iter(|| black_box(tracksim::run::run(&lab).unwrap()))
+    });
     let path = std::env::temp_dir().join("tracksim-bench.mcap");
     group.bench_function("mcap_file", |b| {
         b.iter(|| {
             let file = std::io::BufWriter::new(std::fs::File::create(&path).unwrap());
             let mut recorder = tracksim::record::Recorder::new(&lab, file, None).unwrap();
-            let outcome = tracksim::run::run_with(&lab, &mut recorder);
+            let outcome = tracksim::run::run_with(&lab, &mut recorder).unwrap();
             black_box(recorder.finish(&outcome.trace, &outcome.report).unwrap());
         })
     });
@@ -95,9 +97,9 @@ fn bench(c: &mut Criterion) {
 
     let world = world::load("lab").unwrap();
     let scene = tracksim::sim::build_scene(&world);
-    let mut laser = Laser::new(world.laser.unwrap(), 0);
+    let mut laser = Laser::new(*world.laser().unwrap(), 0);
     c.bench_function("lab_scan_181_beams", |b| {
-        b.iter(|| black_box(laser.scan(scene.as_ref(), world.start, 0.0)))
+        b.iter(|| black_box(laser.scan(scene.as_ref(), world.start(), 0.0)))
     });
 
     // A 400 × 400 map_server map (20 m at 5 cm): an outer wall, a grid of rooms with

@@ -12,10 +12,11 @@ fn bench(c: &mut Criterion) {
         world_name: "circle".into(),
         world_text: tracksim::world::builtin_text("circle").unwrap().into(),
         sets: Vec::new(),
+        registry: tracksim::registry::Registry::shared_builtin(),
     };
     let axes = grid::Axes {
-        trackers: vec![tracksim::control::TrackerKind::Scaglia2010],
-        plants: tracksim::world::PlantKind::ALL.to_vec(),
+        trackers: vec![tracksim::control::TrackerName::SCAGLIA2010],
+        plants: tracksim::registry::Registry::builtin().plant_names(),
         tos: vec![0.1, 0.05],
         vrefs: grid::parse_vref("0.1:0.8:0.1").unwrap(),
         seeds: 1,

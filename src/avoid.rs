@@ -50,6 +50,7 @@
 use crate::pose::{Pose, Vec2};
 use crate::robot::RobotSpec;
 use crate::sensors::laser::{LaserSpec, Scan};
+use crate::spec::check::{non_negative, positive, SpecError};
 use serde::{Deserialize, Serialize};
 
 /// Reversing this little is left to the tracker: the robot has just come from there
@@ -105,6 +106,26 @@ impl Default for AvoidSpec {
             near_speed_m_s: 0.6,
             brake_m_s2: 0.25,
         }
+    }
+}
+
+impl AvoidSpec {
+    /// Checks every parameter, naming a field as `[avoid]` does.
+    pub fn check(&self) -> Result<(), SpecError> {
+        positive("influence_m", self.influence_m)?;
+        non_negative("robot_radius_m", self.robot_radius_m)?;
+        non_negative("repulsion_gain", self.repulsion_gain)?;
+        non_negative("max_turn_rad_s", self.max_turn_rad_s)?;
+        positive("heading_time_s", self.heading_time_s)?;
+        let stop = non_negative("stop_m", self.stop_m)?;
+        if positive("slow_m", self.slow_m)? <= stop {
+            return Err(SpecError::new("slow_m", "must be greater than stop_m"));
+        }
+        non_negative("corridor_margin_m", self.corridor_margin_m)?;
+        positive("max_speed_m_s", self.max_speed_m_s)?;
+        non_negative("near_speed_m_s", self.near_speed_m_s)?;
+        non_negative("brake_m_s2", self.brake_m_s2)?;
+        Ok(())
     }
 }
 

@@ -47,6 +47,9 @@ pub enum ReplayError {
     },
     #[error("{0}")]
     Record(#[from] crate::record::RecordError),
+    /// The log's world cannot be run here (a tracker this registry does not have).
+    #[error("re-running the log: {0}")]
+    Run(#[from] crate::run::RunError),
 }
 
 /// A log, read and understood.
@@ -109,12 +112,13 @@ fn from_contents(p: &str, contents: LogContents) -> Result<Replay, ReplayError> 
         .cloned()
         .unwrap_or_else(|| "log".into());
     let text = meta.get("world").cloned().unwrap_or_default();
-    let world = world::parse(&name, &format!("{p} (metadata)"), &text).map_err(|source| {
-        ReplayError::BadWorld {
+    let world = world::Loader::builtin()
+        .for_logs()
+        .parse(&name, &format!("{p} (metadata)"), &text)
+        .map_err(|source| ReplayError::BadWorld {
             path: p.into(),
             source,
-        }
-    })?;
+        })?;
     let mut samples: Vec<Sample> = Vec::new();
     for m in contents.on("/control") {
         samples.push(telemetry(p, &contents, "/control", m)?);
@@ -158,6 +162,7 @@ fn from_contents(p: &str, contents: LogContents) -> Result<Replay, ReplayError> 
         map_cells: summary.map_cells,
         scans: summary.scans,
         ticks: summary.ticks,
+        fault: None,
         dt: world.dt,
         to_ticks,
         interrupted: summary.interrupted,

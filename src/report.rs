@@ -39,9 +39,13 @@ pub struct Verdict {
 pub struct RunReport {
     pub status: Status,
     pub world: String,
-    pub plant: crate::world::PlantKind,
+    pub plant: crate::names::PlantName,
+    /// What the plant can do (which lines the summary has); not in the JSON, which
+    /// names the plant.
+    #[serde(skip)]
+    pub capabilities: crate::plant::PlantCapabilities,
     /// The tracker that drove the robot.
-    pub tracker: crate::control::TrackerKind,
+    pub tracker: crate::names::TrackerName,
     /// The pose the tracker was given: "odometry" or "truth".
     pub pose_source: crate::world::PoseSource,
     pub seed: u64,
@@ -329,7 +333,7 @@ impl RunReport {
                 mm(self.metrics.goal_distance_m)
             );
         }
-        if self.plant.has_firmware() {
+        if self.capabilities.has_dynamic_chassis {
             let _ = writeln!(
                 s,
                 "  {}: {} collision(s) (peak impulse {:.3} N·s), max slip {:.1} mm/s, odometry drift {}",
@@ -384,7 +388,7 @@ impl RunReport {
             "    inter-sample max  {}  (between samples)",
             mm(self.metrics.inter_sample_max_error_m)
         );
-        if self.plant.has_firmware() {
+        if self.capabilities.has_dynamic_chassis {
             let _ = writeln!(
                 s,
                 "    max error (truth) {}",

@@ -6,6 +6,8 @@
 //!
 //! Frames: `base_link` is the midpoint between the drive wheels, x forward, y left.
 
+use crate::spec::check::{non_negative, positive, range, within, SpecError};
+
 use serde::{Deserialize, Serialize};
 
 /// PWM pulse width for 100 % duty: "pulse-width is proportional 0-500 for 0-100% of the
@@ -280,6 +282,104 @@ impl DynamicsSpec {
             ("sip_resolution", self.sip_resolution),
             ("caster_drag", self.caster_drag),
         ]
+    }
+}
+
+impl RobotSpec {
+    /// Checks that the body means something physically, naming a field as `[robot]` does.
+    pub fn check(&self) -> Result<(), SpecError> {
+        within("mass_kg", self.mass_kg, range::MASS_KG, "kg")?;
+        if let Some(i) = self.inertia_kg_m2 {
+            within("inertia_kg_m2", i, range::INERTIA_KG_M2, "kg·m²")?;
+        }
+        within("length_m", self.length_m, range::BODY_M, "m")?;
+        within("width_m", self.width_m, range::BODY_M, "m")?;
+        within(
+            "body_offset_x_m",
+            self.body_offset_x_m,
+            range::OFFSET_M,
+            "m",
+        )?;
+        within("com_x_m", self.com_x_m, range::OFFSET_M, "m")?;
+        within(
+            "wheel_radius_m",
+            self.wheel_radius_m,
+            range::WHEEL_RADIUS_M,
+            "m",
+        )?;
+        within("track_m", self.track_m, range::BODY_M, "m")?;
+        if within("caster_x_m", self.caster_x_m, range::OFFSET_M, "m")? >= 0.0 {
+            return Err(SpecError::new(
+                "caster_x_m",
+                "the rear caster must be behind the axle (< 0)",
+            ));
+        }
+        if self.com_x_m > 0.0 || self.com_x_m < self.caster_x_m {
+            return Err(SpecError::new(
+                "com_x_m",
+                "the centre of mass must lie between the caster and the axle",
+            ));
+        }
+        within(
+            "wheel_inertia_kg_m2",
+            self.wheel_inertia_kg_m2,
+            range::WHEEL_INERTIA_KG_M2,
+            "kg·m²",
+        )?;
+        if self.encoder_ticks_per_rev == 0 {
+            return Err(SpecError::new(
+                "encoder_ticks_per_rev",
+                "must be at least 1",
+            ));
+        }
+        Ok(())
+    }
+}
+
+impl DynamicsSpec {
+    /// Checks every parameter, naming a field as `[dynamics]` does.
+    pub fn check(&self) -> Result<(), SpecError> {
+        positive("stall_torque_nm", self.stall_torque_nm)?;
+        non_negative("no_load_speed_rad_s", self.no_load_speed_rad_s)?;
+        non_negative("mu", self.mu)?;
+        positive("tyre_stiffness_n_s_per_m", self.tyre_stiffness_n_s_per_m)?;
+        positive("trans_acc_m_s2", self.trans_acc_m_s2)?;
+        positive("trans_decel_m_s2", self.trans_decel_m_s2)?;
+        positive("rot_acc_rad_s2", self.rot_acc_rad_s2)?;
+        positive("rot_decel_rad_s2", self.rot_decel_rad_s2)?;
+        positive("trans_vel_max_m_s", self.trans_vel_max_m_s)?;
+        positive("rot_vel_max_rad_s", self.rot_vel_max_rad_s)?;
+        for (field, gain) in [
+            ("trans_kp", self.trans_kp),
+            ("trans_kv", self.trans_kv),
+            ("trans_ki", self.trans_ki),
+            ("rot_kp", self.rot_kp),
+            ("rot_kv", self.rot_kv),
+            ("rot_ki", self.rot_ki),
+        ] {
+            non_negative(field, gain)?;
+        }
+        positive("pwm_per_unit", self.pwm_per_unit)?;
+        if positive("pwm_max", self.pwm_max)? > PWM_FULL_SCALE {
+            return Err(SpecError::new(
+                "pwm_max",
+                format!(
+                    "must be at most {PWM_FULL_SCALE} (full duty), got {}",
+                    self.pwm_max
+                ),
+            ));
+        }
+        non_negative(
+            "following_error_limit_counts",
+            self.following_error_limit_counts,
+        )?;
+        if let Some(limit) = self.integral_limit_counts {
+            non_negative("integral_limit_counts", limit)?;
+        }
+        non_negative("coulomb_friction_nm", self.coulomb_friction_nm)?;
+        non_negative("viscous_friction_nm_s", self.viscous_friction_nm_s)?;
+        non_negative("caster_rolling_coeff", self.caster_rolling_coeff)?;
+        Ok(())
     }
 }
 

@@ -6,27 +6,42 @@ use crate::record::ros2::Ros2;
 use crate::record::sink::LogWrite;
 use crate::record::{LogProfile, Profile, Recorder};
 use crate::report::{verdicts, RunReport, Status};
-use crate::sim::{simulate_with, NoObserver, Observer, Trace};
+use crate::sim::{NoObserver, Observer, Sim, SimError, Trace};
 use crate::world::World;
 use std::time::Instant;
+
+/// Why a run could not be made or recorded.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    /// The run could not be set up (a name not registered, a tracker that would not
+    /// start).
+    #[error("{0}")]
+    Sim(#[from] SimError),
+    /// The log could not be written.
+    #[error("{0}")]
+    Record(#[from] crate::record::RecordError),
+}
 
 /// A finished run: the report and the trace it was computed from.
 #[derive(Debug, Clone)]
 pub struct RunOutcome {
+    /// What CI reads.
     pub report: RunReport,
+    /// Every sample, and the run's counters.
     pub trace: Trace,
 }
 
-pub fn run(world: &World) -> RunOutcome {
+/// One run of `world`, unrecorded.
+pub fn run(world: &World) -> Result<RunOutcome, SimError> {
     run_with(world, &mut NoObserver)
 }
 
 /// One run with an observer (the recorder) watching.
-pub fn run_with(world: &World, observer: &mut dyn Observer) -> RunOutcome {
+pub fn run_with(world: &World, observer: &mut dyn Observer) -> Result<RunOutcome, SimError> {
     let started = Instant::now();
-    let trace = simulate_with(world, observer);
+    let trace = Sim::new(world)?.run(observer);
     let wall_time_s = started.elapsed().as_secs_f64();
-    judge(world, trace, wall_time_s)
+    Ok(judge(world, trace, wall_time_s))
 }
 
 /// One run recorded to a claimed log (`record::LogFile`) in `profile`: written to its
@@ -38,7 +53,7 @@ pub fn run_recorded(
     log: crate::record::LogFile,
     stop: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
     profile: LogProfile,
-) -> Result<RunOutcome, crate::record::RecordError> {
+) -> Result<RunOutcome, RunError> {
     run_recorded_with(world, log, stop, profile, &mut NoObserver)
 }
 
@@ -50,16 +65,20 @@ pub fn run_recorded_with(
     stop: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
     profile: LogProfile,
     watch: &mut dyn Observer,
-) -> Result<RunOutcome, crate::record::RecordError> {
-    let file = std::io::BufWriter::new(log.writer()?);
+) -> Result<RunOutcome, RunError> {
+    let file = std::io::BufWriter::new(log.writer().map_err(crate::record::RecordError::from)?);
     let (mut outcome, sink) = match profile {
         LogProfile::Foxglove => record::<Foxglove, _>(world, file, stop, watch)?,
         LogProfile::Ros2 => record::<Ros2, _>(world, file, stop, watch)?,
     };
     // Flush before closing: a BufWriter dropped unflushed would swallow a write error.
-    sink.into_inner().map_err(|e| e.into_error())?.sync_all()?;
+    let io = |e: std::io::Error| RunError::Record(e.into());
+    sink.into_inner()
+        .map_err(|e| io(e.into_error()))?
+        .sync_all()
+        .map_err(io)?;
     // Renamed with the lock still held (the LogFile keeps it until it is done).
-    let path = log.finish()?;
+    let path = log.finish().map_err(io)?;
     outcome.report.log = Some(path.display().to_string());
     Ok(outcome)
 }
@@ -71,18 +90,19 @@ fn record<P: Profile, W: LogWrite>(
     sink: W,
     stop: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
     watch: &mut dyn Observer,
-) -> Result<(RunOutcome, W), crate::record::RecordError> {
+) -> Result<(RunOutcome, W), RunError> {
+    // Built before the log is started, so a run that cannot start leaves no log.
+    let sim = Sim::new(world)?;
     let mut recorder = Recorder::<W, P>::start(world, sink, stop)?;
-    let outcome = run_with(world, &mut (&mut recorder, watch));
+    let started = Instant::now();
+    let trace = sim.run(&mut (&mut recorder, watch));
+    let outcome = judge(world, trace, started.elapsed().as_secs_f64());
     let (sink, _) = recorder.finish(&outcome.trace, &outcome.report)?;
     Ok((outcome, sink))
 }
 
 /// A run's log in `profile`, in memory: what `replay --verify` compares a log with.
-pub fn record_to_memory(
-    world: &World,
-    profile: LogProfile,
-) -> Result<Vec<u8>, crate::record::RecordError> {
+pub fn record_to_memory(world: &World, profile: LogProfile) -> Result<Vec<u8>, RunError> {
     let sink = std::io::Cursor::new(Vec::new());
     let (_, sink) = match profile {
         LogProfile::Foxglove => record::<Foxglove, _>(world, sink, None, &mut NoObserver)?,
@@ -105,8 +125,9 @@ pub fn judge(world: &World, trace: Trace, wall_time_s: f64) -> RunOutcome {
     let report = RunReport {
         status,
         world: world.name.clone(),
-        plant: world.plant,
-        tracker: world.tracker,
+        plant: world.plant.clone(),
+        capabilities: world.capabilities,
+        tracker: world.tracker.clone(),
         pose_source: world.pose_source,
         seed: world.seed,
         vref_m_per_s: world.reference.vref(),

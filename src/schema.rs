@@ -3,12 +3,89 @@
 //! `/wheels`, `/run/summary`; `record/control.rs`). The log's JSON channels carry these
 //! schemas; the files in `schemas/` are the same, for editors and other tools (a test
 //! keeps them equal).
+//!
+//! The world file's open tables come from a registry: each tracker's `[tracker.NAME]`
+//! (with its defaults) and each sensor's `[sensors.NAME]`; a user's crate that registers
+//! its own gets a schema with them ([`world_with`]).
 
-use serde_json::Value;
+use crate::registry::Registry;
+use serde_json::{json, Value};
 
-/// The world file (TOML, read as the same data model).
+/// The world file (TOML, read as the same data model), with the built-in registry.
 pub fn world() -> Value {
-    schemars::schema_for!(crate::world::WorldFile).to_value()
+    world_with(&Registry::builtin())
+}
+
+/// The world file, with the tables of `registry`'s trackers and sensors.
+pub fn world_with(registry: &Registry) -> Value {
+    let mut generator = schemars::SchemaGenerator::default();
+    let mut root = generator
+        .root_schema_for::<crate::world::WorldFile>()
+        .to_value();
+    let mut trackers = serde_json::Map::new();
+    for entry in registry.trackers() {
+        if let Some(schema) = entry.settings_schema(&mut generator) {
+            let mut property = schema.to_value();
+            if let (Some(object), Some(default)) =
+                (property.as_object_mut(), entry.default_settings())
+            {
+                object.insert(
+                    "default".into(),
+                    serde_json::to_value(default).unwrap_or(Value::Null),
+                );
+            }
+            trackers.insert(entry.name().to_string(), property);
+        }
+    }
+    let mut sensors = serde_json::Map::new();
+    for entry in registry.sensors() {
+        sensors.insert(
+            entry.name().to_string(),
+            entry.table_schema(&mut generator).to_value(),
+        );
+    }
+    let definitions = generator.take_definitions(true);
+    let defs = root["$defs"]
+        .as_object_mut()
+        .expect("a world has definitions");
+    for (name, schema) in definitions {
+        defs.entry(name).or_insert(schema);
+    }
+    if let Some(tracker) = defs
+        .get_mut("TrackerFile")
+        .and_then(|t| t["properties"].as_object_mut())
+    {
+        tracker.extend(trackers);
+        let names: Vec<String> = registry
+            .tracker_names()
+            .iter()
+            .map(|n| n.to_string())
+            .collect();
+        tracker["kind"]["examples"] = json!(names);
+    }
+    if let Some(plant) = defs
+        .get_mut("PlantFile")
+        .and_then(|p| p["properties"].as_object_mut())
+    {
+        let names: Vec<String> = registry
+            .plant_names()
+            .iter()
+            .map(|n| n.to_string())
+            .collect();
+        plant["kind"]["examples"] = json!(names);
+    }
+    if let Some(properties) = root["properties"].as_object_mut() {
+        properties.insert(
+            "sensors".into(),
+            json!({
+                "type": "object",
+                "description": "Sensors of the registry beside the laser, each logged on /sensors/NAME",
+                "properties": sensors,
+                "additionalProperties": false,
+            }),
+        );
+    }
+    root
 }
 
 /// A schema by its generator.

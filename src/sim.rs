@@ -4,7 +4,8 @@
 //! everything that changes: the plant, the scene of walls and boxes (owned here and lent
 //! to the plant and the sensors), the tracker, the link, the sensors, the avoider, the map
 //! and the samples so far. [`step`]`(&world, &mut state, observer)` advances one tick, as
-//! rapier's pipeline steps its sets; [`simulate`] is that in a loop.
+//! rapier's pipeline steps its sets. [`Sim`] is a whole run: built only from a checked
+//! world, stepped tick by tick or run to its end (the end-of-run calls included).
 //!
 //! Time is `tick · dt`, never an accumulated float. Every other rate is a whole number of
 //! ticks. One tick:
@@ -19,17 +20,20 @@
 //! ```
 
 use crate::avoid::{Avoidance, Avoider};
-use crate::control::{Tracker, TrackerInput, TrackerOutput};
+use crate::control::{
+    PoseSource, RunEnd, Tracker, TrackerContext, TrackerFault, TrackerInput, TrackerOutput,
+};
 use crate::map::ObstacleMap;
+use crate::names::{SensorName, UnknownName};
 use crate::plant::link::LinkState;
-use crate::plant::{IdentifiedPlant, KinematicPlant, PhysicsPlant, Plant, PlantStats};
+use crate::plant::{Plant, PlantContext, PlantStats};
 use crate::pose::{Pose, Vec2};
 use crate::reference::RefState;
 use crate::scene::{ChassisBody, Scene};
 use crate::sensors::laser::{Laser, Scan};
 use crate::sensors::sip::in_sip_units;
-use crate::sensors::Sensor;
-use crate::world::{whole_ticks, PlantKind, PoseSource, World};
+use crate::sensors::{AnySensor, Sensor, SensorContext, SensorView};
+use crate::world::World;
 
 /// Cell size of the obstacle map, m.
 pub const MAP_CELL_M: f64 = 0.05;
@@ -89,9 +93,12 @@ pub struct Trace {
     pub to_ticks: u64,
     /// Whether an observer stopped the run early.
     pub interrupted: bool,
+    /// Why the tracker stopped the run, if it did (an external controller's fault).
+    pub fault: Option<TrackerFault>,
 }
 
 impl Trace {
+    /// Simulated time, s.
     pub fn sim_time(&self) -> f64 {
         self.ticks as f64 * self.dt
     }
@@ -107,6 +114,15 @@ pub trait Observer {
     fn on_sample_complete(&mut self, _sample: &Sample) {}
     /// A scan was taken (and added to `state.map`).
     fn on_scan(&mut self, _scan: &Scan, _state: &SimState) {}
+    /// A sensor of the registry read `reading` at `t` (logged on `/sensors/NAME`).
+    fn on_reading(
+        &mut self,
+        _sensor: &SensorName,
+        _t: f64,
+        _reading: &serde_json::Value,
+        _state: &SimState,
+    ) {
+    }
     /// A tick has ended; the plant is at `(tick + 1)·dt`.
     fn on_tick(&mut self, _tick: u64, _state: &SimState) {}
     /// The run has ended (every tick taken, or stopped); the state is final.
@@ -131,6 +147,15 @@ impl<O: Observer + ?Sized> Observer for &mut O {
     }
     fn on_scan(&mut self, scan: &Scan, state: &SimState) {
         (**self).on_scan(scan, state)
+    }
+    fn on_reading(
+        &mut self,
+        sensor: &SensorName,
+        t: f64,
+        reading: &serde_json::Value,
+        state: &SimState,
+    ) {
+        (**self).on_reading(sensor, t, reading, state)
     }
     fn on_tick(&mut self, tick: u64, state: &SimState) {
         (**self).on_tick(tick, state)
@@ -158,6 +183,16 @@ impl<A: Observer, B: Observer> Observer for (A, B) {
     fn on_scan(&mut self, scan: &Scan, state: &SimState) {
         self.0.on_scan(scan, state);
         self.1.on_scan(scan, state);
+    }
+    fn on_reading(
+        &mut self,
+        sensor: &SensorName,
+        t: f64,
+        reading: &serde_json::Value,
+        state: &SimState,
+    ) {
+        self.0.on_reading(sensor, t, reading, state);
+        self.1.on_reading(sensor, t, reading, state);
     }
     fn on_tick(&mut self, tick: u64, state: &SimState) {
         self.0.on_tick(tick, state);
@@ -201,31 +236,91 @@ impl<F: FnMut(f64)> Observer for SimClock<F> {
     }
 }
 
-/// The registry of plants: the one place that turns a plant kind into a plant.
-pub fn build_plant(world: &World) -> Box<dyn Plant> {
-    match world.plant {
-        PlantKind::Kinematic => Box::new(KinematicPlant::new(world)),
-        PlantKind::Physics => Box::new(PhysicsPlant::new(world)),
-        PlantKind::Identified => Box::new(IdentifiedPlant::new(world)),
-    }
+/// Why a run could not be set up: a name this registry does not have (a log's world
+/// re-run by another program), or a tracker that could not start.
+#[derive(Debug, thiserror::Error)]
+pub enum SimError {
+    /// The world names a tracker, plant or sensor the registry does not have.
+    #[error("{0}")]
+    Unknown(#[from] UnknownName),
+    /// The tracker could not be built (an external controller that would not start).
+    #[error("the tracker could not start: {0}")]
+    Tracker(#[from] TrackerFault),
 }
 
-/// The walls, boxes and chassis body of `world`: for every plant with wheels on the floor
-/// (they move a dynamic chassis), and for the ideal unicycle only in a world with
-/// something to see or hit (a kinematic body that counts its contacts).
+/// The plant of `world`, built through its registry from its own spec.
+pub fn build_plant(world: &World) -> Result<Box<dyn Plant>, SimError> {
+    let entry = world.registry().find_plant(world.plant())?;
+    Ok(entry.build(&PlantContext {
+        start: world.start(),
+        clock: world.clock(),
+        robot: world.robot(),
+        dynamics: world.dynamics(),
+        identified: world.identified(),
+    }))
+}
+
+/// The tracker of `world`, built through its registry with its resolved settings.
+pub fn build_tracker(world: &World) -> Result<Box<dyn Tracker>, SimError> {
+    let entry = world.registry().find_tracker(world.tracker())?;
+    let context = TrackerContext {
+        world: world.name(),
+        reference: world.reference(),
+        paper_gains: world.paper_gains(),
+        to: world.to(),
+        seed: world.seed(),
+        pose_source: world.pose_source(),
+        robot: world.robot(),
+        laser: world.laser(),
+        base_dir: world.base_dir(),
+    };
+    Ok(entry.build(&context, &world.tracker_settings())?)
+}
+
+/// The sensors of `world`'s `[sensors.NAME]` tables, built through its registry.
+fn build_sensors(world: &World) -> Result<Vec<NamedSensor>, SimError> {
+    let context = SensorContext {
+        dt: world.dt(),
+        seed: world.seed(),
+        robot: world.robot(),
+    };
+    let registry = world.registry();
+    world
+        .file()
+        .sensors
+        .iter()
+        .map(|(name, table)| {
+            let entry = registry.sensor(name).ok_or_else(|| {
+                UnknownName::new(
+                    "sensor",
+                    name,
+                    registry.sensor_names().iter().map(|n| n.to_string()),
+                )
+            })?;
+            Ok((entry.name().clone(), entry.build(table, &context)))
+        })
+        .collect()
+}
+
+/// A sensor of the registry in a run, with its name (its topic's).
+pub type NamedSensor = (SensorName, Box<dyn AnySensor>);
+
+/// The walls, boxes and chassis body of `world`: for every plant that moves a dynamic
+/// chassis, and for the ideal unicycle only in a world with something to see or hit (a
+/// kinematic body that counts its contacts).
 pub fn build_scene(world: &World) -> Option<Scene> {
-    let chassis = if world.plant.has_firmware() {
+    let chassis = if world.capabilities().has_dynamic_chassis {
         ChassisBody::Dynamic
-    } else if !world.obstacles.is_empty() {
+    } else if !world.obstacles().is_empty() {
         ChassisBody::Kinematic
     } else {
         return None;
     };
-    let step_s = world.dt * world.rigid_body_ticks as f64;
+    let step_s = world.dt() * world.rigid_body_ticks as f64;
     Some(Scene::new(
-        &world.robot,
-        world.start,
-        &world.obstacles,
+        world.robot(),
+        world.start(),
+        world.obstacles(),
         chassis,
         step_s,
     ))
@@ -235,23 +330,38 @@ pub fn build_scene(world: &World) -> Option<Scene> {
 pub struct SimState {
     /// The next tick to take: the plant is at `tick · dt`.
     pub tick: u64,
+    /// The plant.
     pub plant: Box<dyn Plant>,
+    /// The walls, boxes and chassis, if the world has them.
     pub scene: Option<Scene>,
+    /// The tracker.
     pub tracker: Box<dyn Tracker>,
     /// The host–robot link (ideal on the kinematic plant, the paper's ideal robot).
     pub link: LinkState,
+    /// The laser, if the robot carries one.
     pub laser: Option<Laser>,
+    /// The registry's sensors of the world, by name.
+    pub sensors: Vec<NamedSensor>,
+    /// The avoider, if on.
     pub avoider: Option<Avoider>,
     /// The last scan, for the avoider.
     pub scan: Option<Scan>,
+    /// Whether `scan` was taken at this tick (what a tracker that asks for it is given).
+    fresh_scan: bool,
+    /// The obstacle map built from the scans.
     pub map: ObstacleMap,
+    /// Scans taken.
     pub scans: u64,
+    /// The samples so far.
     pub samples: Vec<Sample>,
     /// Largest true error since the last sample.
     interval_max: f64,
+    /// Path length driven so far, by truth, m.
     pub distance_driven_m: f64,
     /// Set when an observer stopped the run.
     pub interrupted: bool,
+    /// Set when the tracker stopped the run.
+    pub fault: Option<TrackerFault>,
     /// Ticks in the run, and per control step.
     ticks: u64,
     to_ticks: u64,
@@ -259,21 +369,22 @@ pub struct SimState {
 
 impl SimState {
     /// The state at t = 0 of a run of `world`.
-    pub fn new(world: &World) -> Self {
-        // Checked at load time; a world always has a whole number of ticks per To.
-        let to_ticks = whole_ticks(world.to, world.dt).expect("validated world");
-        let ticks = (world.duration / world.dt).round() as u64;
-        Self {
+    pub fn new(world: &World) -> Result<Self, SimError> {
+        let to_ticks = world.to_ticks();
+        let ticks = world.ticks();
+        Ok(Self {
             tick: 0,
-            plant: build_plant(world),
+            plant: build_plant(world)?,
             scene: build_scene(world),
-            tracker: world.tracker.build(&world.gains, &world.reference),
-            link: LinkState::new(world.link, world.seed),
+            tracker: build_tracker(world)?,
+            link: LinkState::new(*world.link(), world.seed()),
             laser: world
-                .laser
-                .map(|spec| Laser::new(spec, world.seed).every(world.laser_ticks)),
-            avoider: world.avoid.map(Avoider::new),
+                .laser()
+                .map(|spec| Laser::new(*spec, world.seed()).every(world.laser_ticks())),
+            sensors: build_sensors(world)?,
+            avoider: world.avoid().copied().map(Avoider::new),
             scan: None,
+            fresh_scan: false,
             map: ObstacleMap::new(MAP_CELL_M),
             scans: 0,
             // Reserve for the run, but not beyond a million samples: a very long run grows
@@ -282,16 +393,18 @@ impl SimState {
             interval_max: 0.0,
             distance_driven_m: 0.0,
             interrupted: false,
+            fault: None,
             ticks,
             to_ticks,
-        }
+        })
     }
 
-    /// Whether the run is over: every tick taken, or an observer stopped it.
+    /// Whether the run is over: every tick taken, an observer stopped it, or the tracker.
     pub fn done(&self) -> bool {
-        self.interrupted || self.tick > self.ticks
+        self.interrupted || self.fault.is_some() || self.tick > self.ticks
     }
 
+    /// The scene, if the world has one.
     pub fn scene(&self) -> Option<&Scene> {
         self.scene.as_ref()
     }
@@ -319,38 +432,92 @@ impl SimState {
             map_cells: self.map.len(),
             scans: self.scans,
             ticks: self.tick.min(self.ticks),
-            dt: world.dt,
+            dt: world.dt(),
             to_ticks: self.to_ticks,
             interrupted: self.interrupted,
+            fault: self.fault,
         }
     }
 }
 
+/// A run of a checked world: built from it, stepped tick by tick or run to the end.
+pub struct Sim<'w> {
+    world: &'w World,
+    state: SimState,
+}
+
+impl<'w> Sim<'w> {
+    /// The run of `world` at t = 0.
+    pub fn new(world: &'w World) -> Result<Self, SimError> {
+        Ok(Self {
+            world,
+            state: SimState::new(world)?,
+        })
+    }
+
+    /// The world it runs.
+    pub fn world(&self) -> &World {
+        self.world
+    }
+
+    /// Everything the run has changed so far.
+    pub fn state(&self) -> &SimState {
+        &self.state
+    }
+
+    /// Whether the run is over.
+    pub fn done(&self) -> bool {
+        self.state.done()
+    }
+
+    /// Takes one tick, `observer` watching.
+    pub fn step(&mut self, observer: &mut dyn Observer) {
+        step(self.world, &mut self.state, observer);
+    }
+
+    /// Runs to the end (or until `observer` stops it), then makes the end-of-run calls:
+    /// the last sample is completed, the observer and the tracker are told.
+    pub fn run(mut self, observer: &mut dyn Observer) -> Trace {
+        while !self.state.done() {
+            step(self.world, &mut self.state, observer);
+        }
+        self.finish(observer)
+    }
+
+    /// Ends the run where it is: the last sample completed, `observer.on_end`, the
+    /// tracker told. What `run` does after its last tick.
+    pub fn finish(mut self, observer: &mut dyn Observer) -> Trace {
+        if let Some(last) = self.state.samples.last() {
+            observer.on_sample_complete(last);
+        }
+        observer.on_end(&self.state);
+        let how = if self.state.interrupted || self.state.fault.is_some() {
+            RunEnd::Fail
+        } else {
+            RunEnd::Pass
+        };
+        self.state.tracker.end(how);
+        self.state.into_trace(self.world)
+    }
+}
+
 /// Runs `world` to the end of its duration.
-pub fn simulate(world: &World) -> Trace {
+pub fn simulate(world: &World) -> Result<Trace, SimError> {
     simulate_with(world, &mut NoObserver)
 }
 
 /// Runs `world` to the end of its duration, or until `observer` asks to stop.
-pub fn simulate_with(world: &World, observer: &mut dyn Observer) -> Trace {
-    let mut state = SimState::new(world);
-    while !state.done() {
-        step(world, &mut state, observer);
-    }
-    if let Some(last) = state.samples.last() {
-        observer.on_sample_complete(last);
-    }
-    observer.on_end(&state);
-    state.into_trace(world)
+pub fn simulate_with(world: &World, observer: &mut dyn Observer) -> Result<Trace, SimError> {
+    Ok(Sim::new(world)?.run(observer))
 }
 
 /// Takes tick `state.tick`: senses and controls at its instant, then (unless it is the
 /// run's last instant) advances the plant to the next one.
 pub fn step(world: &World, state: &mut SimState, observer: &mut dyn Observer) {
     let tick = state.tick;
-    let dt = world.dt;
+    let dt = world.dt();
     let t = tick as f64 * dt;
-    let reference = &world.reference;
+    let reference = world.reference();
     let truth = state.plant.pose_in_world();
     let ref_at_t = reference.position(t);
     let error_truth_m = (ref_at_t - truth.position()).norm();
@@ -358,19 +525,12 @@ pub fn step(world: &World, state: &mut SimState, observer: &mut dyn Observer) {
     if tick > 0 {
         state.interval_max = state.interval_max.max(error_truth_m);
     }
-    if let Some(laser) = &mut state.laser {
-        if let Some(s) = laser.poll(tick, state.scene.as_ref(), truth, t) {
-            // The odometry of the scan's own instant, not the link's delayed SIP pose: ARIA
-            // stamps each laser reading with its pose history interpolated to the
-            // reading's time.
-            state.map.add(&s, &laser.spec, state.plant.pose_in_odom());
-            state.scans += 1;
-            observer.on_scan(&s, state);
-            state.scan = Some(s);
-        }
-    }
+    sense(state, observer, tick, t, truth);
     if tick.is_multiple_of(state.to_ticks) {
         control(world, state, observer, t, truth, error_truth_m);
+        if state.fault.is_some() {
+            return;
+        }
     }
     if tick == state.ticks {
         state.tick += 1;
@@ -388,6 +548,45 @@ pub fn step(world: &World, state: &mut SimState, observer: &mut dyn Observer) {
     }
 }
 
+/// The sensors due at this tick: the laser (its scan into the map), then the registry's.
+fn sense(state: &mut SimState, observer: &mut dyn Observer, tick: u64, t: f64, truth: Pose) {
+    let view = SensorView {
+        tick,
+        t,
+        scene: state.scene.as_ref(),
+        base_in_world: truth,
+    };
+    state.fresh_scan = false;
+    if let Some(laser) = &mut state.laser {
+        if let Some(s) = laser.poll(&view) {
+            // The odometry of the scan's own instant, not the link's delayed SIP pose: ARIA
+            // stamps each laser reading with its pose history interpolated to the
+            // reading's time.
+            state.map.add(&s, &laser.spec, state.plant.pose_in_odom());
+            state.scans += 1;
+            state.fresh_scan = true;
+            observer.on_scan(&s, state);
+            state.scan = Some(s);
+        }
+    }
+    if state.sensors.is_empty() {
+        return;
+    }
+    let mut readings = Vec::new();
+    let view = SensorView {
+        scene: state.scene.as_ref(),
+        ..view
+    };
+    for (name, sensor) in &mut state.sensors {
+        if tick.is_multiple_of(sensor.period_ticks()) {
+            readings.push((name.clone(), sensor.read_json(&view)));
+        }
+    }
+    for (name, reading) in &readings {
+        observer.on_reading(name, t, reading, state);
+    }
+}
+
 /// The control step at sampling instant t = nTo: the tracker, the avoider, the link.
 fn control(
     world: &World,
@@ -398,19 +597,19 @@ fn control(
     error_truth_m: f64,
 ) {
     let tick = state.tick;
-    let reference = &world.reference;
+    let reference = world.reference();
     if let Some(last) = state.samples.last_mut() {
         last.inter_sample_max_m = Some(state.interval_max);
         observer.on_sample_complete(last);
     }
     state.interval_max = 0.0;
     let pose_in_odom = state.plant.pose_in_odom();
-    let sip_units = world.plant.has_firmware() && world.dynamics.sip_resolution;
-    let pose = match world.pose_source {
+    let sip_units = world.capabilities().has_link && world.dynamics().sip_resolution;
+    let pose = match world.pose_source() {
         PoseSource::Odometry => {
             let read = state.link.read(tick).unwrap_or(pose_in_odom);
             if sip_units {
-                in_sip_units(read, world.start)
+                in_sip_units(read, world.start())
             } else {
                 read
             }
@@ -418,26 +617,35 @@ fn control(
         PoseSource::Truth => truth,
     };
     let ref_state = reference.state(t);
-    let ref_next = reference.position((tick + state.to_ticks) as f64 * world.dt);
-    let out = state.tracker.step(&TrackerInput {
+    let ref_next = reference.position((tick + state.to_ticks) as f64 * world.dt());
+    let input = TrackerInput {
+        step: tick / state.to_ticks,
         t,
         pose,
         reference: ref_state,
         ref_next,
         final_heading: reference.final_heading(t),
-        to: world.to,
-    });
-    let avoidance = match (&mut state.avoider, &world.laser, &state.scan) {
+        to: world.to(),
+        scan: state.scan.as_ref().filter(|_| state.fresh_scan),
+    };
+    let out = match state.tracker.step(&input) {
+        Ok(out) => out,
+        Err(fault) => {
+            state.fault = Some(fault);
+            return;
+        }
+    };
+    let avoidance = match (&mut state.avoider, world.laser(), &state.scan) {
         (Some(avoider), Some(laser), Some(scan)) => {
             let aim_in_base = pose.inverse_transform_point(out.aim);
             let to_goal_m = reference
                 .destination()
                 .map(|goal| (goal - pose.position()).norm());
             Some(avoider.adjust(
-                &world.robot,
+                world.robot(),
                 laser,
                 scan,
-                world.to,
+                world.to(),
                 out.v,
                 out.w,
                 aim_in_base,

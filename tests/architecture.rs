@@ -169,10 +169,18 @@ fn no_module_imports_one_that_imports_it_back() {
         circular.is_empty(),
         "modules in an import circle: {circular:?}"
     );
-    // The leaves stay leaves.
-    for leaf in ["pose", "robot", "spec"] {
-        let deps = &graph[leaf];
-        assert!(deps.iter().all(|d| d == "pose"), "{leaf} imports {deps:?}");
+    // The leaves stay leaves: plain data and the rules it checks itself by.
+    for (leaf, may) in [
+        ("pose", &[][..]),
+        ("names", &[][..]),
+        ("spec", &["pose"][..]),
+        ("robot", &["pose", "spec"][..]),
+    ] {
+        let deps = graph.get(leaf).cloned().unwrap_or_default();
+        assert!(
+            deps.iter().all(|d| may.contains(&d.as_str())),
+            "{leaf} imports {deps:?}"
+        );
     }
 }
 

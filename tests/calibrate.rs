@@ -59,7 +59,7 @@ fn calibrate_never_ends_worse_than_it_starts_and_writes_a_fragment_that_loads() 
         tracksim::world::builtin_text("circle").unwrap()
     );
     let world = tracksim::world::parse("circle", "fragment", &world_text).unwrap();
-    assert_eq!(world.dynamics.coulomb_friction_nm, friction);
+    assert_eq!(world.dynamics().coulomb_friction_nm, friction);
     assert!(dir.join("calibration.md").is_file());
 }
 

@@ -473,7 +473,7 @@ fn a_long_run_off_a_terminal_prints_no_progress() {
     let o = tracksim(&["run", "lab"]);
     assert!(o.stderr.is_empty(), "stderr: {:?}", stderr(&o));
     let world = tracksim::world::load("lab").unwrap();
-    let summary = tracksim::run::run(&world).report.summary();
+    let summary = tracksim::run::run(&world).unwrap().report.summary();
     assert_eq!(
         without_wall_time(&String::from_utf8_lossy(&o.stdout)),
         without_wall_time(&summary),

@@ -4,7 +4,7 @@
 use proptest::prelude::*;
 use std::f64::consts::{FRAC_PI_2, PI};
 use tracksim::control::{
-    LicGains, LinearInterpolationTracker, Tracker, TrackerInput, TrackerKind, TrackerOutput,
+    LicGains, LinearInterpolationTracker, Tracker, TrackerInput, TrackerName, TrackerOutput,
 };
 use tracksim::pose::arc_step;
 use tracksim::pose::{Pose, Vec2};
@@ -30,8 +30,10 @@ fn gains(k: f64, to: f64) -> G {
 
 /// The tracker's input, with the reference moving from `ref_now` towards `ref_next` (the
 /// paper's controller reads only the two positions).
-fn input(pose: Pose, ref_now: Vec2, ref_next: Vec2) -> TrackerInput {
+fn input(pose: Pose, ref_now: Vec2, ref_next: Vec2) -> TrackerInput<'static> {
     TrackerInput {
+        step: 0,
+        scan: None,
         t: 0.0,
         pose,
         reference: RefState {
@@ -62,7 +64,7 @@ struct Out {
 
 impl From<TrackerOutput> for Out {
     fn from(o: TrackerOutput) -> Self {
-        assert_eq!(o.diagnostics.tracker, TrackerKind::Scaglia2010);
+        assert_eq!(o.diagnostics.tracker, TrackerName::SCAGLIA2010);
         let d = |n: &str| {
             o.diagnostics
                 .get(n)
@@ -109,6 +111,7 @@ impl Lic {
                 to: self.to,
                 ..*input
             })
+            .unwrap()
             .into()
     }
 }

@@ -178,9 +178,9 @@ proptest! {
                 prop_assert!(!message.contains('\n'), "{message}");
                 prop_assert!(message.len() > path.display().to_string().len() + 4, "{message}");
             }
-            Ok(w) if w.duration / w.dt <= RUN_TICKS => {
+            Ok(w) if w.duration() / w.dt() <= RUN_TICKS => {
                 count(1);
-                let report = std::panic::catch_unwind(|| tracksim::run::run(&w).report)
+                let report = std::panic::catch_unwind(|| tracksim::run::run(&w).unwrap().report)
                     .map_err(|_| TestCaseError::fail(format!("{name} {edit:?}: run panicked")))?;
                 prop_assert!(report.non_finite().is_empty(), "{name} {edit:?}: {:?}", report.non_finite());
                 // Its JSON has no NaN written as null where a number is promised.

@@ -1,13 +1,13 @@
 //! The paper's controller gives, bit for bit, the figures it gave before the trackers
 //! became a registry: RunReports recorded at commit e38219d (tests/fixtures/reports).
 
-use tracksim::world::{self, Overrides, PlantKind};
+use tracksim::world::{self, Overrides, PlantName};
 
 /// A recorded run: fixture, world, plant, seed, To, Vref.
 type Case = (
     &'static str,
     &'static str,
-    PlantKind,
+    PlantName,
     u64,
     Option<f64>,
     Option<f64>,
@@ -17,7 +17,7 @@ const CASES: [Case; 6] = [
     (
         "circle-physics",
         "circle",
-        PlantKind::Physics,
+        PlantName::PHYSICS,
         0,
         None,
         None,
@@ -25,16 +25,16 @@ const CASES: [Case; 6] = [
     (
         "circle-physics-to0.05-v0.7",
         "circle",
-        PlantKind::Physics,
+        PlantName::PHYSICS,
         0,
         Some(0.05),
         Some(0.7),
     ),
-    ("lab-physics-s1", "lab", PlantKind::Physics, 1, None, None),
+    ("lab-physics-s1", "lab", PlantName::PHYSICS, 1, None, None),
     (
         "lab-identified",
         "lab",
-        PlantKind::Identified,
+        PlantName::IDENTIFIED,
         0,
         None,
         None,
@@ -42,7 +42,7 @@ const CASES: [Case; 6] = [
     (
         "corridor-kinematic",
         "corridor",
-        PlantKind::Kinematic,
+        PlantName::KINEMATIC,
         0,
         None,
         None,
@@ -50,7 +50,7 @@ const CASES: [Case; 6] = [
     (
         "positioning-physics",
         "positioning",
-        PlantKind::Physics,
+        PlantName::PHYSICS,
         0,
         None,
         None,
@@ -73,7 +73,7 @@ fn the_default_trackers_reports_are_those_recorded_before_the_registry() {
                 ..Overrides::default()
             })
             .unwrap();
-        let mut got = serde_json::to_value(tracksim::run::run(&world).report).unwrap();
+        let mut got = serde_json::to_value(tracksim::run::run(&world).unwrap().report).unwrap();
         // The fields added since, and the one that always differs.
         assert_eq!(got["tracker"], "scaglia2010", "{fixture}");
         for field in ["tracker", "log", "tracksim_version", "wall_time_s"] {

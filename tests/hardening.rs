@@ -259,7 +259,7 @@ fn replay_refuses_a_pipe_rather_than_wait_for_a_writer() {
 #[test]
 fn a_figure_that_is_not_a_number_fails_the_run_naming_it() {
     let world = tracksim::world::load("circle").unwrap();
-    let report = tracksim::run::run(&world).report;
+    let report = tracksim::run::run(&world).unwrap().report;
     assert!(report.non_finite().is_empty());
     assert_eq!(report.status, tracksim::report::Status::Pass);
     let mut broken = report.clone();

@@ -12,7 +12,7 @@ fn identified_world(extra: &str) -> World {
     world::parse("circle", "<test>", &text)
         .unwrap()
         .with_overrides(&Overrides {
-            plant: Some(tracksim::world::PlantKind::Identified),
+            plant: Some(tracksim::world::PlantName::IDENTIFIED),
             ..Overrides::default()
         })
         .unwrap()
@@ -20,13 +20,19 @@ fn identified_world(extra: &str) -> World {
 
 /// Commands (v, w) from rest and returns (u, ω) after each tick.
 fn step_response(world: &World, v: f64, w: f64, seconds: f64) -> Vec<(f64, f64)> {
-    let mut plant = IdentifiedPlant::new(world);
+    let mut plant = IdentifiedPlant::new(
+        world.identified(),
+        world.robot(),
+        world.dynamics(),
+        world.start(),
+        world.clock(),
+    );
     let mut scene = tracksim::sim::build_scene(world);
     plant.command(v, w);
-    let ticks = (seconds / world.dt).round() as usize;
+    let ticks = (seconds / world.dt()).round() as usize;
     (0..ticks)
         .map(|_| {
-            plant.step(world.dt, scene.as_mut());
+            plant.step(world.dt(), scene.as_mut());
             plant.velocity()
         })
         .collect()
@@ -41,7 +47,7 @@ fn with_the_ramps_off_a_forward_step_is_the_closed_form_of_the_ode() {
         // 0.5 m/s is a whole number of mm/s: the command arrives as sent.
         let series = step_response(&world, 0.5, 0.0, 3.0);
         for (k, (u, w)) in series.iter().enumerate() {
-            let t = (k + 1) as f64 * world.dt;
+            let t = (k + 1) as f64 * world.dt();
             // u(t) = (u_ref/θ4)(1 − exp(−θ4 t/θ1)) at ω = 0.
             let exact = 0.5 / theta[3] * (1.0 - (-theta[3] * t / theta[0]).exp());
             assert!((u - exact).abs() < 1e-6, "{name} at {t} s: {u} vs {exact}");
@@ -60,7 +66,7 @@ fn with_the_ramps_off_a_turning_step_is_the_closed_form_of_the_ode() {
     let w_ref = 30f64.to_radians();
     let series = step_response(&world, 0.0, w_ref, 3.0);
     for (k, (u, w)) in series.iter().enumerate() {
-        let t = (k + 1) as f64 * world.dt;
+        let t = (k + 1) as f64 * world.dt();
         let exact = w_ref / theta[5] * (1.0 - (-theta[5] * t / theta[1]).exp());
         assert!((w - exact).abs() < 1e-6, "at {t} s: {w} vs {exact}");
         assert_eq!(*u, 0.0);
@@ -88,7 +94,7 @@ fn a_step_of_both_follows_the_coupled_ode() {
         ));
         let series = step_response(&world, u_ref, w_ref, 3.0);
         let (mut u, mut w) = (0.0f64, 0.0f64);
-        let h = world.dt / 100.0;
+        let h = world.dt() / 100.0;
         let mut worst = 0.0f64;
         for (plant_u, plant_w) in &series {
             for _ in 0..100 {
@@ -161,7 +167,7 @@ fn circle_error(set: &str, vref: f64, to: f64) -> f64 {
             ..Overrides::default()
         })
         .unwrap();
-    run(&world).report.metrics.max_error_m.unwrap()
+    run(&world).unwrap().report.metrics.max_error_m.unwrap()
 }
 
 #[test]

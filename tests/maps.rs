@@ -65,9 +65,9 @@ fn a_map_walls_scan_matches_the_analytic_ranges_within_a_millimetre() {
     write_map(&dir, slab);
     let world = world_in(&dir, "kinematic", "[map]\nyaml = \"map.yaml\"\n");
     let scene = tracksim::sim::build_scene(&world);
-    let spec = world.laser.unwrap();
+    let spec = world.laser().unwrap();
     let base = Pose::new(0.0, 0.3, 0.2);
-    let scan = Laser::new(spec, 0).scan(scene.as_ref(), base, 0.0);
+    let scan = Laser::new(*spec, 0).scan(scene.as_ref(), base, 0.0);
     let laser = spec.laser_pose(base);
     let mut checked = 0;
     for (i, &range) in scan.ranges.iter().enumerate() {
@@ -96,9 +96,9 @@ fn a_map_turned_by_its_origin_yaw_is_scanned_where_it_turned_to() {
     write_map_at(&dir, "[2.5, -2.5, 1.5707963267948966]", slab);
     let world = world_in(&dir, "kinematic", "[map]\nyaml = \"map.yaml\"\n");
     let scene = tracksim::sim::build_scene(&world);
-    let spec = world.laser.unwrap();
+    let spec = world.laser().unwrap();
     let base = Pose::new(0.3, 0.5, std::f64::consts::FRAC_PI_2 + 0.2);
-    let scan = Laser::new(spec, 0).scan(scene.as_ref(), base, 0.0);
+    let scan = Laser::new(*spec, 0).scan(scene.as_ref(), base, 0.0);
     let laser = spec.laser_pose(base);
     let mut checked = 0;
     for (i, &range) in scan.ranges.iter().enumerate() {
@@ -125,10 +125,10 @@ fn the_top_row_of_the_image_is_the_top_of_the_map() {
     write_map(&dir, |_, row| row < 10);
     let world = world_in(&dir, "kinematic", "[map]\nyaml = \"map.yaml\"\n");
     let scene = tracksim::sim::build_scene(&world);
-    let spec = world.laser.unwrap();
+    let spec = world.laser().unwrap();
     let look = |theta: f64| {
         let base = Pose::new(0.0, 0.0, theta);
-        let scan = Laser::new(spec, 0).scan(scene.as_ref(), base, 0.0);
+        let scan = Laser::new(*spec, 0).scan(scene.as_ref(), base, 0.0);
         (spec.laser_pose(base), scan.ranges[scan.ranges.len() / 2])
     };
     // Straight up: the wall's lower face at y = 2.0 m.
@@ -143,12 +143,14 @@ fn the_top_row_of_the_image_is_the_top_of_the_map() {
 fn the_physics_robot_hits_a_map_wall_as_it_hits_a_wall_segment() {
     let dir = scratch("hit");
     write_map(&dir, slab);
-    let map = tracksim::run::run(&world_in(&dir, "physics", "[map]\nyaml = \"map.yaml\"\n"));
+    let map =
+        tracksim::run::run(&world_in(&dir, "physics", "[map]\nyaml = \"map.yaml\"\n")).unwrap();
     let segment = tracksim::run::run(&world_in(
         &dir,
         "physics",
         "[[walls]]\nfrom = [1.75, -2.5]\nto = [1.75, 2.5]\nthickness = 0.5\n",
-    ));
+    ))
+    .unwrap();
     for (what, o) in [("map", &map), ("segment", &segment)] {
         assert!(o.report.collisions >= 1, "{what}: no collision");
         assert_eq!(o.report.status, Status::Fail, "{what}");
@@ -166,7 +168,7 @@ fn the_physics_robot_drives_freely_through_free_cells() {
     let dir = scratch("gap");
     // The slab with a 1.2 m gap (rows 38–61, y from −0.60 m to 0.60 m) round the line.
     write_map(&dir, |c, r| slab(c, r) && !(38..62).contains(&r));
-    let o = tracksim::run::run(&world_in(&dir, "physics", "[map]\nyaml = \"map.yaml\"\n"));
+    let o = tracksim::run::run(&world_in(&dir, "physics", "[map]\nyaml = \"map.yaml\"\n")).unwrap();
     assert_eq!(o.report.collisions, 0);
     assert_eq!(
         o.report.status,
@@ -193,7 +195,7 @@ fn the_shipped_lab_map_loads_merged_and_the_lab_passes_on_it() {
                 ..world::Overrides::default()
             })
             .unwrap();
-        let report = tracksim::run::run(&world).report;
+        let report = tracksim::run::run(&world).unwrap().report;
         assert_eq!(
             report.status,
             Status::Pass,

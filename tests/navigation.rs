@@ -30,7 +30,7 @@ fn each_beam_reads_the_distance_to_a_wall_over_cos_alpha() {
             noise_m: noise,
             ..LaserSpec::default()
         };
-        let scan = Laser::new(spec, 7).scan(scene.as_ref(), world.start, 0.0);
+        let scan = Laser::new(spec, 7).scan(scene.as_ref(), world.start(), 0.0);
         assert_eq!(scan.ranges.len(), 181);
         let mut hits = 0;
         for (i, &r) in scan.ranges.iter().enumerate() {
@@ -62,7 +62,7 @@ fn the_robot_never_sees_itself() {
     let world = world::parse("empty", "<test>", &text).unwrap();
     let scene = tracksim::sim::build_scene(&world);
     assert!(scene.is_some());
-    let scan = Laser::new(LaserSpec::default(), 1).scan(scene.as_ref(), world.start, 0.0);
+    let scan = Laser::new(LaserSpec::default(), 1).scan(scene.as_ref(), world.start(), 0.0);
     assert!(scan.ranges.iter().all(|&r| r == 8.0), "{:?}", scan.ranges);
 }
 
@@ -70,7 +70,8 @@ fn the_robot_never_sees_itself() {
 fn same_seed_same_scans_other_seed_other_scans() {
     let world = wall_world(3.0);
     let scene = tracksim::sim::build_scene(&world);
-    let scan = |seed| Laser::new(LaserSpec::default(), seed).scan(scene.as_ref(), world.start, 0.0);
+    let scan =
+        |seed| Laser::new(LaserSpec::default(), seed).scan(scene.as_ref(), world.start(), 0.0);
     assert_eq!(scan(5).ranges, scan(5).ranges);
     assert_ne!(scan(5).ranges, scan(6).ranges);
 }
@@ -88,7 +89,7 @@ fn world_on(name: &str, plant: &str) -> World {
 
 /// The built-in `name` run on `plant`.
 fn run_on(name: &str, plant: &str) -> tracksim::run::RunOutcome {
-    run(&world_on(name, plant))
+    run(&world_on(name, plant)).unwrap()
 }
 
 fn lab(plant: &str) -> tracksim::run::RunOutcome {
@@ -205,9 +206,10 @@ fn laser_pose_adds_the_mount() {
 
 /// The lab on the physics plant with `brake_m_s2` = `brake`.
 fn lab_physics_braking(brake: f64) -> tracksim::report::RunReport {
-    let mut world = world_on("lab", "physics");
-    world.avoid.as_mut().unwrap().brake_m_s2 = brake;
-    run(&world).report
+    let world = world_on("lab", "physics")
+        .edited(|file| file.avoid.as_mut().unwrap().brake_m_s2 = brake)
+        .unwrap();
+    run(&world).unwrap().report
 }
 
 /// After the detour the robot catches up at 1.2 m/s; the firmware slows at 0.3 m/s², so a
@@ -236,9 +238,13 @@ fn lab_and_corridor_pass_on_the_dynamic_plants_for_seeds_0_to_15() {
     for plant in ["physics", "identified"] {
         for name in ["lab", "corridor"] {
             for seed in 0..16 {
-                let mut world = world_on(name, plant);
-                world.seed = seed;
-                let r = run(&world).report;
+                let world = world_on(name, plant)
+                    .with_overrides(&Overrides {
+                        seed: Some(seed),
+                        ..Overrides::default()
+                    })
+                    .unwrap();
+                let r = run(&world).unwrap().report;
                 assert_eq!(
                     r.status,
                     Status::Pass,

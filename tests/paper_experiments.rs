@@ -24,7 +24,7 @@ fn circle_with_position_gain(vref: f64, to: f64, gain: Option<f64>) -> tracksim:
             ..Overrides::default()
         })
         .unwrap();
-    run(&world)
+    run(&world).unwrap()
 }
 
 /// The inter-sample error is set by the heading mode the approach leaves behind (the
@@ -104,7 +104,7 @@ fn frozen_reference_brings_the_robot_to_rest_on_it() {
 
 #[test]
 fn positioning_reaches_the_point_then_the_heading() {
-    let out = run(&world::load("positioning").unwrap());
+    let out = run(&world::load("positioning").unwrap()).unwrap();
     let last = out.trace.samples.last().unwrap();
     let error = (last.pose.position() - nalgebra::Vector2::new(1.8, 2.5)).norm();
     assert!(error <= 0.010, "final position error {error} m");

@@ -12,7 +12,7 @@ fn physics_world(name: &str, edit: impl Fn(String) -> String) -> World {
     world::parse(name, "<test>", &text)
         .unwrap()
         .with_overrides(&Overrides {
-            plant: Some(tracksim::world::PlantKind::Physics),
+            plant: Some(tracksim::world::PlantName::PHYSICS),
             ..Overrides::default()
         })
         .unwrap()
@@ -63,7 +63,7 @@ fn step_on<P: Plant>(
     rotation: bool,
     seconds: f64,
 ) -> Step {
-    let dt = world.dt;
+    let dt = world.dt();
     let mut scene = tracksim::sim::build_scene(world);
     plant.command(v, w);
     let ticks = (seconds / dt).round() as usize;
@@ -83,7 +83,12 @@ fn step_on<P: Plant>(
 
 /// The step on the physics plant of `world`.
 fn step_response(world: &World, v: f64, w: f64, rotation: bool, seconds: f64) -> Step {
-    let plant = PhysicsPlant::new(world);
+    let plant = PhysicsPlant::new(
+        world.robot(),
+        world.dynamics(),
+        world.start(),
+        world.clock(),
+    );
     step_on(
         world,
         plant,
@@ -101,7 +106,13 @@ fn identified_step(set: &str, v: f64, w: f64, rotation: bool, seconds: f64) -> S
         world::builtin_text("circle").unwrap()
     );
     let world = world::parse("circle", "<test>", &text).unwrap();
-    let plant = IdentifiedPlant::new(&world);
+    let plant = IdentifiedPlant::new(
+        world.identified(),
+        world.robot(),
+        world.dynamics(),
+        world.start(),
+        world.clock(),
+    );
     step_on(
         &world,
         plant,
@@ -211,14 +222,15 @@ fn all_effects_off(text: String) -> String {
 #[test]
 fn with_every_effect_off_the_physics_plant_is_the_unicycle() {
     for vref in [0.2, 0.5, 0.8] {
-        let physics = run(&circle_physics(vref, all_effects_off));
+        let physics = run(&circle_physics(vref, all_effects_off)).unwrap();
         let kinematic = run(&world::load("circle")
             .unwrap()
             .with_overrides(&Overrides {
                 vref: Some(vref),
                 ..Overrides::default()
             })
-            .unwrap());
+            .unwrap())
+        .unwrap();
         assert_eq!(physics.trace.samples.len(), kinematic.trace.samples.len());
         let worst = physics
             .trace
@@ -251,7 +263,7 @@ fn with_every_effect_off_the_physics_plant_is_the_unicycle() {
 fn with_every_effect_on_the_true_error_rises_with_vref() {
     let truth: Vec<f64> = (1..=8)
         .map(|i| {
-            let r = run(&circle_physics(0.1 * i as f64, |t| t)).report;
+            let r = run(&circle_physics(0.1 * i as f64, |t| t)).unwrap().report;
             r.metrics.max_error_truth_m.unwrap()
         })
         .collect();
@@ -270,14 +282,14 @@ fn with_every_effect_on_the_true_error_rises_with_vref() {
 
 /// The max error by odometry on the circle at `vref`, `to` and `seed`, m.
 fn circle_error(vref: f64, to: f64, seed: u64, edit: impl Fn(String) -> String) -> f64 {
-    let mut w = circle_physics(vref, edit)
+    let w = circle_physics(vref, edit)
         .with_overrides(&Overrides {
             to: Some(to),
+            seed: Some(seed),
             ..Overrides::default()
         })
         .unwrap();
-    w.seed = seed;
-    run(&w).report.metrics.max_error_m.unwrap()
+    run(&w).unwrap().report.metrics.max_error_m.unwrap()
 }
 
 /// Table 1 is what the default Pioneer was calibrated to: every entry within ±20 %, for
@@ -372,8 +384,12 @@ fn sub_stepping_the_wheels_inside_rapier_steps_keeps_the_errors() {
     };
     let tick = 2.0 * std::f64::consts::PI * 0.0825 / 39_400.0;
     for vref in [0.1, 0.37, 0.8] {
-        let fine = run(&circle_physics(vref, rigid_every(0.001))).report;
-        let coarse = run(&circle_physics(vref, rigid_every(0.005))).report;
+        let fine = run(&circle_physics(vref, rigid_every(0.001)))
+            .unwrap()
+            .report;
+        let coarse = run(&circle_physics(vref, rigid_every(0.005)))
+            .unwrap()
+            .report;
         let (f, c) = (
             fine.metrics.max_error_truth_m.unwrap(),
             coarse.metrics.max_error_truth_m.unwrap(),
@@ -392,7 +408,7 @@ fn sub_stepping_the_wheels_inside_rapier_steps_keeps_the_errors() {
 #[test]
 fn a_robot_driven_into_a_wall_stops_against_it() {
     let world = world::load("tests/worlds/into_wall.toml").unwrap();
-    let out = run(&world);
+    let out = run(&world).unwrap();
     let r = &out.report;
     assert!(r.collisions >= 1, "{r:?}");
     assert_eq!(r.collision_log[0].with, "walls[0]");
@@ -409,7 +425,7 @@ fn a_robot_driven_into_a_wall_stops_against_it() {
 #[test]
 fn same_world_and_seed_give_bit_identical_runs() {
     let world = circle_physics(0.6, |t| t);
-    let (a, b) = (run(&world), run(&world));
+    let (a, b) = (run(&world).unwrap(), run(&world).unwrap());
     let mut b_report = b.report.clone();
     b_report.wall_time_s = a.report.wall_time_s;
     assert_eq!(
@@ -433,7 +449,7 @@ fn same_world_and_seed_give_bit_identical_runs() {
 
 #[test]
 fn a_movable_box_is_pushed_and_the_contact_counted() {
-    let out = run(&world::load("tests/worlds/push_box.toml").unwrap());
+    let out = run(&world::load("tests/worlds/push_box.toml").unwrap()).unwrap();
     let r = &out.report;
     assert!(
         r.collision_log.iter().any(|c| c.with == "boxes[0]"),

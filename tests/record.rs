@@ -18,7 +18,7 @@ fn lab_physics() -> World {
     world::load("lab")
         .unwrap()
         .with_overrides(&Overrides {
-            plant: Some(tracksim::world::PlantKind::Physics),
+            plant: Some(tracksim::world::PlantName::PHYSICS),
             ..Overrides::default()
         })
         .unwrap()
@@ -34,7 +34,7 @@ fn record(
 ) {
     let file = std::io::BufWriter::new(std::fs::File::create(path).unwrap());
     let mut recorder = Recorder::new(world, file, None).unwrap();
-    let outcome = tracksim::run::run_with(world, &mut recorder);
+    let outcome = tracksim::run::run_with(world, &mut recorder).unwrap();
     let (_, counts) = recorder.finish(&outcome.trace, &outcome.report).unwrap();
     (outcome, counts)
 }
@@ -42,10 +42,10 @@ fn record(
 #[test]
 fn the_identified_plant_writes_the_same_bytes_for_the_same_seed_only() {
     let dir = scratch("identified");
-    let mut world = world::load("lab")
+    let world = world::load("lab")
         .unwrap()
         .with_overrides(&Overrides {
-            plant: Some(tracksim::world::PlantKind::Identified),
+            plant: Some(tracksim::world::PlantName::IDENTIFIED),
             ..Overrides::default()
         })
         .unwrap();
@@ -53,7 +53,12 @@ fn the_identified_plant_writes_the_same_bytes_for_the_same_seed_only() {
         .into_iter()
         .enumerate()
         .map(|(k, seed)| {
-            world.seed = seed;
+            let world = world
+                .with_overrides(&tracksim::world::Overrides {
+                    seed: Some(seed),
+                    ..Default::default()
+                })
+                .unwrap();
             let path = dir.join(format!("lab-{k}.mcap"));
             record(&world, &path);
             std::fs::read(&path).unwrap()
@@ -89,7 +94,7 @@ fn a_run_replays_to_the_same_report_and_counts() {
     assert_eq!(counts["/scan"], trace.scans);
     assert_eq!(
         counts["/wheels"],
-        trace.ticks / (world.pid_ticks * tracksim::record::WHEELS_EVERY_CYCLES)
+        trace.ticks / (world.pid_ticks() * tracksim::record::WHEELS_EVERY_CYCLES)
     );
     assert_eq!(counts["/run/summary"], 1);
     // Verdicts (3 criteria) plus the goal event, and no collision events.
@@ -142,10 +147,10 @@ fn wheels_are_logged_in_single_precision() {
     let sink = std::io::Cursor::new(Vec::new());
     let mut observer = WheelsBeside {
         recorder: Recorder::new(&world, sink, None).unwrap(),
-        every: world.pid_ticks * tracksim::record::WHEELS_EVERY_CYCLES,
+        every: world.pid_ticks() * tracksim::record::WHEELS_EVERY_CYCLES,
         seen: Vec::new(),
     };
-    let outcome = tracksim::run::run_with(&world, &mut observer);
+    let outcome = tracksim::run::run_with(&world, &mut observer).unwrap();
     let (sink, _) = observer
         .recorder
         .finish(&outcome.trace, &outcome.report)
@@ -569,7 +574,7 @@ fn a_50_s_lab_log_on_the_physics_plant_is_at_most_1_2_mb() {
 fn no_return_beams_are_nan_so_foxglove_draws_nothing_for_them() {
     use prost::Message;
     let (_, contents) = lab_log();
-    let range_max = lab_physics().laser.unwrap().range_m;
+    let range_max = lab_physics().laser().unwrap().range_m;
     let (mut beams, mut nan) = (0, 0);
     for m in contents.on("/scan") {
         let scan = foxglove::messages::LaserScan::decode(m.data.as_slice()).unwrap();
@@ -647,7 +652,7 @@ fn the_scene_is_resent_each_second_the_path_sent_once_and_the_map_is_a_grid() {
     for m in contents.on("/scene") {
         for e in SceneUpdate::decode(m.data.as_slice()).unwrap().entities {
             if e.id == "walls_and_boxes" {
-                assert_eq!(e.cubes.len(), world.obstacles.len());
+                assert_eq!(e.cubes.len(), world.obstacles().len());
                 walls_at.push(m.log_time);
             }
             if e.id.starts_with("path_driven/") {
@@ -665,7 +670,7 @@ fn the_scene_is_resent_each_second_the_path_sent_once_and_the_map_is_a_grid() {
     let last = contents.on("/map").last().unwrap();
     let grid = Grid::decode(last.data.as_slice()).unwrap();
     let occupied = grid.data.iter().filter(|&&b| b == 100).count();
-    let cells = tracksim::run::run(&world).trace.map_cells;
+    let cells = tracksim::run::run(&world).unwrap().trace.map_cells;
     assert_eq!(occupied, cells, "the last grid holds every map cell");
     assert_eq!(grid.data.len() % grid.column_count as usize, 0);
     assert_eq!(grid.frame_id, "odom");

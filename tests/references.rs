@@ -1,7 +1,7 @@
 //! References beyond the paper's: waypoint polylines, tracked by the ideal unicycle to
 //! round-off at every sample.
 
-use tracksim::world::{self, Overrides, PlantKind};
+use tracksim::world::{self, Overrides, PlantName};
 
 /// The largest error at the samples of a run, from its first on, m.
 fn worst_sample_error(outcome: &tracksim::run::RunOutcome) -> f64 {
@@ -16,8 +16,8 @@ fn worst_sample_error(outcome: &tracksim::run::RunOutcome) -> f64 {
 #[test]
 fn the_exact_plant_tracks_a_waypoint_polyline_to_round_off() {
     let world = world::load("waypoints").unwrap();
-    assert_eq!(world.plant, PlantKind::Kinematic);
-    let outcome = tracksim::run::run(&world);
+    assert_eq!(*world.plant(), PlantName::KINEMATIC);
+    let outcome = tracksim::run::run(&world).unwrap();
     let e = outcome.report.metrics.max_error_m.unwrap();
     // The paper's step reaches ref[n+1] exactly on the unicycle, corners or not.
     assert!(e < 1e-6, "{e} m");
@@ -34,15 +34,15 @@ fn the_exact_plant_tracks_a_waypoint_polyline_to_round_off() {
 
 #[test]
 fn the_physics_robot_passes_the_waypoint_tour_within_its_criteria() {
-    for plant in [PlantKind::Physics, PlantKind::Identified] {
+    for plant in [PlantName::PHYSICS, PlantName::IDENTIFIED] {
         let world = world::load("waypoints")
             .unwrap()
             .with_overrides(&Overrides {
-                plant: Some(plant),
+                plant: Some(plant.clone()),
                 ..Overrides::default()
             })
             .unwrap();
-        let report = tracksim::run::run(&world).report;
+        let report = tracksim::run::run(&world).unwrap().report;
         assert_eq!(
             report.status,
             tracksim::report::Status::Pass,
@@ -81,7 +81,7 @@ fn figure_eight() -> std::path::PathBuf {
 #[test]
 fn the_exact_plant_tracks_csv_samples_to_round_off() {
     let world = world::load(figure_eight().to_str().unwrap()).unwrap();
-    let outcome = tracksim::run::run(&world);
+    let outcome = tracksim::run::run(&world).unwrap();
     let worst = worst_sample_error(&outcome);
     assert!(worst < 1e-6, "{worst} m");
     // The CSV's last row, (1.5·sin 2π, 0.75·sin 4π) to its 6 decimals, is where it ends.
@@ -102,7 +102,7 @@ fn a_csv_reference_is_kept_in_the_resolved_world_so_a_log_needs_no_file() {
         std::path::Path::new("/nonexistent"),
     )
     .unwrap();
-    assert_eq!(again.reference, world.reference);
+    assert_eq!(again.reference(), world.reference());
 }
 
 #[test]

@@ -68,8 +68,8 @@ fn every_telemetry_message_of_a_lab_log_is_valid_against_its_schema() {
     let world = tracksim::world::load("lab")
         .unwrap()
         .with_overrides(&tracksim::world::Overrides {
-            plant: Some(tracksim::world::PlantKind::Physics),
-            tracker: Some(tracksim::control::TrackerKind::Kanayama1990),
+            plant: Some(tracksim::world::PlantName::PHYSICS),
+            tracker: Some(tracksim::control::TrackerName::KANAYAMA1990),
             ..Default::default()
         })
         .unwrap();

@@ -18,7 +18,7 @@ use nalgebra::Matrix3;
 use std::f64::consts::{FRAC_PI_2, PI, SQRT_2};
 use tracksim::control::{
     finish, KanayamaGains, KanayamaTracker, LicGains, PointAheadGains, PointAheadTracker,
-    PurePursuitGains, PurePursuitTracker, Tracker, TrackerGains, TrackerInput, TrackerKind,
+    PurePursuitGains, PurePursuitTracker, Tracker, TrackerContext, TrackerInput, TrackerName,
     TrackerOutput,
 };
 use tracksim::pose::{arc_step, rotate, wrap_to_pi, Pose, Vec2};
@@ -60,8 +60,10 @@ fn circle(center: Vec2, radius: f64, vref: f64, direction: Direction) -> Referen
 }
 
 /// What the host gives a tracker at time t.
-fn input(reference: &Reference, t: f64, pose: Pose, to: f64) -> TrackerInput {
+fn input(reference: &Reference, t: f64, pose: Pose, to: f64) -> TrackerInput<'static> {
     TrackerInput {
+        step: (t / to).round() as u64,
+        scan: None,
         t,
         pose,
         reference: reference.state(t),
@@ -84,7 +86,7 @@ fn closed_loop(
     let mut pose = start;
     for n in 0..steps {
         let inp = input(reference, n as f64 * to, pose, to);
-        let out = tracker.step(&inp);
+        let out = tracker.step(&inp).unwrap();
         each(&inp, &out);
         pose = arc_step(pose, out.v, out.w, to);
     }
@@ -116,7 +118,7 @@ fn one_step_jacobian(
 ) -> Matrix3<f64> {
     let map = |d: [f64; 3]| {
         let pose = pose_at_error(reference, t0, d);
-        let out = make().step(&input(reference, t0, pose, to));
+        let out = make().step(&input(reference, t0, pose, to)).unwrap();
         error_of(reference, t0 + to, arc_step(pose, out.v, out.w, to))
     };
     let columns: Vec<_> = (0..3)
@@ -571,19 +573,20 @@ fn pointahead_and_kanayama_stay_on_a_circle() {
         let on = Pose::new(r0.position.x, r0.position.y, r0.heading);
         let p_off = r0.position + 0.1 * (r0.position - center);
         let off = Pose::new(p_off.x, p_off.y, r0.heading - 0.3);
-        let make = |kind: TrackerKind| -> Box<dyn Tracker> {
-            match kind {
-                TrackerKind::Pointahead => Box::new(PointAheadTracker::new(Default::default())),
-                _ => Box::new(KanayamaTracker::new(Default::default())),
+        let make = |kind: &TrackerName| -> Box<dyn Tracker> {
+            if *kind == TrackerName::POINTAHEAD {
+                Box::new(PointAheadTracker::new(Default::default()))
+            } else {
+                Box::new(KanayamaTracker::new(Default::default()))
             }
         };
-        for kind in [TrackerKind::Pointahead, TrackerKind::Kanayama1990] {
+        for kind in [TrackerName::POINTAHEAD, TrackerName::KANAYAMA1990] {
             let mut worst: f64 = 0.0;
-            closed_loop(make(kind).as_mut(), &reference, on, to, 2000, |inp, _| {
+            closed_loop(make(&kind).as_mut(), &reference, on, to, 2000, |inp, _| {
                 worst = worst.max((inp.pose.position() - inp.reference.position).norm());
             });
             let steps = 900;
-            let end = closed_loop(make(kind).as_mut(), &reference, off, to, steps, |_, _| {});
+            let end = closed_loop(make(&kind).as_mut(), &reference, off, to, steps, |_, _| {});
             let t_end = steps as f64 * to;
             let settled = (end.position() - reference.position(t_end)).norm();
             let heading = wrap_to_pi(end.theta - reference.heading(t_end));
@@ -623,7 +626,7 @@ fn pure_pursuit_arc_through_the_goal_by_hand() {
     // The reference's present point is the goal, farther than L = 0.5: it is the goal.
     let reference = line(goal, 1.0, 0.3);
     let mut tracker = PurePursuitTracker::new(pure_pursuit(0.5), reference.clone());
-    let out = tracker.step(&input(&reference, 0.0, pose, 0.1));
+    let out = tracker.step(&input(&reference, 0.0, pose, 0.1)).unwrap();
     assert!((out.aim - goal).norm() < 1e-15, "{:?}", out.aim);
     let kappa = out.diagnostics.get("curvature").unwrap();
     assert!((kappa - 1.6).abs() < 1e-14, "κ = {kappa}");
@@ -650,7 +653,9 @@ fn pure_pursuit_goal_is_a_lookahead_along_the_path() {
     // Bisected to 2⁻⁴⁰ of a 0.05 m march step.
     assert!((goal - Vec2::new(0.4, 0.0)).norm() < 1e-12, "{goal:?}");
     let mut tracker = tracker;
-    let out = tracker.step(&input(&reference, 0.0, Pose::new(0.0, -0.3, 0.0), 0.1));
+    let out = tracker
+        .step(&input(&reference, 0.0, Pose::new(0.0, -0.3, 0.0), 0.1))
+        .unwrap();
     assert!((out.diagnostics.get("curvature").unwrap() - 2.4).abs() < 1e-11);
     // On the reference's point: no along-track error, v = vref.
     assert!((out.v - 0.25).abs() < 1e-15);
@@ -819,17 +824,31 @@ fn pure_pursuit_settles_onto_a_circle() {
 // ---------------------------------------------------------------------------------------
 // The final approach at a stopped reference (control::finish).
 
-fn default_gains() -> TrackerGains {
-    TrackerGains {
-        scaglia2010: LicGains {
+/// A tracker of the built-in registry with its default settings (the paper's gains at
+/// 0.9), for `reference`, as a world would build it.
+fn build(kind: &TrackerName, reference: &Reference) -> Box<dyn Tracker> {
+    let registry = tracksim::registry::Registry::builtin();
+    let entry = registry.find_tracker(kind).unwrap();
+    let robot = tracksim::robot::RobotSpec::pioneer_2dx();
+    let context = TrackerContext {
+        world: "test",
+        reference,
+        paper_gains: LicGains {
             kx: 0.9,
             ky: 0.9,
             ktheta: 0.9,
         },
-        kanayama1990: KanayamaGains::default(),
-        pointahead: PointAheadGains::default(),
-        pure_pursuit: PurePursuitGains::default(),
-    }
+        to: 0.1,
+        seed: 0,
+        pose_source: tracksim::control::PoseSource::Odometry,
+        robot: &robot,
+        laser: None,
+        base_dir: std::path::Path::new("."),
+    };
+    let settings = entry
+        .default_settings()
+        .unwrap_or_else(|| toml::Value::Table(Default::default()));
+    entry.build(&context, &settings).unwrap()
 }
 
 /// The speeds each baseline may command while the reference is stopped and the robot
@@ -839,13 +858,16 @@ fn default_gains() -> TrackerGains {
 ///   APPROACH_SPEED_M_S, Kx·xe is not);
 /// - point ahead: u = ν·ê(θ), |u| ≤ ‖ν‖ = ‖l·tanh(k·h̃/l)‖ ≤ l·√2 with ḣref = 0, and it may
 ///   be negative: h̃·ê = d·cos be − a·(1 − cos be) < 0 with the goal near the side.
-fn approach_speeds(kind: TrackerKind) -> (f64, f64) {
-    let g = default_gains();
-    match kind {
-        TrackerKind::PurePursuit => (0.0, finish::APPROACH_SPEED_M_S),
-        TrackerKind::Pointahead => (-g.pointahead.l * SQRT_2, g.pointahead.l * SQRT_2),
-        TrackerKind::Kanayama1990 => (0.0, g.kanayama1990.v_max),
-        TrackerKind::Scaglia2010 => unreachable!("not a baseline"),
+fn approach_speeds(kind: &TrackerName) -> (f64, f64) {
+    if *kind == TrackerName::PURE_PURSUIT {
+        (0.0, finish::APPROACH_SPEED_M_S)
+    } else if *kind == TrackerName::POINTAHEAD {
+        let l = PointAheadGains::default().l;
+        (-l * SQRT_2, l * SQRT_2)
+    } else if *kind == TrackerName::KANAYAMA1990 {
+        (0.0, KanayamaGains::default().v_max)
+    } else {
+        unreachable!("not a baseline: {kind}")
     }
 }
 
@@ -866,9 +888,9 @@ struct Approach {
 /// - within ε: turn in place (v = 0) and report `finishing`; beyond ε never `finishing`;
 /// - beyond ε with the end point behind (|bearing error| > π/2): turn in place;
 /// - otherwise drive within the tracker's own speed range ([`approach_speeds`]).
-fn approach(kind: TrackerKind, reference: &Reference, start: Pose, steps: usize) -> Approach {
+fn approach(kind: &TrackerName, reference: &Reference, start: Pose, steps: usize) -> Approach {
     let to = 0.1;
-    let mut tracker = kind.build(&default_gains(), reference);
+    let mut tracker = build(kind, reference);
     let mut arrival = None;
     let mut turned = 0.0;
     let mut speeds: Option<(f64, f64)> = None;
@@ -950,7 +972,7 @@ fn starts() -> [(&'static str, Pose); 6] {
 /// near the goal exponentially at its gain (Kx = 2, k = 2, ks = 1 s⁻¹), which from
 /// 0.3 m/s down to ε adds ln(0.3/(gain·ε))/gain ≤ 3.4 s; a half-turn in place at
 /// TURN_GAIN = 2 s⁻¹ (or pointahead's l/a = 1.3 rad/s) takes ≈ 3 s. Asserted: 30 s.
-fn assert_finishes(kind: TrackerKind, name: &str, start: Pose) {
+fn assert_finishes(kind: TrackerName, name: &str, start: Pose) {
     let reference = pose_target();
     let Path::PoseTarget {
         target, theta_f, ..
@@ -959,7 +981,7 @@ fn assert_finishes(kind: TrackerKind, name: &str, start: Pose) {
         unreachable!()
     };
     // 60 s: at least 30 s of turning in place after an arrival by 30 s.
-    let run = approach(kind, &reference, start, 600);
+    let run = approach(&kind, &reference, start, 600);
     let miss = (run.end.position() - target).norm();
     let heading = wrap_to_pi(run.end.theta - theta_f);
     eprintln!(
@@ -979,14 +1001,14 @@ fn assert_finishes(kind: TrackerKind, name: &str, start: Pose) {
 /// θf in place.
 #[test]
 fn pointahead_and_pure_pursuit_finish_at_a_pose_target() {
-    for kind in [TrackerKind::Pointahead, TrackerKind::PurePursuit] {
+    for kind in [TrackerName::POINTAHEAD, TrackerName::PURE_PURSUIT] {
         for (name, start) in starts() {
-            assert_finishes(kind, name, start);
+            assert_finishes(kind.clone(), name, start);
         }
     }
     // The point-ahead law also from exactly behind (see the pure pursuit case below).
     assert_finishes(
-        TrackerKind::Pointahead,
+        TrackerName::POINTAHEAD,
         "exactly behind",
         start_seeing_target(1.5, PI, 0.4),
     );
@@ -997,10 +1019,10 @@ fn pointahead_and_pure_pursuit_finish_at_a_pose_target() {
 #[test]
 fn kanayama_finishes_from_ahead() {
     for (name, start) in &starts()[..2] {
-        assert_finishes(TrackerKind::Kanayama1990, name, *start);
+        assert_finishes(TrackerName::KANAYAMA1990, name, *start);
     }
     assert_finishes(
-        TrackerKind::Kanayama1990,
+        TrackerName::KANAYAMA1990,
         "on it",
         Pose::new(1.0, 2.0, -1.0),
     );
@@ -1023,7 +1045,7 @@ fn kanayama_finishes_from_ahead() {
 #[test]
 fn kanayama_finishes_from_the_side_and_from_behind() {
     for (name, start) in &starts()[2..5] {
-        assert_finishes(TrackerKind::Kanayama1990, name, *start);
+        assert_finishes(TrackerName::KANAYAMA1990, name, *start);
     }
 }
 
@@ -1041,24 +1063,24 @@ fn kanayama_finishes_from_the_side_and_from_behind() {
 #[test]
 fn pure_pursuit_finishes_from_exactly_behind() {
     assert_finishes(
-        TrackerKind::PurePursuit,
+        TrackerName::PURE_PURSUIT,
         "exactly behind",
         start_seeing_target(1.5, PI, 0.4),
     );
     // The same start, its position computed as target + 1.5·ê(0.4): stuck for ever.
     let p = Vec2::new(1.0, 2.0) + 1.5 * unit(0.4);
     assert_finishes(
-        TrackerKind::PurePursuit,
+        TrackerName::PURE_PURSUIT,
         "exactly behind, rounded the other way",
         Pose::new(p.x, p.y, 0.4),
     );
     assert_finishes(
-        TrackerKind::PurePursuit,
+        TrackerName::PURE_PURSUIT,
         "160° behind",
         start_seeing_target(1.5, 160f64.to_radians(), 0.4),
     );
     assert_finishes(
-        TrackerKind::PurePursuit,
+        TrackerName::PURE_PURSUIT,
         "exactly to the side, near",
         start_seeing_target(0.05, FRAC_PI_2, 0.0),
     );
@@ -1067,7 +1089,7 @@ fn pure_pursuit_finishes_from_exactly_behind() {
 /// A line that ends is a stopped reference too: started behind and beside the line, a
 /// baseline ends on its end point facing along it (θf = the line's heading, ε =
 /// DEFAULT_STOP_EPSILON), within 60 s of a 5 s line.
-fn assert_finishes_at_line_end(kind: TrackerKind) {
+fn assert_finishes_at_line_end(kind: TrackerName) {
     let end_point = Vec2::new(1.2, 0.9);
     let reference = Reference {
         path: Path::Line {
@@ -1078,7 +1100,7 @@ fn assert_finishes_at_line_end(kind: TrackerKind) {
         freeze_at: None,
         stop_epsilon: DEFAULT_STOP_EPSILON,
     };
-    let run = approach(kind, &reference, Pose::new(-0.4, 0.3, 1.0), 600);
+    let run = approach(&kind, &reference, Pose::new(-0.4, 0.3, 1.0), 600);
     let miss = (run.end.position() - end_point).norm();
     let heading_miss = wrap_to_pi(run.end.theta - 0.9f64.atan2(1.2));
     eprintln!(
@@ -1092,8 +1114,8 @@ fn assert_finishes_at_line_end(kind: TrackerKind) {
 
 #[test]
 fn pointahead_and_pure_pursuit_finish_at_the_end_of_a_line() {
-    assert_finishes_at_line_end(TrackerKind::Pointahead);
-    assert_finishes_at_line_end(TrackerKind::PurePursuit);
+    assert_finishes_at_line_end(TrackerName::POINTAHEAD);
+    assert_finishes_at_line_end(TrackerName::PURE_PURSUIT);
 }
 
 /// As `kanayama_finishes_from_the_side_and_from_behind`, at a line's end: the line stops
@@ -1102,32 +1124,32 @@ fn pointahead_and_pure_pursuit_finish_at_the_end_of_a_line() {
 /// away after 55 s).
 #[test]
 fn kanayama_finishes_at_the_end_of_a_line() {
-    assert_finishes_at_line_end(TrackerKind::Kanayama1990);
+    assert_finishes_at_line_end(TrackerName::KANAYAMA1990);
 }
 
 // ---------------------------------------------------------------------------------------
 // The registry.
 
-/// Every kind's name reads back through FromStr and serde, an unknown one is refused with
-/// the list, and every kind builds a tracker that signs its diagnostics with that kind;
-/// a whole output survives JSON.
+/// Every registered tracker's name reads back through FromStr and serde, an unknown one
+/// is refused with the list, and every one builds a tracker that signs its diagnostics
+/// with its name; a whole output survives JSON.
 #[test]
 fn registry_round_trips_and_builds_each_kind() {
     let reference = circle(Vec2::new(0.0, 0.0), 1.0, 0.3, Direction::Ccw);
-    let gains = default_gains();
+    let registry = tracksim::registry::Registry::builtin();
     let mut names = Vec::new();
-    for kind in TrackerKind::ALL {
+    for kind in registry.tracker_names() {
         let name = kind.to_string();
-        assert_eq!(name, kind.name());
-        assert_eq!(name.parse::<TrackerKind>(), Ok(kind));
+        assert_eq!(name, kind.as_str());
+        assert_eq!(name.parse::<TrackerName>(), Ok(kind.clone()));
         let json = serde_json::to_string(&kind).unwrap();
         assert_eq!(json, format!("\"{name}\""));
-        assert_eq!(serde_json::from_str::<TrackerKind>(&json).unwrap(), kind);
+        assert_eq!(serde_json::from_str::<TrackerName>(&json).unwrap(), kind);
 
-        let mut tracker = kind.build(&gains, &reference);
+        let mut tracker = build(&kind, &reference);
         let r0 = reference.state(0.0);
         let pose = Pose::new(r0.position.x - 0.1, r0.position.y + 0.05, r0.heading + 0.1);
-        let out = tracker.step(&input(&reference, 0.0, pose, 0.1));
+        let out = tracker.step(&input(&reference, 0.0, pose, 0.1)).unwrap();
         assert_eq!(out.diagnostics.tracker, kind);
         assert!(!out.diagnostics.values.is_empty(), "{kind} logs nothing");
         assert!(out.v.is_finite() && out.w.is_finite());
@@ -1135,7 +1157,7 @@ fn registry_round_trips_and_builds_each_kind() {
         let text = serde_json::to_string(&out).unwrap();
         let value: serde_json::Value = serde_json::from_str(&text).unwrap();
         assert_eq!(value["tracker"], serde_json::json!(name));
-        assert!(value[kind.name()].is_object(), "{value}");
+        assert!(value[kind.as_str()].is_object(), "{value}");
         let back: TrackerOutput = serde_json::from_str(&text).unwrap();
         assert_eq!(back, out);
         names.push(name);
@@ -1144,9 +1166,12 @@ fn registry_round_trips_and_builds_each_kind() {
     unique.sort();
     unique.dedup();
     assert_eq!(unique.len(), names.len(), "names are distinct: {names:?}");
-    let err = "kanayama".parse::<TrackerKind>().unwrap_err().to_string();
+    let err = registry
+        .find_tracker(&"kanayama".parse().unwrap())
+        .unwrap_err()
+        .to_string();
     for name in &names {
         assert!(err.contains(name.as_str()), "{err}");
     }
-    assert!(serde_json::from_str::<TrackerKind>("\"kanayama\"").is_err());
+    assert!(serde_json::from_str::<TrackerName>("\"a b\"").is_err());
 }

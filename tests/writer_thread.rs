@@ -4,9 +4,9 @@
 use std::io::{Cursor, Seek, SeekFrom, Write};
 use std::time::Duration;
 use tracksim::record::Recorder;
-use tracksim::world::{self, Overrides, PlantKind, World};
+use tracksim::world::{self, Overrides, PlantName, World};
 
-fn lab(plant: PlantKind) -> World {
+fn lab(plant: PlantName) -> World {
     world::load("lab")
         .unwrap()
         .with_overrides(&Overrides {
@@ -42,7 +42,7 @@ impl Seek for Slow {
 
 fn record<W: tracksim::record::sink::LogWrite>(world: &World, sink: W) -> (W, u64) {
     let mut recorder = Recorder::new(world, sink, None).unwrap();
-    let outcome = tracksim::run::run_with(world, &mut recorder);
+    let outcome = tracksim::run::run_with(world, &mut recorder).unwrap();
     let (sink, _) = recorder.finish(&outcome.trace, &outcome.report).unwrap();
     (sink, outcome.trace.ticks)
 }
@@ -51,7 +51,7 @@ fn record<W: tracksim::record::sink::LogWrite>(world: &World, sink: W) -> (W, u6
 /// writes the same bytes as one that keeps up.
 #[test]
 fn a_slow_disk_writes_the_same_bytes() {
-    let world = lab(PlantKind::Physics);
+    let world = lab(PlantName::PHYSICS);
     let (fast, _) = record(&world, Cursor::new(Vec::new()));
     let slow = Slow {
         log: Cursor::new(Vec::new()),
@@ -91,14 +91,14 @@ impl Seek for Full {
 /// the disk's error.
 #[test]
 fn a_full_disk_stops_the_run_and_fails_the_finish() {
-    let world = lab(PlantKind::Kinematic);
+    let world = lab(PlantName::KINEMATIC);
     let sink = Full {
         log: Cursor::new(Vec::new()),
         room: 100_000,
     };
     let mut recorder = Recorder::new(&world, sink, None).unwrap();
-    let outcome = tracksim::run::run_with(&world, &mut recorder);
-    let all = (world.duration / world.dt).round() as u64;
+    let outcome = tracksim::run::run_with(&world, &mut recorder).unwrap();
+    let all = (world.duration() / world.dt()).round() as u64;
     assert!(
         outcome.trace.interrupted && outcome.trace.ticks < all / 2,
         "ran {} of {all} ticks",

@@ -63,7 +63,7 @@ pub(crate) fn calibrate(args: CalibrateArgs) -> Result<Outcome> {
         .build()?;
     let bar = progress::Progress::spinner("calibrate");
     let calibration = Calibration {
-        world_name: world.name.clone(),
+        world_name: world.name().to_string(),
         // The resolved world: every default filled in, a CSV reference's rows inline.
         world_text: world.to_toml(),
         sets,

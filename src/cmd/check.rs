@@ -23,10 +23,10 @@ pub(crate) struct CheckArgs {
     seeds: Option<String>,
     /// Plants, a comma list (default: each world's [check] plants, or its own plant).
     #[arg(long, value_delimiter = ',')]
-    plant: Vec<tracksim::world::PlantKind>,
+    plant: Vec<tracksim::world::PlantName>,
     /// Trackers, a comma list (default: each world's [check] trackers, or its own).
     #[arg(long, value_delimiter = ',')]
-    tracker: Vec<tracksim::control::TrackerKind>,
+    tracker: Vec<tracksim::world::TrackerName>,
     /// Parallel runs (default: the machine's cores).
     #[arg(long)]
     jobs: Option<usize>,

@@ -45,14 +45,14 @@ pub(crate) fn list_worlds(json: bool) -> Result<()> {
         if json {
             rows.push(serde_json::json!({
                 "name": name,
-                "description": w.description,
+                "description": w.description(),
                 "default": default,
-                "plant": w.plant,
-                "tracker": w.tracker,
+                "plant": w.plant(),
+                "tracker": w.tracker(),
             }));
         } else {
             let mark = if default { " (default)" } else { "" };
-            writeln!(out, "{name:<12} {}{mark}", w.description)?;
+            writeln!(out, "{name:<12} {}{mark}", w.description())?;
         }
     }
     if json {

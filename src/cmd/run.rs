@@ -20,10 +20,10 @@ pub(crate) struct RunArgs {
     world: String,
     /// Plant to simulate: kinematic, physics or identified.
     #[arg(long)]
-    plant: Option<world::PlantKind>,
+    plant: Option<world::PlantName>,
     /// Tracker: scaglia2010 (the paper's), kanayama1990, pointahead or pure_pursuit.
     #[arg(long)]
-    tracker: Option<tracksim::control::TrackerKind>,
+    tracker: Option<world::TrackerName>,
     /// The pose the tracker is given: odometry (as on the robot) or truth.
     #[arg(long, value_name = "odometry|truth")]
     pose_source: Option<world::PoseSource>,
@@ -117,19 +117,19 @@ pub(crate) fn run(args: RunArgs) -> Result<Outcome> {
     }
     // A bar on a terminal for a long run (none off one: nothing is added to stderr there),
     // told the simulated time every BAR_EVERY_S of it. Dropped on an error, it is cleared.
-    let mut bar = RunBar::new(world.duration);
+    let mut bar = RunBar::new(world.duration());
     let mut clock = SimClock::new(&world, BAR_EVERY_S, |t_s| {
         if let Some(bar) = &mut bar {
             bar.at(t_s);
         }
     });
     let (outcome, log) = if args.no_log {
-        (
-            tracksim::run::run_with(&world, &mut (StopOnSignal(stop.clone()), &mut clock)),
-            None,
-        )
+        let outcome =
+            tracksim::run::run_with(&world, &mut (StopOnSignal(stop.clone()), &mut clock))
+                .map_err(|e| BadInput(e.to_string()))?;
+        (outcome, None)
     } else {
-        let claimed = claim_log(&world.name, args.out.as_deref())?;
+        let claimed = claim_log(world.name(), args.out.as_deref())?;
         let part = claimed.part().display().to_string();
         let outcome = tracksim::run::run_recorded_with(
             &world,
@@ -138,7 +138,10 @@ pub(crate) fn run(args: RunArgs) -> Result<Outcome> {
             args.profile.unwrap_or_default(),
             &mut clock,
         )
-        .with_context(|| format!("recording {part}"))?;
+        .map_err(|e| match e {
+            tracksim::run::RunError::Sim(e) => anyhow::Error::new(BadInput(e.to_string())),
+            other => anyhow::Error::new(other).context(format!("recording {part}")),
+        })?;
         let path = outcome.report.log.clone().map(PathBuf::from);
         (outcome, path)
     };

@@ -28,11 +28,11 @@ pub(crate) struct SweepArgs {
         value_delimiter = ',',
         default_value = "kinematic,physics,identified"
     )]
-    plant: Vec<world::PlantKind>,
+    plant: Vec<world::PlantName>,
     /// Trackers: a comma list of scaglia2010, kanayama1990, pointahead, pure_pursuit
     /// (default: the world's own).
     #[arg(long, value_delimiter = ',')]
-    tracker: Vec<tracksim::control::TrackerKind>,
+    tracker: Vec<world::TrackerName>,
     /// Replace a world value for the whole sweep: TABLE.NAME=VALUE (dynamics, robot,
     /// avoid, laser); repeatable.
     #[arg(long = "set", value_name = "TABLE.NAME=VALUE")]
@@ -117,7 +117,8 @@ fn publish(
     use tracksim::study::sweep;
     let (style, formats) = figures.parse()?;
     let results = sweep::gather(dirs, only)?;
-    let rows = sweep::write_tables_of(&results, out)
+    let registry = tracksim::registry::Registry::shared_builtin();
+    let rows = sweep::write_tables_of(&results, out, &registry)
         .with_context(|| format!("writing tables in {}", out.display()))?;
     let study = sweep::StudyRecord::read(dirs);
     let world = study.as_ref().map_or_else(
@@ -135,6 +136,7 @@ fn publish(
         &rows,
         style,
         &formats,
+        &registry,
     )?;
     Ok(rows)
 }
@@ -222,7 +224,7 @@ pub(crate) fn sweep(args: SweepArgs) -> Result<Outcome> {
     let variant = grid::variant_id(&world.to_toml(), &sets);
     let axes = grid::Axes {
         trackers: if args.tracker.is_empty() {
-            vec![world.tracker]
+            vec![world.tracker().clone()]
         } else {
             args.tracker.clone()
         },
@@ -241,7 +243,7 @@ pub(crate) fn sweep(args: SweepArgs) -> Result<Outcome> {
     .map_err(bad)?;
     // Bad figure flags are bad input, found before any run.
     args.figures.parse()?;
-    let points = grid::grid(&world.name, &axes, &variant);
+    let points = grid::grid(world.name(), &axes, &variant);
     let shard = match (args.shard, args.shards) {
         (Some(s), _) => Some(grid::parse_shard(&s).map_err(bad)?),
         (None, Some(n)) => {
@@ -266,7 +268,7 @@ pub(crate) fn sweep(args: SweepArgs) -> Result<Outcome> {
     };
     let out = args
         .out
-        .unwrap_or_else(|| Path::new("sweeps").join(&world.name));
+        .unwrap_or_else(|| Path::new("sweeps").join(world.name()));
     let options = sweep::RunOptions {
         jobs: jobs_or_cores(args.jobs),
         logs: args.logs.then(|| args.profile.unwrap_or_default()),
@@ -281,21 +283,27 @@ pub(crate) fn sweep(args: SweepArgs) -> Result<Outcome> {
         let mut failed = 0;
         let physics: Vec<_> = points
             .iter()
-            .filter(|p| p.plant == world::PlantKind::Physics)
+            .filter(|p| p.plant == world::PlantName::PHYSICS)
             .cloned()
             .collect();
         for (name, variant_sets) in sweep::budget_variants() {
             let study = sweep::Study {
-                world_name: world.name.clone(),
+                world_name: world.name().to_string(),
                 world_text: world_text.clone(),
                 sets: sets.iter().cloned().chain(variant_sets).collect(),
+                registry: world.registry().clone(),
             };
             check(&study, &physics)?;
             let dir = out.join("budget").join(name.replace(' ', "_"));
             let bar = progress::Progress::bar(&name, physics.len() as u64);
             failed += sweep::run(&study, &physics, &dir, options, &|l: &str| bar.step(l))?.failed;
             bar.finish();
-            let rows = sweep::write_tables(std::slice::from_ref(&dir), &dir, Some(&physics))?;
+            let rows = sweep::write_tables(
+                std::slice::from_ref(&dir),
+                &dir,
+                Some(&physics),
+                world.registry(),
+            )?;
             tables.push((name, rows));
         }
         let text = sweep::budget_markdown(&tables);
@@ -308,9 +316,10 @@ pub(crate) fn sweep(args: SweepArgs) -> Result<Outcome> {
         });
     }
     let study = sweep::Study {
-        world_name: world.name.clone(),
+        world_name: world.name().to_string(),
         world_text,
         sets,
+        registry: world.registry().clone(),
     };
     check(&study, &points)?;
     sweep::StudyRecord::of(&study)

@@ -33,9 +33,10 @@
 //! speeds the real robot would clip.
 
 use super::{
-    finish, positive_gain, Diagnostics, GainError, Tracker, TrackerInput, TrackerKind,
-    TrackerOutput,
+    finish, Diagnostics, Tracker, TrackerEntry, TrackerFault, TrackerInput, TrackerOutput,
+    TrackerSettings,
 };
+use crate::names::TrackerName;
 use crate::pose::wrap_to_pi;
 use serde::{Deserialize, Serialize};
 
@@ -67,30 +68,32 @@ impl Default for KanayamaGains {
     }
 }
 
-impl KanayamaGains {
-    pub fn check(&self) -> Result<(), GainError> {
-        positive_gain("kx", self.kx)?;
-        positive_gain("ky", self.ky)?;
-        positive_gain("ktheta", self.ktheta)?;
-        positive_gain("v_max", self.v_max)?;
-        positive_gain("w_max", self.w_max)?;
-        Ok(())
-    }
-}
+/// Every gain and bound finite and > 0 (the default check).
+impl TrackerSettings for KanayamaGains {}
 
 #[derive(Debug, Clone)]
 pub struct KanayamaTracker {
     gains: KanayamaGains,
 }
 
+/// Kanayama's law in a registry, its gains in `[tracker.kanayama1990]`.
+pub fn entry() -> TrackerEntry {
+    TrackerEntry::with_settings(
+        TrackerName::KANAYAMA1990,
+        "Kanayama, Kimura, Miyazaki & Noguchi 1990: the baseline the paper compares itself with",
+        |gains: &KanayamaGains, _| Ok(Box::new(KanayamaTracker::new(*gains))),
+    )
+}
+
 impl KanayamaTracker {
+    /// The law with `gains`.
     pub fn new(gains: KanayamaGains) -> Self {
         Self { gains }
     }
 }
 
 impl Tracker for KanayamaTracker {
-    fn step(&mut self, input: &TrackerInput) -> TrackerOutput {
+    fn step(&mut self, input: &TrackerInput<'_>) -> Result<TrackerOutput, TrackerFault> {
         let KanayamaGains {
             kx,
             ky,
@@ -101,7 +104,7 @@ impl Tracker for KanayamaTracker {
         let pose = input.pose;
         let stop = finish::stopped(input);
         if let Some(turn) = stop.and_then(|s| finish::settle(&s, pose.theta, w_max)) {
-            return self.output(input, turn.v, turn.w, [0.0; 3], turn.at_goal);
+            return Ok(self.output(input, turn.v, turn.w, [0.0; 3], turn.at_goal));
         }
         // The reference posture and its speed: the reference's own, or while stopped the
         // virtual one facing the end point.
@@ -133,14 +136,14 @@ impl Tracker for KanayamaTracker {
             None => input.reference.w,
         };
         let w = wr + vr * (ky * ye + ktheta * theta_e.sin());
-        self.output(input, v, w, [xe, ye, theta_e], false)
+        Ok(self.output(input, v, w, [xe, ye, theta_e], false))
     }
 }
 
 impl KanayamaTracker {
     fn output(
         &self,
-        input: &TrackerInput,
+        input: &TrackerInput<'_>,
         v: f64,
         w: f64,
         [xe, ye, theta_e]: [f64; 3],
@@ -153,7 +156,7 @@ impl KanayamaTracker {
             aim: input.ref_next,
             finishing: at_goal,
             diagnostics: Diagnostics::new(
-                TrackerKind::Kanayama1990,
+                TrackerName::KANAYAMA1990,
                 [("xe", xe), ("ye", ye), ("theta_e", theta_e)],
             ),
         }

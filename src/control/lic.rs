@@ -12,16 +12,44 @@
 //! the positions at the samples stay exact, and the arcs between samples bulge in and out.
 //! That is why the inter-sample error depends on the start, not on Vref·To alone.
 
-use super::{Diagnostics, Tracker, TrackerInput, TrackerKind, TrackerOutput};
+use super::{Diagnostics, Tracker, TrackerEntry, TrackerFault, TrackerInput, TrackerOutput};
+use crate::names::TrackerName;
 use crate::pose::{nearest_branch, wrap_to_pi, Vec2};
+use crate::spec::check::{open_unit, SpecError};
 
 /// Gains 0 < kx, ky, kθ < 1: the fraction of each error left after one step (the paper's
 /// experiments use 0.9 for all three). They sit at the top of `[tracker]`.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct LicGains {
+    /// kx, the fraction of the x error left after a step.
     pub kx: f64,
+    /// ky, the same of the y error.
     pub ky: f64,
+    /// kθ, the same of the heading error.
     pub ktheta: f64,
+}
+
+impl LicGains {
+    /// Each gain in (0, 1), named as `[tracker]` spells it.
+    pub fn check(&self) -> Result<(), SpecError> {
+        open_unit("kx", self.kx)?;
+        open_unit("ky", self.ky)?;
+        open_unit("ktheta", self.ktheta)?;
+        Ok(())
+    }
+}
+
+/// The paper's controller in a registry: its gains are the top of `[tracker]`.
+pub fn entry() -> TrackerEntry {
+    TrackerEntry::new(
+        TrackerName::SCAGLIA2010,
+        "Scaglia et al. 2010, linear interpolation: the paper's controller",
+        |context| {
+            Ok(Box::new(LinearInterpolationTracker::new(
+                context.paper_gains,
+            )))
+        },
+    )
 }
 
 /// The paper's controller, with its one piece of state: θez[n] from the previous step.
@@ -33,6 +61,7 @@ pub struct LinearInterpolationTracker {
 }
 
 impl LinearInterpolationTracker {
+    /// The controller with gains kx, ky, kθ, before its first step.
     pub fn new(gains: LicGains) -> Self {
         Self {
             gains,
@@ -81,7 +110,7 @@ pub fn least_squares_speed(theta: f64, theta_ez: f64, dx: f64, dy: f64, to: f64)
 }
 
 impl Tracker for LinearInterpolationTracker {
-    fn step(&mut self, input: &TrackerInput) -> TrackerOutput {
+    fn step(&mut self, input: &TrackerInput<'_>) -> Result<TrackerOutput, TrackerFault> {
         let LicGains { kx, ky, ktheta } = self.gains;
         let to = input.to;
         let pose = input.pose;
@@ -117,13 +146,13 @@ impl Tracker for LinearInterpolationTracker {
         let w = (theta_d - theta) / to;
 
         self.theta_ez_prev = Some(theta_ez);
-        TrackerOutput {
+        Ok(TrackerOutput {
             v,
             w,
             aim: Vec2::new(xd, yd),
             finishing: final_heading_active,
             diagnostics: Diagnostics::new(
-                TrackerKind::Scaglia2010,
+                TrackerName::SCAGLIA2010,
                 [
                     ("xd", xd),
                     ("yd", yd),
@@ -131,6 +160,6 @@ impl Tracker for LinearInterpolationTracker {
                     ("theta_d", theta_d),
                 ],
             ),
-        }
+        })
     }
 }

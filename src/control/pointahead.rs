@@ -33,9 +33,10 @@
 //!   (measured, 0.6–1.3 m); at 0.3 m it holds it from 0.1 to 0.8 m/s.
 
 use super::{
-    finish, positive_gain, Diagnostics, GainError, Tracker, TrackerInput, TrackerKind,
-    TrackerOutput,
+    finish, Diagnostics, Tracker, TrackerEntry, TrackerFault, TrackerInput, TrackerOutput,
+    TrackerSettings,
 };
+use crate::names::TrackerName;
 use crate::pose::{rotate, unit, Vec2};
 use serde::{Deserialize, Serialize};
 
@@ -61,28 +62,32 @@ impl Default for PointAheadGains {
     }
 }
 
-impl PointAheadGains {
-    pub fn check(&self) -> Result<(), GainError> {
-        positive_gain("a", self.a)?;
-        positive_gain("k", self.k)?;
-        positive_gain("l", self.l)?;
-        Ok(())
-    }
-}
+/// Every gain and bound finite and > 0 (the default check).
+impl TrackerSettings for PointAheadGains {}
 
 #[derive(Debug, Clone)]
 pub struct PointAheadTracker {
     gains: PointAheadGains,
 }
 
+/// The point-ahead law in a registry, its gains in `[tracker.pointahead]`.
+pub fn entry() -> TrackerEntry {
+    TrackerEntry::with_settings(
+        TrackerName::POINTAHEAD,
+        "Input–output linearisation of a point ahead of the axle (Martins et al. 2008)",
+        |gains: &PointAheadGains, _| Ok(Box::new(PointAheadTracker::new(*gains))),
+    )
+}
+
 impl PointAheadTracker {
+    /// The law with `gains`.
     pub fn new(gains: PointAheadGains) -> Self {
         Self { gains }
     }
 }
 
 impl Tracker for PointAheadTracker {
-    fn step(&mut self, input: &TrackerInput) -> TrackerOutput {
+    fn step(&mut self, input: &TrackerInput<'_>) -> Result<TrackerOutput, TrackerFault> {
         let PointAheadGains { a, k, l } = self.gains;
         let r = input.reference;
         let pose = input.pose;
@@ -109,13 +114,13 @@ impl Tracker for PointAheadTracker {
                 (nu_in_base.x, nu_in_base.y / a)
             }
         };
-        TrackerOutput {
+        Ok(TrackerOutput {
             v,
             w,
             aim: h_ref,
             finishing: turn.is_some_and(|t| t.at_goal),
             diagnostics: Diagnostics::new(
-                TrackerKind::Pointahead,
+                TrackerName::POINTAHEAD,
                 [
                     ("hx", h.x),
                     ("hy", h.y),
@@ -124,6 +129,6 @@ impl Tracker for PointAheadTracker {
                     ("h_error", h_error.norm()),
                 ],
             ),
-        }
+        })
     }
 }

@@ -32,9 +32,10 @@
 //! measured); the bounds are the Pioneer's TransVelMax and RotVelMax.
 
 use super::{
-    finish, positive_gain, Diagnostics, GainError, Tracker, TrackerInput, TrackerKind,
-    TrackerOutput,
+    finish, Diagnostics, Tracker, TrackerEntry, TrackerFault, TrackerInput, TrackerOutput,
+    TrackerSettings,
 };
+use crate::names::TrackerName;
 use crate::pose::Vec2;
 use crate::reference::Reference;
 use serde::{Deserialize, Serialize};
@@ -64,15 +65,8 @@ impl Default for PurePursuitGains {
     }
 }
 
-impl PurePursuitGains {
-    pub fn check(&self) -> Result<(), GainError> {
-        positive_gain("lookahead", self.lookahead)?;
-        positive_gain("ks", self.ks)?;
-        positive_gain("v_max", self.v_max)?;
-        positive_gain("w_max", self.w_max)?;
-        Ok(())
-    }
-}
+/// Every gain and bound finite and > 0 (the default check).
+impl TrackerSettings for PurePursuitGains {}
 
 /// Pure pursuit on the world's reference path.
 #[derive(Debug, Clone)]
@@ -81,7 +75,23 @@ pub struct PurePursuitTracker {
     reference: Reference,
 }
 
+/// Pure pursuit in a registry, its gains in `[tracker.pure_pursuit]`; it follows the
+/// world's reference path.
+pub fn entry() -> TrackerEntry {
+    TrackerEntry::with_settings(
+        TrackerName::PURE_PURSUIT,
+        "Pure pursuit (Coulter 1992) with a speed law on the along-track error",
+        |gains: &PurePursuitGains, context| {
+            Ok(Box::new(PurePursuitTracker::new(
+                *gains,
+                context.reference.clone(),
+            )))
+        },
+    )
+}
+
 impl PurePursuitTracker {
+    /// Pure pursuit with `gains` along `reference`'s path.
     pub fn new(gains: PurePursuitGains, reference: Reference) -> Self {
         Self { gains, reference }
     }
@@ -141,7 +151,7 @@ const MAX_MARCH: usize = 400;
 const BISECTIONS: usize = 40;
 
 impl Tracker for PurePursuitTracker {
-    fn step(&mut self, input: &TrackerInput) -> TrackerOutput {
+    fn step(&mut self, input: &TrackerInput<'_>) -> Result<TrackerOutput, TrackerFault> {
         let PurePursuitGains {
             ks, v_max, w_max, ..
         } = self.gains;
@@ -149,7 +159,7 @@ impl Tracker for PurePursuitTracker {
         let pose = input.pose;
         let stop = finish::stopped(input);
         if let Some(turn) = stop.and_then(|s| finish::settle(&s, pose.theta, w_max)) {
-            return self.output(turn.v, turn.w, r.position, 0.0, 0.0, turn.at_goal);
+            return Ok(self.output(turn.v, turn.w, r.position, 0.0, 0.0, turn.at_goal));
         }
         let goal = match stop {
             Some(s) => s.goal,
@@ -175,7 +185,7 @@ impl Tracker for PurePursuitTracker {
         };
         let v = (r.v + ks * along_track).clamp(0.0, top);
         let w = (curvature * v).clamp(-w_max, w_max);
-        self.output(v, w, goal, curvature, along_track, false)
+        Ok(self.output(v, w, goal, curvature, along_track, false))
     }
 }
 
@@ -195,7 +205,7 @@ impl PurePursuitTracker {
             aim: goal,
             finishing: at_goal,
             diagnostics: Diagnostics::new(
-                TrackerKind::PurePursuit,
+                TrackerName::PURE_PURSUIT,
                 [
                     ("goal_x", goal.x),
                     ("goal_y", goal.y),

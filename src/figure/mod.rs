@@ -92,9 +92,10 @@ pub const SWEEP_FIGURE: &str = "max_error";
 /// A sweep's figure, drawn, and the runs it clipped as lost.
 pub fn sweep_figure(
     results: &[crate::study::sweep::PointResult],
-    gains: Option<&crate::control::TrackerGains>,
+    world: Option<&crate::world::World>,
+    registry: &crate::registry::Registry,
     style: sweep::SweepStyle,
 ) -> Result<(Drawn, Vec<sweep::LostRun>), FigureError> {
-    let f = sweep::figure(results, gains, style);
+    let f = sweep::figure(results, world, registry, style);
     Ok((draw(SWEEP_FIGURE, &f.figure)?, f.lost))
 }

@@ -8,11 +8,13 @@
 
 use super::chart::{Band, Figure, Mark, Panel, Series, YAxis};
 use super::style::{self, Shape, Stroke};
-use crate::control::{TrackerGains, TrackerKind};
+use crate::names::{PlantName, TrackerName};
+use crate::plant::PaperTable;
+use crate::registry::Registry;
 use crate::study::aggregate::OverSeeds;
 use crate::study::paper::{self, close};
 use crate::study::sweep::PointResult;
-use crate::world::PlantKind;
+use crate::world::World;
 
 /// How a sweep's figure is drawn.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -49,30 +51,41 @@ pub struct SweepFigure {
     pub lost: Vec<LostRun>,
 }
 
-/// The figure of a run that is drawn (`paper::compared_field`), m.
-fn error_m(r: &PointResult) -> Option<f64> {
-    let e = r
-        .report
-        .as_ref()?
-        .get(paper::compared_field(r.point.plant))?
-        .as_f64()?;
+/// The figure of a run that is drawn (the one the paper's table has), m.
+fn error_m(r: &PointResult, registry: &Registry) -> Option<f64> {
+    let field = paper::capabilities_of(registry, &r.point.plant).compared_field();
+    let e = r.report.as_ref()?.get(field)?.as_f64()?;
     e.is_finite().then_some(e)
 }
 
-/// The sweep figure of `results`; `gains` are the world's (for the caption), if known.
+/// The distinct values of an axis of `results`, in the registry's order.
+fn distinct<T: Clone + Ord>(
+    results: &[PointResult],
+    of: impl Fn(&PointResult) -> &T,
+    rank: impl Fn(&T) -> usize,
+) -> Vec<T> {
+    let mut out: Vec<T> = Vec::new();
+    for r in results {
+        if !out.contains(of(r)) {
+            out.push(of(r).clone());
+        }
+    }
+    out.sort_by_key(|v| (rank(v), v.clone()));
+    out
+}
+
+/// The sweep figure of `results`; `world` is the study's (for the gains in the
+/// caption), if known; `registry` orders the plants and trackers and says which table
+/// each plant compares with.
 pub fn figure(
     results: &[PointResult],
-    gains: Option<&TrackerGains>,
+    world: Option<&World>,
+    registry: &Registry,
     style_of: SweepStyle,
 ) -> SweepFigure {
-    let plants: Vec<PlantKind> = PlantKind::ALL
-        .into_iter()
-        .filter(|p| results.iter().any(|r| r.point.plant == *p))
-        .collect();
-    let trackers: Vec<TrackerKind> = TrackerKind::ALL
-        .into_iter()
-        .filter(|t| results.iter().any(|r| r.point.tracker == *t))
-        .collect();
+    let plants: Vec<PlantName> = distinct(results, |r| &r.point.plant, |p| registry.plant_rank(p));
+    let trackers: Vec<TrackerName> =
+        distinct(results, |r| &r.point.tracker, |t| registry.tracker_rank(t));
     // To, largest first (as the tables), and with the paper's own To values, so that a
     // To's marker shape is the same for ours and the paper's.
     let mut tos: Vec<f64> = results.iter().map(|r| r.point.to).collect();
@@ -87,7 +100,10 @@ pub fn figure(
     let shape = |to: f64| Shape::nth(shapes_of.iter().position(|t| close(*t, to)).unwrap_or(0));
     // Seeds that gave a figure, per point (fewest, most), and what could not be drawn.
     let mut seeds = (usize::MAX, 0);
-    let failed = results.iter().filter(|r| error_m(r).is_none()).count();
+    let failed = results
+        .iter()
+        .filter(|r| error_m(r, registry).is_none())
+        .count();
     let mut not_positive = 0;
     let (v_lo, v_hi) = results
         .iter()
@@ -98,13 +114,13 @@ pub fn figure(
     let mut lost = Vec::new();
     let mut runs = 0;
     let mut panels = Vec::new();
-    for &tracker in &trackers {
-        for &plant in &plants {
+    for tracker in &trackers {
+        for plant in &plants {
             let mine: Vec<&PointResult> = results
                 .iter()
-                .filter(|r| r.point.plant == plant && r.point.tracker == tracker)
+                .filter(|r| r.point.plant == *plant && r.point.tracker == *tracker)
                 .collect();
-            let dynamic = plant.has_firmware();
+            let dynamic = paper::capabilities_of(registry, plant).paper_table == PaperTable::Table1;
             // The axis label stays short enough for a third of a 7 in figure; the
             // panel's title says which error it is.
             let mut panel = Panel::new("Vref (m/s)", "max error (mm)");
@@ -133,7 +149,9 @@ pub fn figure(
                     let mut kept = Vec::new();
                     let mut measured = 0;
                     for r in at_to.iter().filter(|r| close(r.point.vref, v)) {
-                        let Some(e_m) = error_m(r) else { continue };
+                        let Some(e_m) = error_m(r, registry) else {
+                            continue;
+                        };
                         let e = 1e3 * e_m;
                         runs += 1;
                         measured += 1;
@@ -271,12 +289,12 @@ pub fn figure(
         .map(|t| format!("{t} s"))
         .collect::<Vec<_>>()
         .join(", ");
-    caption.push(match gains {
-        Some(g) => format!(
+    caption.push(match world {
+        Some(w) => format!(
             "Gains: {}; To = {to_text}.",
             trackers
                 .iter()
-                .map(|t| format!("{t} {}", g.describe(*t)))
+                .map(|t| format!("{t} {}", w.describe_tracker(t)))
                 .collect::<Vec<_>>()
                 .join("; ")
         ),

@@ -31,7 +31,7 @@ fn settings(r: &Replay, log: &str) -> Markup {
             tr { th { "description" } td { (w.description) } }
             tr { th { "plant" } td { (rep.plant) } }
             tr { th { "tracker" } td { (rep.tracker) } }
-            tr { th { "gains" } td { (w.gains.describe(rep.tracker)) } }
+            tr { th { "gains" } td { (w.describe_tracker(&rep.tracker)) } }
             tr { th { "To (s)" } td { (rep.to_s) } }
             tr { th { "Vref (m/s)" } td { (rep.vref_m_per_s) } }
             tr { th { "pose given to the tracker" } td { (rep.pose_source) } }
@@ -96,11 +96,12 @@ fn figures_table(r: &Replay) -> Markup {
 fn beside_the_paper(r: &Replay) -> Markup {
     let rep = &r.outcome.report;
     let m = &rep.metrics;
-    let paper_m = paper::figure_for(rep.plant, rep.vref_m_per_s, rep.to_s);
+    let table = rep.capabilities.paper_table;
+    let paper_m = paper::figure_for(table, rep.vref_m_per_s, rep.to_s);
     let ours_m = serde_json::to_value(m)
         .ok()
-        .and_then(|v| v.get(paper::compared_field(rep.plant))?.as_f64());
-    let what = if rep.plant.has_firmware() {
+        .and_then(|v| v.get(rep.capabilities.compared_field())?.as_f64());
+    let what = if table == crate::plant::PaperTable::Table1 {
         "Table 1 (the real Pioneer 2DX on the circle, max error) beside this run's max error by the tracker's pose"
     } else {
         "Table 2 (the paper's simulation of the ideal unicycle) beside this run's max error between samples"

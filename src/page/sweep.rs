@@ -13,6 +13,8 @@ pub struct SweepPage<'a> {
     /// The world's name, as the sweep's points name it.
     pub world: &'a str,
     pub study: Option<&'a StudyRecord>,
+    /// The study's world, parsed again, if it was recorded (for its gains).
+    pub parsed: Option<&'a crate::world::World>,
     pub results: &'a [PointResult],
     pub rows: &'a [Row],
     pub figures: &'a [Drawn],
@@ -33,10 +35,18 @@ fn values<T: ToString>(results: &[PointResult], f: impl Fn(&PointResult) -> T) -
 }
 
 fn settings(p: &SweepPage) -> Markup {
-    let world = p.study.and_then(StudyRecord::parsed_world);
-    let mut trackers: Vec<_> = p.results.iter().map(|r| r.point.tracker).collect();
-    trackers.sort();
-    trackers.dedup();
+    let world = p.parsed;
+    let mut trackers: Vec<_> = Vec::new();
+    for r in p.results {
+        if !trackers.contains(&r.point.tracker) {
+            trackers.push(r.point.tracker.clone());
+        }
+    }
+    if let Some(w) = world {
+        trackers.sort_by_key(|t| (w.registry().tracker_rank(t), t.clone()));
+    } else {
+        trackers.sort();
+    }
     let mut vrefs: Vec<f64> = p.results.iter().map(|r| r.point.vref).collect();
     vrefs.sort_by(f64::total_cmp);
     vrefs.dedup();
@@ -44,17 +54,17 @@ fn settings(p: &SweepPage) -> Markup {
     html! {
         table.settings {
             tr { th { "world" } td { (p.world) } }
-            @if let Some(w) = &world {
+            @if let Some(w) = world {
                 tr { th { "description" } td { (w.description) } }
                 @for t in &trackers {
-                    tr { th { "gains, " (t) } td { (w.gains.describe(*t)) } }
+                    tr { th { "gains, " (t) } td { (w.describe_tracker(t)) } }
                 }
                 tr { th { "world's Vref, To" } td { (w.reference.vref()) " m/s, " (w.to) " s" } }
             } @else {
                 tr { th { "gains" } td { "not recorded with this sweep (no study.json)" } }
             }
-            tr { th { "plants" } td { (values(p.results, |r| r.point.plant)) } }
-            tr { th { "trackers" } td { (values(p.results, |r| r.point.tracker)) } }
+            tr { th { "plants" } td { (values(p.results, |r| r.point.plant.clone())) } }
+            tr { th { "trackers" } td { (values(p.results, |r| r.point.tracker.clone())) } }
             tr { th { "To (s)" } td { (values(p.results, |r| r.point.to)) } }
             tr { th { "Vref (m/s)" } td { (vrefs.iter().map(f64::to_string).collect::<Vec<_>>().join(", ")) } }
             tr { th { "seeds run" } td { (seeds) } }
@@ -167,14 +177,16 @@ pub fn write(
     rows: &[Row],
     style: SweepStyle,
     formats: &[crate::figure::Format],
+    registry: &std::sync::Arc<crate::registry::Registry>,
 ) -> Result<Vec<std::path::PathBuf>, crate::figure::FigureError> {
-    let gains = study.and_then(StudyRecord::parsed_world).map(|w| w.gains);
-    let (drawn, lost) = crate::figure::sweep_figure(results, gains.as_ref(), style)?;
+    let parsed = study.and_then(|s| s.parsed_world(registry));
+    let (drawn, lost) = crate::figure::sweep_figure(results, parsed.as_ref(), registry, style)?;
     let figures = [drawn];
     let mut files = crate::figure::write(&figures, out, formats)?;
     let page = render(&SweepPage {
         world,
         study,
+        parsed: parsed.as_ref(),
         results,
         rows,
         figures: &figures,

@@ -40,12 +40,13 @@
 //! the model has no tyres), and the firmware's quantised encoders feed the odometry.
 
 use super::firmware::{accelerate, as_received, wheel_speeds, within_top_speeds};
-use super::Plant;
+use super::{Clock, Plant, PlantCapabilities, PlantContext, PlantEntry};
+use crate::names::PlantName;
 use crate::pose::{arc_step, cross, rotate, Pose, Vec2};
 use crate::robot::{DynamicsSpec, RobotSpec};
 use crate::scene::Scene;
 use crate::sensors::odometry::{Encoder, Odometry};
-use crate::world::World;
+use crate::spec::identified::IdentifiedSpec;
 
 /// One step of `h` of the model from (u, ω) under (u_ref, ω_ref), each equation by its
 /// exact solution with the other variable frozen (module docs). Returns the new (u, ω).
@@ -69,6 +70,26 @@ fn exp_step(x: f64, a: f64, b: f64, h: f64) -> f64 {
     x * (-z).exp() + a * h * phi
 }
 
+/// The identified Pioneer in a registry: a robot like the physics plant, behind the
+/// same link, moving the same dynamic chassis.
+pub fn entry() -> PlantEntry {
+    PlantEntry::new(
+        PlantName::IDENTIFIED,
+        "The identified velocity-input model of Martins et al. 2008, in the same scene",
+        PlantCapabilities::ROBOT,
+        |c: &PlantContext<'_>| {
+            Box::new(IdentifiedPlant::new(
+                c.identified,
+                c.robot,
+                c.dynamics,
+                c.start,
+                c.clock,
+            ))
+        },
+    )
+}
+
+/// The identified model's state, its wheels and odometry, its chassis in the scene.
 pub struct IdentifiedPlant {
     theta: [f64; 6],
     accel_bound: bool,
@@ -92,29 +113,36 @@ pub struct IdentifiedPlant {
 }
 
 impl IdentifiedPlant {
-    pub fn new(world: &World) -> Self {
-        let robot = world.robot;
-        let spec = world.dynamics;
+    /// The model `model` on the body `robot` behind firmware `spec`, at rest at
+    /// `start`, on `clock`.
+    pub fn new(
+        model: &IdentifiedSpec,
+        robot: &RobotSpec,
+        spec: &DynamicsSpec,
+        start: Pose,
+        clock: Clock,
+    ) -> Self {
+        let (robot, spec) = (*robot, *spec);
         Self {
-            theta: world.identified.resolved_theta(),
-            accel_bound: world.identified.accel_bound,
+            theta: model.resolved_theta(),
+            accel_bound: model.accel_bound,
             spec,
             robot,
             arrived: (0.0, 0.0),
             command: (0.0, 0.0),
             u: 0.0,
             w: 0.0,
-            pose: world.start,
-            pose_at_step: world.start,
+            pose: start,
+            pose_at_step: start,
             wheel_angles: [0.0; 2],
             encoder: Encoder {
                 ticks_per_rev: robot.encoder_ticks_per_rev,
                 quantised: spec.encoder_quantisation,
             },
-            odometry: Odometry::new(world.start, robot.wheel_radius_m, robot.track_m),
-            dt: world.dt,
-            pid_ticks: world.pid_ticks,
-            rigid_body_ticks: world.rigid_body_ticks,
+            odometry: Odometry::new(start, robot.wheel_radius_m, robot.track_m),
+            dt: clock.dt,
+            pid_ticks: clock.pid_ticks,
+            rigid_body_ticks: clock.rigid_body_ticks,
             tick: 0,
         }
     }

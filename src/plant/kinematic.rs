@@ -7,11 +7,22 @@
 //! goes where the arc takes it, through walls if need be, but every contact is counted,
 //! the laser sees the room, and movable boxes get pushed.
 
-use super::Plant;
+use super::{Clock, Plant, PlantCapabilities, PlantContext, PlantEntry};
+use crate::names::PlantName;
 use crate::pose::{arc_step, Pose};
 use crate::scene::Scene;
-use crate::world::World;
 
+/// The ideal unicycle in a registry.
+pub fn entry() -> PlantEntry {
+    PlantEntry::new(
+        PlantName::KINEMATIC,
+        "The ideal unicycle, stepped exactly",
+        PlantCapabilities::IDEAL,
+        |context: &PlantContext<'_>| Box::new(KinematicPlant::new(context.start, context.clock)),
+    )
+}
+
+/// The ideal unicycle at its pose, moving as its last command says.
 pub struct KinematicPlant {
     pose: Pose,
     v: f64,
@@ -23,13 +34,14 @@ pub struct KinematicPlant {
 }
 
 impl KinematicPlant {
-    pub fn new(world: &World) -> Self {
+    /// The unicycle at `start`, at rest, on `clock`.
+    pub fn new(start: Pose, clock: Clock) -> Self {
         Self {
-            pose: world.start,
+            pose: start,
             v: 0.0,
             w: 0.0,
-            rigid_body_ticks: world.rigid_body_ticks,
-            dt: world.dt,
+            rigid_body_ticks: clock.rigid_body_ticks,
+            dt: clock.dt,
             tick: 0,
         }
     }

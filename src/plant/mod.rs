@@ -4,6 +4,7 @@
 //! of the physics clock. A plant reports two poses: the truth (for scoring) and what the
 //! robot itself believes (odometry), which the tracker uses by default.
 
+mod entry;
 pub mod firmware;
 pub mod identified;
 pub mod kinematic;
@@ -11,6 +12,7 @@ pub mod link;
 pub mod physics;
 pub mod tyre;
 
+pub use entry::{Clock, PaperTable, PlantCapabilities, PlantContext, PlantEntry};
 pub use identified::IdentifiedPlant;
 pub use kinematic::KinematicPlant;
 pub use physics::PhysicsPlant;
@@ -18,6 +20,11 @@ pub use physics::PhysicsPlant;
 use crate::pose::Pose;
 use crate::scene::{Collision, ContactStats, Scene};
 use serde::Serialize;
+
+/// The built-in plants, in a fixed order: the registry's lines.
+pub fn builtin_plants() -> Vec<PlantEntry> {
+    vec![kinematic::entry(), physics::entry(), identified::entry()]
+}
 
 /// What a plant counts over a run.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, serde::Deserialize, schemars::JsonSchema)]

@@ -22,12 +22,12 @@
 
 use super::firmware::{drivetrain_friction, motor_torque, wheel_speeds, Firmware, WheelDemand};
 use super::tyre::Tyre;
-use super::{Plant, WheelTelemetry};
+use super::{Clock, Plant, PlantCapabilities, PlantContext, PlantEntry, WheelTelemetry};
+use crate::names::PlantName;
 use crate::pose::{arc_step, cross, rotate, Pose, Vec2};
 use crate::robot::{DynamicsSpec, RobotSpec};
 use crate::scene::Scene;
 use crate::sensors::odometry::{Encoder, Odometry};
-use crate::world::World;
 
 /// Wheel inertia used when `wheel_inertia` is off and the tyres slip: the spin state
 /// needs some, and 1e-4 kg·m² (3 % of the Pioneer's) leaves no dynamic trace at 1 ms.
@@ -58,6 +58,17 @@ struct Wheel {
     slip: f64,
 }
 
+/// The Pioneer 2DX on rapier2d in a registry.
+pub fn entry() -> PlantEntry {
+    PlantEntry::new(
+        PlantName::PHYSICS,
+        "The Pioneer 2DX on rapier2d: chassis, tyres, motors, firmware, encoders",
+        PlantCapabilities::ROBOT,
+        |c: &PlantContext<'_>| Box::new(PhysicsPlant::new(c.robot, c.dynamics, c.start, c.clock)),
+    )
+}
+
+/// The Pioneer 2DX: wheels, tyres, motors and firmware here, its chassis in the scene.
 pub struct PhysicsPlant {
     robot: RobotSpec,
     spec: DynamicsSpec,
@@ -79,10 +90,9 @@ pub struct PhysicsPlant {
 }
 
 impl PhysicsPlant {
-    pub fn new(world: &World) -> Self {
-        let robot = world.robot;
-        let spec = world.dynamics;
-        let start = world.start;
+    /// The robot `robot` with drive train `spec`, at rest at `start`, on `clock`.
+    pub fn new(robot: &RobotSpec, spec: &DynamicsSpec, start: Pose, clock: Clock) -> Self {
+        let (robot, spec) = (*robot, *spec);
 
         let (wheel_load, caster_load) = robot.normal_loads();
         let inertia = if spec.wheel_inertia {
@@ -104,9 +114,9 @@ impl PhysicsPlant {
         Self {
             robot,
             spec,
-            dt: world.dt,
-            rigid_body_ticks: world.rigid_body_ticks,
-            pid_ticks: world.pid_ticks,
+            dt: clock.dt,
+            rigid_body_ticks: clock.rigid_body_ticks,
+            pid_ticks: clock.pid_ticks,
             tick: 0,
             chassis,
             chassis_at_step: chassis,

@@ -238,7 +238,7 @@ pub(crate) fn run_metadata(world: &World) -> Metadata {
     meta.insert("world".to_string(), world.to_toml());
     meta.insert("world_name".to_string(), world.name.clone());
     meta.insert("seed".to_string(), world.seed.to_string());
-    meta.insert("plant".to_string(), world.plant.name().to_string());
+    meta.insert("plant".to_string(), world.plant.to_string());
     meta.insert(
         "tracksim_version".to_string(),
         env!("CARGO_PKG_VERSION").to_string(),

@@ -8,6 +8,7 @@
 
 use crate::pose::Pose;
 use crate::scene::Scene;
+use crate::spec::check::{non_negative, positive, range, within, SpecError};
 use rand_chacha::rand_core::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
@@ -49,10 +50,43 @@ impl Default for LaserSpec {
 }
 
 impl LaserSpec {
+    /// Checks the fan and its mount, naming a field as `[laser]` does.
+    pub fn check(&self) -> Result<(), SpecError> {
+        if self.beams < 2 {
+            return Err(SpecError::new("beams", "must be at least 2"));
+        }
+        let fov = positive("fov_rad", self.fov_rad)?;
+        if fov > std::f64::consts::TAU {
+            return Err(SpecError::new(
+                "fov_rad",
+                format!("must be at most 2π, got {fov}"),
+            ));
+        }
+        within("range_m", self.range_m, range::RANGE_M, "m")?;
+        positive("rate_hz", self.rate_hz)?;
+        for (i, m) in self.mount.iter().enumerate() {
+            within(&format!("mount[{i}]"), *m, range::OFFSET_M, "m or rad")?;
+        }
+        non_negative("noise_m", self.noise_m)?;
+        Ok(())
+    }
+
+    /// Ticks of `dt` between scans: 1/rate must be a whole number of them.
+    pub fn period_ticks(&self, dt: f64) -> Result<u64, SpecError> {
+        crate::spec::ticks::whole_ticks(1.0 / self.rate_hz, dt).ok_or_else(|| {
+            SpecError::new(
+                "rate_hz",
+                format!("1/rate must be a whole number of ticks (sim.dt = {dt} s)"),
+            )
+        })
+    }
+
+    /// The first beam's angle in the laser frame, rad.
     pub fn angle_min(&self) -> f64 {
         -self.fov_rad / 2.0
     }
 
+    /// The angle between beams, rad.
     pub fn angle_increment(&self) -> f64 {
         self.fov_rad / f64::from(self.beams - 1)
     }
@@ -154,7 +188,7 @@ impl crate::sensors::Sensor for Laser {
         self.period_ticks
     }
 
-    fn read(&mut self, scene: Option<&Scene>, base_in_world: Pose, t: f64) -> Scan {
-        self.scan(scene, base_in_world, t)
+    fn read(&mut self, view: &crate::sensors::SensorView<'_>) -> Scan {
+        self.scan(view.scene, view.base_in_world, view.t)
     }
 }

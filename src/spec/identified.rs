@@ -1,6 +1,7 @@
 //! The identified plant's parameters as a world file gives them (`[identified]`): the
 //! published sets of θ1…θ6 and a custom one. The model: `plant/identified.rs`.
 
+use super::check::{finite, positive, SpecError};
 use serde::{Deserialize, Serialize};
 
 /// A published parameter set θ1…θ6, by name.
@@ -84,4 +85,61 @@ impl IdentifiedSpec {
             .or(self.theta)
             .expect("a custom set comes with its theta (checked at load)")
     }
+}
+
+impl IdentifiedSpec {
+    /// A custom θ must make the model a stable lag at every speed the firmware allows
+    /// (up to `trans_vel_max_m_s`, TransVelMax): θ1, θ2 (s) and θ4, θ6 positive and of a
+    /// physical size, and the turn rate's damping θ5·u + θ6 positive up to TransVelMax.
+    /// Fields are named as `[identified]` spells them.
+    pub fn check(&self, trans_vel_max_m_s: f64) -> Result<(), SpecError> {
+        match (self.set, self.theta) {
+            (IdentifiedSet::Custom, None) => Err(SpecError::new(
+                "theta",
+                "set = \"custom\" needs theta = [θ1, θ2, θ3, θ4, θ5, θ6]",
+            )),
+            (IdentifiedSet::Custom, Some(theta)) => check_theta(&theta, trans_vel_max_m_s),
+            (_, Some(_)) => Err(SpecError::new(
+                "theta",
+                format!(
+                    "is only for set = \"custom\"; `{}` has its own θ",
+                    self.set.name()
+                ),
+            )),
+            (_, None) => Ok(()),
+        }
+    }
+}
+
+fn check_theta(theta: &[f64; 6], trans_vel_max_m_s: f64) -> Result<(), SpecError> {
+    for (k, t) in theta.iter().enumerate() {
+        finite(&format!("theta[{k}]"), *t)?;
+    }
+    for k in [0, 1, 3, 5] {
+        let t = positive(&format!("theta[{k}]"), theta[k])?;
+        if !(1e-3..=1e3).contains(&t) {
+            return Err(SpecError::new(
+                format!("theta[{k}]"),
+                format!("must be within 1e-3 to 1e3, got {t}"),
+            ));
+        }
+    }
+    for k in [2, 4] {
+        if theta[k].abs() > 1e3 {
+            return Err(SpecError::new(
+                format!("theta[{k}]"),
+                format!("must be within ±1e3, got {}", theta[k]),
+            ));
+        }
+    }
+    if theta[5] - theta[4].abs() * trans_vel_max_m_s <= 0.0 {
+        return Err(SpecError::new(
+            "theta[4]",
+            format!(
+                "θ5·u + θ6 must stay positive up to TransVelMax ({trans_vel_max_m_s} m/s), or \
+                 the turn rate grows without bound"
+            ),
+        ));
+    }
+    Ok(())
 }

@@ -1,6 +1,8 @@
 //! The host–robot link as a world file gives it (`[link]`) and as the loop resolves it
 //! onto the tick clock. The link itself, its state and its sources: `plant/link.rs`.
 
+use super::check::{finite, non_negative, positive, SpecError};
+use super::ticks::whole_ticks;
 use serde::{Deserialize, Serialize};
 
 /// Bits per byte on the serial line: a start bit, 8 data bits, a stop bit (8N1).
@@ -158,5 +160,162 @@ impl Link {
                 (firmware_ticks / self.timer_rate.min(1.0)).ceil() as u64 + 1
             }
         }
+    }
+}
+
+/// Longest delay of the link a world may ask for, s: far beyond any robot's, and short
+/// enough that its history of poses fits in memory.
+pub const MAX_LINK_DELAY_S: f64 = 10.0;
+
+/// The largest clock drift between host and firmware a world may ask for, ppm.
+pub const MAX_CLOCK_DRIFT_PPM: f64 = 1000.0;
+
+/// A delay of the link (0 to [`MAX_LINK_DELAY_S`]), in the nearest whole number of ticks.
+fn nearest_ticks(field: &str, delay: f64, dt: f64) -> Result<u64, SpecError> {
+    if non_negative(field, delay)? > MAX_LINK_DELAY_S {
+        return Err(SpecError::new(
+            field,
+            format!("must be at most {MAX_LINK_DELAY_S} s, got {delay}"),
+        ));
+    }
+    Ok((delay / dt).round() as u64)
+}
+
+impl LinkSpec {
+    /// The link on the tick clock of `dt`, for a controller stepped at `to`; fields are
+    /// named as `[link]` spells them. In chained mode the SIP cycle is To: ARIA runs the
+    /// host's cycle on each SIP, so a controller stepped at To needs the firmware's SIP
+    /// cycle set to To.
+    pub fn resolve(&self, to: f64, dt: f64) -> Result<Link, SpecError> {
+        if !BAUD_RATES.contains(&self.baud) {
+            return Err(SpecError::new(
+                "baud",
+                format!(
+                    "must be one of ARIA's rates {BAUD_RATES:?}, got {}",
+                    self.baud
+                ),
+            ));
+        }
+        if self.sip_bytes == 0 {
+            return Err(SpecError::new("sip_bytes", "must be at least 1"));
+        }
+        let sip_cycle_s = self.sip_cycle(to)?;
+        self.check_wire(sip_cycle_s, to)?;
+        let sip_ticks = nearest_ticks("sip_cycle_s", sip_cycle_s, dt)?;
+        if sip_ticks == 0 {
+            return Err(SpecError::new(
+                "sip_cycle_s",
+                format!("must be at least one tick (sim.dt = {dt} s), got {sip_cycle_s}"),
+            ));
+        }
+        if self.mode == LinkMode::Chained && whole_ticks(sip_cycle_s, dt) != whole_ticks(to, dt) {
+            return Err(SpecError::new(
+                "sip_cycle_s",
+                format!(
+                    "a chained link runs the host's cycle on each SIP, so the SIP cycle is the \
+                     control period: {sip_cycle_s} s ≠ tracker.to = {to} s (leave sip_cycle_s \
+                     out, or use mode = \"timer\")"
+                ),
+            ));
+        }
+        let sip_wire_ticks = nearest_ticks("sip_bytes", self.wire_s(self.sip_bytes), dt)?;
+        let command_wire_ticks =
+            nearest_ticks("command_bytes", self.wire_s(self.command_bytes), dt)?;
+        self.check_reply(to)?;
+        // Rounded once, as a sum, so the roundings do not add up.
+        let command_ticks = nearest_ticks(
+            "host_compute_s",
+            self.host_compute_s + self.wire_s(self.command_bytes),
+            dt,
+        )?;
+        let jitter_ticks = nearest_ticks("jitter_s", self.jitter_s, dt)?;
+        let (timer_phase_s, timer_rate) = self.timer(sip_cycle_s)?;
+        let ideal = self.mode == LinkMode::Ideal;
+        let unless_ideal = |ticks: u64| if ideal { 0 } else { ticks };
+        Ok(Link {
+            mode: self.mode,
+            sip_ticks,
+            sip_wire_ticks: unless_ideal(sip_wire_ticks),
+            command_ticks: unless_ideal(command_ticks),
+            command_wire_ticks: unless_ideal(command_wire_ticks),
+            jitter_ticks: unless_ideal(jitter_ticks),
+            timer_phase_s,
+            timer_rate,
+            dt,
+        })
+    }
+
+    /// The SIP cycle, s: as set, or To in chained mode, or ARCOS's default 100 ms.
+    fn sip_cycle(&self, to: f64) -> Result<f64, SpecError> {
+        Ok(match (self.mode, self.sip_cycle_s) {
+            (_, Some(c)) => positive("sip_cycle_s", c)?,
+            (LinkMode::Chained, None) => to,
+            (_, None) => 0.1,
+        })
+    }
+
+    /// The line is full duplex: SIPs and commands each need less than a cycle on the
+    /// wire, or they queue without end.
+    fn check_wire(&self, sip_cycle_s: f64, to: f64) -> Result<(), SpecError> {
+        for (field, bytes) in [
+            ("sip_bytes", self.sip_bytes),
+            ("command_bytes", self.command_bytes),
+        ] {
+            if self.mode != LinkMode::Ideal && self.wire_s(bytes) >= sip_cycle_s.min(to) {
+                return Err(SpecError::new(
+                    field,
+                    format!(
+                        "{bytes} bytes take {:.1} ms on the wire at {} baud, not less than the \
+                         {} s cycle",
+                        1e3 * self.wire_s(bytes),
+                        self.baud,
+                        sip_cycle_s.min(to)
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// The host must have its reply on the wire before its next cycle.
+    fn check_reply(&self, to: f64) -> Result<(), SpecError> {
+        non_negative("host_compute_s", self.host_compute_s)?;
+        non_negative("jitter_s", self.jitter_s)?;
+        let reply_s = self.host_compute_s + self.jitter_s + self.wire_s(self.command_bytes);
+        if self.mode != LinkMode::Ideal && reply_s >= to {
+            return Err(SpecError::new(
+                "host_compute_s",
+                format!(
+                    "the host's reply (compute {} s + jitter {} s + {:.1} ms on the wire) must \
+                     leave within its cycle, tracker.to = {to} s",
+                    self.host_compute_s,
+                    self.jitter_s,
+                    1e3 * self.wire_s(self.command_bytes)
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// Timer mode's phase (within a SIP cycle) and the host clock's rate.
+    fn timer(&self, sip_cycle_s: f64) -> Result<(f64, f64), SpecError> {
+        let phase = non_negative("timer_phase_s", self.timer_phase_s)?;
+        if phase >= sip_cycle_s {
+            return Err(SpecError::new(
+                "timer_phase_s",
+                format!("must be less than the SIP cycle, {sip_cycle_s} s, got {phase}"),
+            ));
+        }
+        let drift = finite("timer_drift_ppm", self.timer_drift_ppm)?;
+        if drift.abs() > MAX_CLOCK_DRIFT_PPM {
+            return Err(SpecError::new(
+                "timer_drift_ppm",
+                format!(
+                    "must be within ±{MAX_CLOCK_DRIFT_PPM} ppm (a quartz clock is good to tens), \
+                     got {drift}"
+                ),
+            ));
+        }
+        Ok((phase, 1.0 + drift * 1e-6))
     }
 }

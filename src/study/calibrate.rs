@@ -236,6 +236,7 @@ impl Calibration<'_> {
             world_name: self.world_name.clone(),
             world_text: self.world_text.clone(),
             sets,
+            registry: crate::registry::Registry::shared_builtin(),
         }
     }
 
@@ -249,9 +250,9 @@ impl Calibration<'_> {
                     id: format!("calibrate-v{vref}-s{seed}"),
                     vref,
                     to,
-                    plant: crate::world::PlantKind::Physics,
+                    plant: crate::names::PlantName::PHYSICS,
                     // Table 1 was measured with the paper's controller.
-                    tracker: crate::control::TrackerKind::Scaglia2010,
+                    tracker: crate::names::TrackerName::SCAGLIA2010,
                     seed,
                 })
             })
@@ -261,7 +262,7 @@ impl Calibration<'_> {
                 .par_iter()
                 .map(|p| {
                     let world = study.world(p).ok()?;
-                    let r = crate::run::run(&world).report;
+                    let r = crate::run::run(&world).ok()?.report;
                     // A run that never settles has no max error: a failed point.
                     Some((r.metrics.max_error_m?, r.metrics.max_error_truth_m?))
                 })
@@ -310,8 +311,8 @@ impl Calibration<'_> {
                 id: "calibrate".into(),
                 vref: 0.1,
                 to: 0.1,
-                plant: crate::world::PlantKind::Physics,
-                tracker: crate::control::TrackerKind::Scaglia2010,
+                plant: crate::names::PlantName::PHYSICS,
+                tracker: crate::names::TrackerName::SCAGLIA2010,
                 seed: 0,
             })
             .map_err(CalibrateError::World)?;

@@ -7,9 +7,9 @@
 //! back in the suite's order, so the table and the JUnit file list them the same way on
 //! every machine.
 
-use crate::control::TrackerKind;
+use crate::names::{PlantName, TrackerName};
 use crate::report::{RunReport, Status};
-use crate::world::{self, Overrides, PlantKind, World, WorldError};
+use crate::world::{self, Overrides, World, WorldError};
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -21,8 +21,8 @@ pub const MAX_RUNS: usize = 100_000;
 #[derive(Debug, Clone, Default)]
 pub struct Axes {
     pub seeds: Option<Vec<u64>>,
-    pub plants: Option<Vec<PlantKind>>,
-    pub trackers: Option<Vec<TrackerKind>>,
+    pub plants: Option<Vec<PlantName>>,
+    pub trackers: Option<Vec<TrackerName>>,
 }
 
 /// Why a suite cannot be built: bad input, each naming what.
@@ -69,10 +69,7 @@ impl Case {
     pub fn id(&self) -> String {
         format!(
             "{}-s{}-{}-{}",
-            self.world.name,
-            self.world.seed,
-            self.world.plant.name(),
-            self.world.tracker.name()
+            self.world.name, self.world.seed, self.world.plant, self.world.tracker
         )
     }
 }
@@ -109,7 +106,7 @@ fn or_own<T: Clone>(given: &Option<Vec<T>>, listed: &[T], own: T) -> Vec<T> {
 }
 
 /// A seed, plant or tracker listed twice would run the same case twice, under one name.
-fn once<T: PartialEq + std::fmt::Debug>(
+fn once<T: PartialEq + std::fmt::Display>(
     source: &str,
     what: &'static str,
     list: &[T],
@@ -122,7 +119,7 @@ fn once<T: PartialEq + std::fmt::Debug>(
         Some((_, x)) => Err(SuiteError::Repeated {
             world: source.to_string(),
             what,
-            value: format!("{x:?}").to_lowercase(),
+            value: x.to_string(),
         }),
         None => Ok(()),
     }
@@ -145,8 +142,8 @@ pub fn suite(paths: &[String], axes: &Axes) -> Result<Vec<Case>, SuiteError> {
             }
             let c = &world.file.check;
             let seeds = or_own(&axes.seeds, &c.seeds, world.seed);
-            let plants = or_own(&axes.plants, &c.plants, world.plant);
-            let trackers = or_own(&axes.trackers, &c.trackers, world.tracker);
+            let plants = or_own(&axes.plants, &c.plants, world.plant.clone());
+            let trackers = or_own(&axes.trackers, &c.trackers, world.tracker.clone());
             once(&source, "seed", &seeds)?;
             once(&source, "plant", &plants)?;
             once(&source, "tracker", &trackers)?;
@@ -155,12 +152,12 @@ pub fn suite(paths: &[String], axes: &Axes) -> Result<Vec<Case>, SuiteError> {
                 return Err(SuiteError::TooLarge(n));
             }
             for &seed in &seeds {
-                for &plant in &plants {
-                    for &tracker in &trackers {
+                for plant in &plants {
+                    for tracker in &trackers {
                         let world = world.with_overrides(&Overrides {
                             seed: Some(seed),
-                            plant: Some(plant),
-                            tracker: Some(tracker),
+                            plant: Some(plant.clone()),
+                            tracker: Some(tracker.clone()),
                             ..Overrides::default()
                         })?;
                         cases.push(Case {
@@ -245,7 +242,10 @@ fn run_case(case: &Case, options: &Options<'_>) -> Outcome {
     let world = &case.world;
     let Some(dir) = options.logs else {
         let mut observer = StopFlag(options.stop.clone());
-        return Outcome::Ran(Box::new(crate::run::run_with(world, &mut observer).report));
+        return match crate::run::run_with(world, &mut observer) {
+            Ok(outcome) => Outcome::Ran(Box::new(outcome.report)),
+            Err(e) => Outcome::Error(e.to_string()),
+        };
     };
     let path = dir.join(format!("{}.mcap", case.id()));
     let recorded = crate::record::LogFile::claim(&path)
@@ -326,8 +326,8 @@ pub fn table(cases: &[Case], outcomes: &[Outcome]) -> String {
             "| {} | {} | {} | {} | {} | {} | {} |\n",
             case.world.name,
             case.world.seed,
-            case.world.plant.name(),
-            case.world.tracker.name(),
+            case.world.plant,
+            case.world.tracker,
             status(outcome),
             judged,
             reasons(outcome).replace('|', "\\|")
@@ -354,9 +354,7 @@ pub fn junit(cases: &[Case], outcomes: &[Outcome]) -> String {
     for (case, outcome) in cases.iter().zip(outcomes) {
         let name = format!(
             "seed {} plant {} tracker {}",
-            case.world.seed,
-            case.world.plant.name(),
-            case.world.tracker.name()
+            case.world.seed, case.world.plant, case.world.tracker
         );
         let status = match outcome {
             Outcome::Ran(r) if r.status == Status::Pass => TestCaseStatus::success(),

@@ -4,8 +4,7 @@
 //! every machine; shards are the ids' CRC-32 modulo the shard count, so a point's shard
 //! never depends on the order or size of the grid.
 
-use crate::control::TrackerKind;
-use crate::world::PlantKind;
+use crate::names::{PlantName, TrackerName};
 use serde::{Deserialize, Serialize};
 
 #[derive(Debug, thiserror::Error, PartialEq)]
@@ -52,11 +51,11 @@ pub struct GridPoint {
     pub id: String,
     pub vref: f64,
     pub to: f64,
-    pub plant: PlantKind,
+    pub plant: PlantName,
     /// Absent in the result files of sweeps from before trackers were an axis, which
     /// `merge` then reads as the paper's (such a sweep is not resumed: its ids differ).
     #[serde(default)]
-    pub tracker: TrackerKind,
+    pub tracker: TrackerName,
     pub seed: u64,
 }
 
@@ -156,8 +155,8 @@ pub fn variant_id(resolved_world: &str, sets: &[(String, String, String)]) -> St
 /// The axes of a sweep's grid.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Axes {
-    pub trackers: Vec<TrackerKind>,
-    pub plants: Vec<PlantKind>,
+    pub trackers: Vec<TrackerName>,
+    pub plants: Vec<PlantName>,
     pub tos: Vec<f64>,
     pub vrefs: Vec<f64>,
     /// Seeds 0 … seeds−1 (at least one).
@@ -167,8 +166,8 @@ pub struct Axes {
 /// Every point, in a fixed order: tracker, plant, To, Vref, seed.
 pub fn grid(world: &str, axes: &Axes, variant: &str) -> Vec<GridPoint> {
     let mut out = Vec::new();
-    for &tracker in &axes.trackers {
-        for &plant in &axes.plants {
+    for tracker in &axes.trackers {
+        for plant in &axes.plants {
             for &to in &axes.tos {
                 for &vref in &axes.vrefs {
                     for seed in 0..axes.seeds.max(1) {
@@ -178,8 +177,8 @@ pub fn grid(world: &str, axes: &Axes, variant: &str) -> Vec<GridPoint> {
                             id,
                             vref,
                             to,
-                            plant,
-                            tracker,
+                            plant: plant.clone(),
+                            tracker: tracker.clone(),
                             seed,
                         });
                     }
@@ -207,8 +206,8 @@ mod tests {
     #[test]
     fn shards_split_the_grid_without_overlap() {
         let axes = Axes {
-            trackers: vec![TrackerKind::Scaglia2010, TrackerKind::PurePursuit],
-            plants: vec![PlantKind::Kinematic, PlantKind::Physics],
+            trackers: vec![TrackerName::SCAGLIA2010, TrackerName::PURE_PURSUIT],
+            plants: vec![PlantName::KINEMATIC, PlantName::PHYSICS],
             tos: vec![0.1, 0.05],
             vrefs: vec![0.1, 0.2, 0.3],
             seeds: 2,

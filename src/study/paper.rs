@@ -1,5 +1,9 @@
 //! The paper's tables, as data (PAPER.md, "Reported numbers").
 
+use crate::names::PlantName;
+use crate::plant::{PaperTable, PlantCapabilities};
+use crate::registry::Registry;
+
 /// Table 1: the real Pioneer 2DX, To = 0.1 s, maximum tracking error on the circle:
 /// (Vref m/s, max error m).
 pub const TABLE_1: [(f64, f64); 8] = [
@@ -43,24 +47,19 @@ pub fn table_2(vref: f64, to: f64) -> Option<f64> {
         .map(|e| e.2)
 }
 
-/// The RunReport figure that compares with the paper's on `plant`: the max error on a
-/// robot with firmware (beside Table 1, the real robot); on the ideal unicycle, whose
-/// error at the sampling instants is round-off, the error between samples (beside
-/// Table 2, the paper's simulation).
-pub fn compared_field(plant: crate::world::PlantKind) -> &'static str {
-    if plant.has_firmware() {
-        "max_error_m"
-    } else {
-        "inter_sample_max_error_m"
-    }
+/// What a plant compares with: its capabilities by `registry`, a robot's for a plant it
+/// does not have (a log of a user's plant).
+pub fn capabilities_of(registry: &Registry, plant: &PlantName) -> PlantCapabilities {
+    registry
+        .capabilities(plant)
+        .unwrap_or(PlantCapabilities::ROBOT)
 }
 
-/// The paper's figure for a run on `plant` at (Vref, To), m: Table 1 for a robot with
-/// firmware, Table 2 for the ideal unicycle.
-pub fn figure_for(plant: crate::world::PlantKind, vref: f64, to: f64) -> Option<f64> {
-    if plant.has_firmware() {
-        table_1(vref, to)
-    } else {
-        table_2(vref, to)
+/// The paper's figure for a run of a plant that compares with `table` at (Vref, To), m:
+/// Table 1 for a robot, Table 2 for the ideal unicycle.
+pub fn figure_for(table: PaperTable, vref: f64, to: f64) -> Option<f64> {
+    match table {
+        PaperTable::Table1 => table_1(vref, to),
+        PaperTable::Table2 => table_2(vref, to),
     }
 }

@@ -25,6 +25,8 @@ pub struct Study {
     pub world_name: String,
     pub world_text: String,
     pub sets: Vec<Setting>,
+    /// The names the study's worlds may use.
+    pub registry: std::sync::Arc<crate::registry::Registry>,
 }
 
 /// One point's result, as written to its file.
@@ -56,15 +58,16 @@ impl Study {
             t.insert(name.clone(), parsed["v"].clone());
         }
         let text = toml::to_string(&table).map_err(|e| e.to_string())?;
-        world::parse(&self.world_name, &format!("<sweep {}>", point.id), &text)
+        world::Loader::new(self.registry.clone())
+            .parse(&self.world_name, &format!("<sweep {}>", point.id), &text)
             .and_then(|w| {
                 w.with_overrides(&Overrides {
                     vref: Some(point.vref),
                     to: Some(point.to),
-                    plant: Some(point.plant),
+                    plant: Some(point.plant.clone()),
                     seed: Some(point.seed),
                     pose_source: None,
-                    tracker: Some(point.tracker),
+                    tracker: Some(point.tracker.clone()),
                 })
             })
             .map_err(|e| e.to_string())
@@ -75,7 +78,12 @@ impl Study {
     pub fn check(&self, points: &[GridPoint]) -> Result<(), String> {
         let mut seen = std::collections::BTreeSet::new();
         for p in points {
-            let key = (p.tracker, p.plant, p.to.to_bits(), p.vref.to_bits());
+            let key = (
+                p.tracker.clone(),
+                p.plant.clone(),
+                p.to.to_bits(),
+                p.vref.to_bits(),
+            );
             if seen.insert(key) {
                 self.world(p)
                     .map_err(|e| format!("sweep point {}: {e}", p.id))?;
@@ -94,7 +102,7 @@ impl Study {
         let outcome = std::panic::catch_unwind(|| {
             let world = self.world(point)?;
             let report = match log {
-                None => crate::run::run(&world).report,
+                None => crate::run::run(&world).map_err(|e| e.to_string())?.report,
                 Some((path, profile)) => record_run(&world, path, profile)
                     .map_err(|e| format!("{}: {e}", path.display()))?,
             };
@@ -254,29 +262,31 @@ pub fn collect(dirs: &[PathBuf]) -> std::io::Result<Vec<PointResult>> {
 /// Our figure beside the paper's, mm (`paper::compared_field`): the mean max error on a
 /// robot with firmware, the mean error between samples on the ideal unicycle.
 fn compared_mm(
-    plant: crate::world::PlantKind,
+    table: crate::plant::PaperTable,
     mean_mm: Option<f64>,
     inter_sample_mm: Option<f64>,
 ) -> Option<f64> {
-    if plant.has_firmware() {
-        mean_mm
-    } else {
-        inter_sample_mm
+    match table {
+        crate::plant::PaperTable::Table1 => mean_mm,
+        crate::plant::PaperTable::Table2 => inter_sample_mm,
     }
 }
 
 impl Row {
     /// Our figure beside the paper's for this cell, mm.
     pub fn compared_mm(&self) -> Option<f64> {
-        compared_mm(self.plant, self.ours.mean_mm, self.inter_sample_mm)
+        compared_mm(self.paper_table, self.ours.mean_mm, self.inter_sample_mm)
     }
 }
 
 /// One row of the table: a (tracker, plant, To, Vref) cell over its seeds.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Row {
-    pub tracker: crate::control::TrackerKind,
-    pub plant: crate::world::PlantKind,
+    pub tracker: crate::names::TrackerName,
+    pub plant: crate::names::PlantName,
+    /// The paper's table the plant compares with.
+    #[serde(skip)]
+    pub paper_table: crate::plant::PaperTable,
     pub to: f64,
     pub vref: f64,
     /// `max_error_m` over the seeds (mean, min, max) and by truth, mm.
@@ -295,18 +305,22 @@ fn field(r: &PointResult, name: &str) -> Option<f64> {
 }
 
 /// The table of `results`, in tracker, plant, To, Vref order.
-pub fn table(results: &[PointResult]) -> Vec<Row> {
+pub fn table(results: &[PointResult], registry: &crate::registry::Registry) -> Vec<Row> {
     type Key = (
-        crate::control::TrackerKind,
-        crate::world::PlantKind,
+        usize,
+        crate::names::TrackerName,
+        usize,
+        crate::names::PlantName,
         i64,
         i64,
     );
     let mut cells: BTreeMap<Key, Vec<&PointResult>> = BTreeMap::new();
     for r in results {
         let key = (
-            r.point.tracker,
-            r.point.plant,
+            registry.tracker_rank(&r.point.tracker),
+            r.point.tracker.clone(),
+            registry.plant_rank(&r.point.plant),
+            r.point.plant.clone(),
             -(r.point.to * 1e9).round() as i64,
             (r.point.vref * 1e9).round() as i64,
         );
@@ -328,11 +342,13 @@ pub fn table(results: &[PointResult]) -> Vec<Row> {
             let mean_mm = ours.mean_mm;
             let inter_sample_mm =
                 aggregate::mean(&measured("inter_sample_max_error_m")).map(|e| 1e3 * e);
-            let paper_mm = paper::figure_for(p.plant, p.vref, p.to).map(|e| e * 1e3);
-            let compared = compared_mm(p.plant, mean_mm, inter_sample_mm);
+            let paper_table = paper::capabilities_of(registry, &p.plant).paper_table;
+            let paper_mm = paper::figure_for(paper_table, p.vref, p.to).map(|e| e * 1e3);
+            let compared = compared_mm(paper_table, mean_mm, inter_sample_mm);
             Row {
-                tracker: p.tracker,
-                plant: p.plant,
+                tracker: p.tracker.clone(),
+                plant: p.plant.clone(),
+                paper_table,
                 to: p.to,
                 vref: p.vref,
                 ours,
@@ -433,9 +449,10 @@ pub fn write_tables(
     dirs: &[PathBuf],
     out: &Path,
     only: Option<&[GridPoint]>,
+    registry: &crate::registry::Registry,
 ) -> std::io::Result<Vec<Row>> {
     let results = gather(dirs, only)?;
-    write_tables_of(&results, out)
+    write_tables_of(&results, out, registry)
 }
 
 /// The results in `dirs`: every point there, or `only` those of one grid.
@@ -449,8 +466,12 @@ pub fn gather(dirs: &[PathBuf], only: Option<&[GridPoint]>) -> std::io::Result<V
 }
 
 /// Writes `table.md` and `table.csv` of `results` into `out`; returns the rows.
-pub fn write_tables_of(results: &[PointResult], out: &Path) -> std::io::Result<Vec<Row>> {
-    let rows = table(results);
+pub fn write_tables_of(
+    results: &[PointResult],
+    out: &Path,
+    registry: &crate::registry::Registry,
+) -> std::io::Result<Vec<Row>> {
+    let rows = table(results, registry);
     std::fs::create_dir_all(out)?;
     std::fs::write(out.join("table.md"), markdown(&rows))?;
     std::fs::write(out.join("table.csv"), csv(&rows))?;
@@ -565,7 +586,13 @@ impl StudyRecord {
     }
 
     /// The world, parsed again (for its description and gains).
-    pub fn parsed_world(&self) -> Option<world::World> {
-        world::parse(&self.world, "<study.json>", &self.world_toml).ok()
+    pub fn parsed_world(
+        &self,
+        registry: &std::sync::Arc<crate::registry::Registry>,
+    ) -> Option<world::World> {
+        world::Loader::new(registry.clone())
+            .for_logs()
+            .parse(&self.world, "<study.json>", &self.world_toml)
+            .ok()
     }
 }

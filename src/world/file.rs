@@ -6,14 +6,18 @@
 
 use super::geometry::{BoxSpec, WallSpec};
 use crate::avoid::AvoidSpec;
-use crate::control::{KanayamaGains, PointAheadGains, PurePursuitGains, TrackerKind};
-use crate::reference::Direction;
+use crate::control::PoseSource;
+use crate::names::{PlantName, TrackerName};
+use crate::reference::ReferenceFile;
 use crate::robot::{DynamicsSpec, RobotSpec};
 use crate::sensors::laser::LaserSpec;
+use crate::spec::check::{finite, non_negative, positive, SpecError};
 use crate::spec::identified::IdentifiedSpec;
 use crate::spec::link::LinkSpec;
 use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
 
+/// A world file, every table as written (or as built in code).
 #[derive(Debug, Clone, Deserialize, Serialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct WorldFile {
@@ -51,6 +55,11 @@ pub struct WorldFile {
     pub boxes: Vec<BoxSpec>,
     /// The LMS200, if the robot carries one.
     pub laser: Option<LaserSpec>,
+    /// Sensors of the registry beside the laser, `[sensors.NAME]`, each table with every
+    /// default filled in once the world is checked; each is logged on `/sensors/NAME`.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    #[schemars(skip)]
+    pub sensors: BTreeMap<String, toml::Value>,
     /// The field-force avoider on the laser's scans, if on.
     pub avoid: Option<AvoidSpec>,
     #[serde(default)]
@@ -64,21 +73,61 @@ pub struct WorldFile {
     pub check: CheckFile,
 }
 
+impl WorldFile {
+    /// A world of `duration` seconds on `reference` with `tracker`, starting at the
+    /// origin facing +x, every other table at its default (the Pioneer 2DX, no walls, no
+    /// laser, no criteria): a start for a world built in code, checked with
+    /// `World::from_spec`.
+    pub fn new(duration: f64, reference: ReferenceFile, tracker: TrackerFile) -> Self {
+        Self {
+            description: String::new(),
+            duration,
+            seed: 0,
+            start: StartFile {
+                x: 0.0,
+                y: 0.0,
+                theta: 0.0,
+            },
+            reference,
+            tracker,
+            plant: PlantFile::default(),
+            robot: RobotSpec::default(),
+            dynamics: DynamicsSpec::default(),
+            link: LinkSpec::default(),
+            identified: IdentifiedSpec::default(),
+            map: None,
+            walls: Vec::new(),
+            boxes: Vec::new(),
+            laser: None,
+            sensors: BTreeMap::new(),
+            avoid: None,
+            sim: SimFile::default(),
+            criteria: Criteria::default(),
+            metrics: SettleRule::default(),
+            check: CheckFile::default(),
+        }
+    }
+}
+
 /// `[check]`: the runs of this world that `tracksim check` makes, every seed on every
 /// plant with every tracker; an empty list means the world's own value. `--seeds`,
 /// `--plant` and `--tracker` replace these.
 #[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct CheckFile {
+    /// The seeds to run.
     #[serde(default)]
     pub seeds: Vec<u64>,
+    /// The plants to run on.
     #[serde(default)]
-    pub plants: Vec<PlantKind>,
+    pub plants: Vec<PlantName>,
+    /// The trackers to run.
     #[serde(default)]
-    pub trackers: Vec<crate::control::TrackerKind>,
+    pub trackers: Vec<TrackerName>,
 }
 
 impl CheckFile {
+    /// Whether it asks for nothing (the world's own seed, plant and tracker).
     pub fn is_empty(&self) -> bool {
         self.seeds.is_empty() && self.plants.is_empty() && self.trackers.is_empty()
     }
@@ -88,6 +137,7 @@ impl CheckFile {
 #[derive(Debug, Clone, Deserialize, Serialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct MapFile {
+    /// The map_server YAML, relative to the world file.
     pub yaml: String,
     /// The map's occupied cells merged into rectangles, read from `yaml` when the world
     /// loads and kept here, so that the resolved world needs no file.
@@ -99,101 +149,27 @@ pub struct MapFile {
 #[derive(Debug, Clone, Copy, Deserialize, Serialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct StartFile {
+    /// m.
     pub x: f64,
+    /// m.
     pub y: f64,
+    /// rad.
     pub theta: f64,
-}
-
-/// Exactly one of `[reference.line]`, `[reference.circle]`, `[reference.waypoints]`,
-/// `[reference.csv]`, `[reference.pose]`.
-#[derive(Debug, Clone, Deserialize, Serialize, schemars::JsonSchema)]
-#[serde(rename_all = "snake_case", deny_unknown_fields)]
-pub enum ReferenceFile {
-    Line {
-        /// Start point A, m.
-        #[serde(deserialize_with = "crate::spec::exact::array")]
-        a: [f64; 2],
-        /// End point B, m.
-        #[serde(deserialize_with = "crate::spec::exact::array")]
-        b: [f64; 2],
-        /// Vref, m/s.
-        vref: f64,
-        freeze_at: Option<f64>,
-        /// ε for finishing once the line has stopped, m (see `Reference::stop_epsilon`).
-        #[serde(default = "stop_epsilon")]
-        epsilon: f64,
-    },
-    /// A polyline through the points at constant speed; corners are not rounded.
-    Waypoints {
-        /// At least two, m; no two in a row equal.
-        #[serde(deserialize_with = "crate::spec::exact::arrays")]
-        points: Vec<[f64; 2]>,
-        /// Vref, m/s, along the path.
-        vref: f64,
-        freeze_at: Option<f64>,
-        #[serde(default = "stop_epsilon")]
-        epsilon: f64,
-    },
-    /// Timed positions from a CSV file of `t, x, y` rows (s, m, m), straight between rows.
-    Csv {
-        /// The CSV, relative to the world file (to the working directory for a world
-        /// given as text).
-        file: String,
-        /// The rows, read from `file` when the world loads and kept here, so that the
-        /// resolved world (a log's metadata, a sweep's points) needs no file.
-        #[serde(
-            default,
-            skip_serializing_if = "Option::is_none",
-            deserialize_with = "crate::spec::exact::option_arrays"
-        )]
-        samples: Option<Vec<[f64; 3]>>,
-        #[serde(default = "stop_epsilon")]
-        epsilon: f64,
-    },
-    Circle {
-        #[serde(deserialize_with = "crate::spec::exact::array")]
-        center: [f64; 2],
-        radius: f64,
-        vref: f64,
-        /// Polar angle of the first reference point, rad.
-        #[serde(default)]
-        start_angle: f64,
-        #[serde(default = "ccw")]
-        direction: Direction,
-        freeze_at: Option<f64>,
-        /// ε for finishing once the circle has frozen, m.
-        #[serde(default = "stop_epsilon")]
-        epsilon: f64,
-    },
-    Pose {
-        x: f64,
-        y: f64,
-        /// θf, rad.
-        theta_f: f64,
-        /// ε, m.
-        epsilon: f64,
-    },
-}
-
-fn stop_epsilon() -> f64 {
-    crate::reference::DEFAULT_STOP_EPSILON
-}
-
-fn ccw() -> Direction {
-    Direction::Ccw
 }
 
 /// Which tracker runs, at what sample time, on which pose; the paper's gains at the top
 /// (each in (0, 1)), every other tracker's gains in its own sub-table, defaulted.
-#[derive(Debug, Clone, Copy, Deserialize, Serialize, schemars::JsonSchema)]
+#[derive(Debug, Clone, PartialEq, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct TrackerFile {
-    /// The tracker that drives the robot (`control::TrackerKind`); the paper's by default.
+    /// The tracker that drives the robot: a name of the registry; the paper's by default.
     #[serde(default)]
-    pub kind: TrackerKind,
+    pub kind: TrackerName,
     /// The paper's kx, ky, kθ.
     pub kx: f64,
+    /// ky.
     pub ky: f64,
+    /// kθ.
     pub ktheta: f64,
     /// To, s: the sample time of every tracker.
     pub to: f64,
@@ -201,135 +177,99 @@ pub struct TrackerFile {
     /// the truth.
     #[serde(default)]
     pub pose_source: PoseSource,
-    #[serde(default)]
-    pub kanayama1990: KanayamaGains,
-    #[serde(default)]
-    pub pointahead: PointAheadGains,
-    #[serde(default)]
-    pub pure_pursuit: PurePursuitGains,
+    /// Each tracker's own table, `[tracker.NAME]`, by name: read and checked through the
+    /// registry's entry for NAME when the world loads (every registered tracker's, with
+    /// its defaults, once the world is checked).
+    #[serde(skip)]
+    #[schemars(skip)]
+    pub tables: BTreeMap<String, toml::Value>,
 }
 
-#[derive(
-    Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize, schemars::JsonSchema,
-)]
-#[serde(rename_all = "snake_case")]
-pub enum PoseSource {
-    #[default]
-    Odometry,
-    Truth,
-}
-
-impl PoseSource {
-    pub fn name(self) -> &'static str {
-        match self {
-            PoseSource::Odometry => "odometry",
-            PoseSource::Truth => "truth",
+impl TrackerFile {
+    /// `[tracker]` with the paper's gains kx = ky = kθ = 0.9 at `to`, the paper's
+    /// tracker, on odometry: a start for a world built in code.
+    pub fn paper(to: f64) -> Self {
+        Self {
+            kind: TrackerName::default(),
+            kx: 0.9,
+            ky: 0.9,
+            ktheta: 0.9,
+            to,
+            pose_source: PoseSource::default(),
+            tables: BTreeMap::new(),
         }
     }
 
-    fn parse(name: &str) -> Option<Self> {
-        match name {
-            "odometry" => Some(PoseSource::Odometry),
-            "truth" => Some(PoseSource::Truth),
-            _ => None,
-        }
-    }
-}
-
-#[derive(
-    Debug,
-    Clone,
-    Copy,
-    Default,
-    PartialEq,
-    Eq,
-    PartialOrd,
-    Ord,
-    Deserialize,
-    Serialize,
-    schemars::JsonSchema,
-)]
-#[serde(rename_all = "snake_case")]
-pub enum PlantKind {
-    /// The ideal unicycle, stepped exactly.
-    #[default]
-    Kinematic,
-    /// The Pioneer 2DX on rapier2d: chassis, tyres, motors, firmware, encoders.
-    Physics,
-    /// The identified velocity-input model of Martins et al. 2008, in the same scene.
-    Identified,
-}
-
-impl PlantKind {
-    pub fn name(self) -> &'static str {
-        match self {
-            PlantKind::Kinematic => "kinematic",
-            PlantKind::Physics => "physics",
-            PlantKind::Identified => "identified",
+    /// The paper's gains of the top of the table.
+    pub fn paper_gains(&self) -> crate::control::LicGains {
+        crate::control::LicGains {
+            kx: self.kx,
+            ky: self.ky,
+            ktheta: self.ktheta,
         }
     }
 
-    fn parse(name: &str) -> Option<Self> {
-        match name {
-            "kinematic" => Some(PlantKind::Kinematic),
-            "physics" => Some(PlantKind::Physics),
-            "identified" => Some(PlantKind::Identified),
-            _ => None,
+    /// The settings of tracker `name` as a caption writes them: "kx = 0.9, ky = 0.9,
+    /// kθ = 0.9". The paper's are the top of `[tracker]`; any other's are its table.
+    pub fn describe(&self, name: &TrackerName) -> String {
+        let value = if *name == TrackerName::SCAGLIA2010 {
+            serde_json::to_value(self.paper_gains()).ok()
+        } else {
+            self.tables
+                .get(name.as_str())
+                .and_then(|t| serde_json::to_value(t).ok())
+        };
+        let Some(serde_json::Value::Object(fields)) = value else {
+            return String::new();
+        };
+        fields
+            .iter()
+            .map(|(name, v)| {
+                // Four decimals are a gain's precision in a caption (w_max is π·5/9).
+                let value = v.as_f64().map_or_else(
+                    || v.to_string(),
+                    |x| {
+                        let s = format!("{x:.4}");
+                        s.trim_end_matches('0').trim_end_matches('.').to_string()
+                    },
+                );
+                format!("{} = {value}", name.replace("theta", "θ"))
+            })
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+}
+
+/// The fixed fields first, then each tracker's table, as the file has them.
+impl Serialize for TrackerFile {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeMap;
+        let mut map = serializer.serialize_map(None)?;
+        map.serialize_entry("kind", &self.kind)?;
+        map.serialize_entry("kx", &self.kx)?;
+        map.serialize_entry("ky", &self.ky)?;
+        map.serialize_entry("ktheta", &self.ktheta)?;
+        map.serialize_entry("to", &self.to)?;
+        map.serialize_entry("pose_source", &self.pose_source)?;
+        for (name, table) in &self.tables {
+            map.serialize_entry(name, table)?;
         }
-    }
-
-    pub const NAMES: &'static str = "kinematic, physics, identified";
-
-    /// Every plant, in a fixed order.
-    pub const ALL: [PlantKind; 3] = [
-        PlantKind::Kinematic,
-        PlantKind::Physics,
-        PlantKind::Identified,
-    ];
-
-    /// Whether the plant is a robot with firmware behind a serial link (the kinematic
-    /// plant is the paper's ideal unicycle: no link, no SIP).
-    pub fn has_firmware(self) -> bool {
-        self != PlantKind::Kinematic
+        map.end()
     }
 }
 
-impl std::fmt::Display for PlantKind {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(self.name())
-    }
-}
-
-/// The command line's and the sweep's way in: one place that reads a plant's name.
-impl std::str::FromStr for PlantKind {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        PlantKind::parse(s).ok_or_else(|| format!("unknown plant `{s}` (known: {})", Self::NAMES))
-    }
-}
-
-impl std::fmt::Display for PoseSource {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(self.name())
-    }
-}
-
-impl std::str::FromStr for PoseSource {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        PoseSource::parse(s)
-            .ok_or_else(|| format!("unknown pose source `{s}` (known: odometry, truth)"))
-    }
-}
-
-#[derive(Debug, Clone, Copy, Default, Deserialize, Serialize, schemars::JsonSchema)]
+/// `[plant]`: which plant the robot is.
+#[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct PlantFile {
+    /// A name of the registry: kinematic, physics, identified, or one a user's crate
+    /// registers.
     #[serde(default)]
-    pub kind: PlantKind,
+    pub kind: PlantName,
 }
 
-#[derive(Debug, Clone, Copy, Deserialize, Serialize, schemars::JsonSchema)]
+/// `[sim]`: the tick and rapier's step.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SimFile {
     /// The tick of the simulation clock, s: the step of the wheel, tyre and motor
@@ -389,6 +329,29 @@ pub struct Criteria {
     pub min_clearance_m: Option<f64>,
 }
 
+impl Criteria {
+    /// Every limit given is a number ≥ 0, named as `[criteria]` spells it.
+    pub fn check(&self) -> Result<(), SpecError> {
+        let limits = [
+            ("max_error_m", self.max_error_m),
+            ("rms_error_m", self.rms_error_m),
+            ("inter_sample_max_error_m", self.inter_sample_max_error_m),
+            ("final_error_m", self.final_error_m),
+            ("final_heading_error_rad", self.final_heading_error_rad),
+            ("settle_time_s", self.settle_time_s),
+            ("freeze_final_error_m", self.freeze_final_error_m),
+            ("goal_tolerance_m", self.goal_tolerance_m),
+            ("min_clearance_m", self.min_clearance_m),
+        ];
+        for (field, limit) in limits {
+            if let Some(v) = limit {
+                non_negative(field, v)?;
+            }
+        }
+        Ok(())
+    }
+}
+
 /// When the robot counts as having reached the path ("settled"); see `metrics.rs`.
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
@@ -405,6 +368,28 @@ pub struct SettleRule {
     pub hold_s: f64,
 }
 
+impl SettleRule {
+    /// Checks the rule, naming a field as `[metrics]` spells it.
+    pub fn check(&self) -> Result<(), SpecError> {
+        let tail = positive("tail_fraction", self.tail_fraction)?;
+        if tail > 1.0 {
+            return Err(SpecError::new(
+                "tail_fraction",
+                format!("must be in (0, 1], got {tail}"),
+            ));
+        }
+        if finite("margin", self.margin)? < 1.0 {
+            return Err(SpecError::new(
+                "margin",
+                format!("must be >= 1, got {}", self.margin),
+            ));
+        }
+        non_negative("floor_m", self.floor_m)?;
+        non_negative("hold_s", self.hold_s)?;
+        Ok(())
+    }
+}
+
 impl Default for SettleRule {
     fn default() -> Self {
         Self {
@@ -412,27 +397,6 @@ impl Default for SettleRule {
             margin: 1.05,
             floor_m: 1e-10,
             hold_s: 1.0,
-        }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn a_plants_name_is_one_spelling_everywhere() {
-        // Point ids use Display, JSON uses serde, the command line FromStr.
-        for kind in PlantKind::ALL {
-            let json = serde_json::to_string(&kind).unwrap();
-            assert_eq!(json, format!("\"{kind}\""));
-            assert_eq!(kind.to_string().parse::<PlantKind>(), Ok(kind));
-            assert!(PlantKind::NAMES.contains(kind.name()));
-        }
-        for source in [PoseSource::Odometry, PoseSource::Truth] {
-            let json = serde_json::to_string(&source).unwrap();
-            assert_eq!(json, format!("\"{source}\""));
-            assert_eq!(source.to_string().parse::<PoseSource>(), Ok(source));
         }
     }
 }

@@ -4,8 +4,10 @@
 //! builds its colliders, and the laser sees the same colliders.
 
 use crate::pose::{Pose, Vec2};
+use crate::reference::MIN_SEGMENT_M;
 use crate::robot::RobotSpec;
 use crate::scene::Obstacle;
+use crate::spec::check::{coordinate, finite, non_negative, range, within, SpecError};
 use rapier2d::parry::math::{Pose as ParryPose, Vector as ParryVector};
 use rapier2d::parry::query::intersection_test;
 use rapier2d::parry::shape::Cuboid;
@@ -57,7 +59,29 @@ fn default_box_friction() -> f64 {
     0.5
 }
 
+fn point(field: &str, p: [f64; 2]) -> Result<(), SpecError> {
+    coordinate(&format!("{field}[0]"), p[0])?;
+    coordinate(&format!("{field}[1]"), p[1])?;
+    Ok(())
+}
+
 impl WallSpec {
+    /// Checks the wall, naming a field as its `[[walls]]` entry does (`to`).
+    pub fn check(&self) -> Result<(), SpecError> {
+        point("from", self.from)?;
+        point("to", self.to)?;
+        let (a, b) = (Vec2::from(self.from), Vec2::from(self.to));
+        if (b - a).norm() < MIN_SEGMENT_M {
+            return Err(SpecError::new(
+                "to",
+                format!("must be at least {MIN_SEGMENT_M} m from `from`"),
+            ));
+        }
+        within("thickness", self.thickness, range::EXTENT_M, "m")?;
+        Ok(())
+    }
+
+    /// The wall as the scene's obstacle number `index`.
     pub fn obstacle(&self, index: usize) -> Obstacle {
         let (a, b) = (Vec2::from(self.from), Vec2::from(self.to));
         let along = b - a;
@@ -73,6 +97,19 @@ impl WallSpec {
 }
 
 impl BoxSpec {
+    /// Checks the box, naming a field as its `[[boxes]]` entry does (`size[1]`).
+    pub fn check(&self) -> Result<(), SpecError> {
+        point("center", self.center)?;
+        for k in 0..2 {
+            within(&format!("size[{k}]"), self.size[k], range::EXTENT_M, "m")?;
+        }
+        finite("angle", self.angle)?;
+        within("mass_kg", self.mass_kg, range::BOX_MASS_KG, "kg")?;
+        non_negative("friction", self.friction)?;
+        Ok(())
+    }
+
+    /// The box as the scene's obstacle number `index`.
     pub fn obstacle(&self, index: usize) -> Obstacle {
         Obstacle {
             name: format!("boxes[{index}]"),
@@ -84,6 +121,7 @@ impl BoxSpec {
     }
 }
 
+/// A pose in parry's f32 types.
 pub fn to_parry(pose: Pose) -> ParryPose {
     ParryPose::new(
         ParryVector::new(pose.x as f32, pose.y as f32),
@@ -96,6 +134,7 @@ pub fn chassis_pose(robot: &RobotSpec, pose_in_world: Pose) -> Pose {
     pose_in_world.compose(Pose::new(robot.body_offset_x_m, 0.0, 0.0))
 }
 
+/// The chassis rectangle as a parry shape.
 pub fn chassis_shape(robot: &RobotSpec) -> Cuboid {
     Cuboid::new(ParryVector::new(
         (robot.length_m / 2.0) as f32,

@@ -10,7 +10,7 @@
 //! the total under 150 MB) and the tracker's few named diagnostics on the heap, about
 //! 100 MB in all; plus the obstacle map, of which a log grids at most [`MAX_GRID_CELLS`].
 
-use super::Invalid;
+use crate::spec::check::SpecError;
 
 /// Physics ticks per run: 10⁸, a day and more at the default 1 ms.
 pub const MAX_TICKS: u64 = 100_000_000;
@@ -30,26 +30,26 @@ pub const MAX_BODIES: usize = 25_000;
 /// 100 m square at 5 cm). A larger map is still used by the avoider, but not logged.
 pub const MAX_GRID_CELLS: usize = 4_000_000;
 /// How far from the origin anything may be, m: 100 km.
-pub const MAX_COORDINATE_M: f64 = 1e5;
+pub use crate::spec::check::MAX_COORDINATE_M;
 
 /// The run's ticks and samples, from its periods: refused past either limit (checked
 /// first, before anything is derived from them).
-pub(super) fn check_periods(duration: f64, dt: f64, to: f64) -> Result<(), Invalid> {
+pub(super) fn check_periods(duration: f64, dt: f64, to: f64) -> Result<(), SpecError> {
     if dt < MIN_DT_S {
-        return Err(super::invalid(
+        return Err(SpecError::new(
             "sim.dt",
             format!("must be at least {MIN_DT_S} s, got {dt}"),
         ));
     }
     if duration < to {
-        return Err(super::invalid(
+        return Err(SpecError::new(
             "duration",
             format!("must be at least one sample time To ({to} s), got {duration}"),
         ));
     }
     let ticks = duration / dt;
     if ticks > MAX_TICKS as f64 {
-        return Err(super::invalid(
+        return Err(SpecError::new(
             "duration",
             format!(
                 "{duration} s at sim.dt = {dt} s is {ticks:.3e} ticks; at most {MAX_TICKS:.0e}"
@@ -58,7 +58,7 @@ pub(super) fn check_periods(duration: f64, dt: f64, to: f64) -> Result<(), Inval
     }
     let samples = duration / to;
     if samples > MAX_SAMPLES as f64 {
-        return Err(super::invalid(
+        return Err(SpecError::new(
             "tracker.to",
             format!(
                 "{duration} s at To = {to} s is {samples:.3e} control samples; at most \
@@ -74,17 +74,17 @@ pub(super) fn check_scene(
     duration: f64,
     laser: Option<&crate::sensors::laser::LaserSpec>,
     bodies: usize,
-) -> Result<(), Invalid> {
+) -> Result<(), SpecError> {
     if let Some(l) = laser {
         if l.beams > MAX_BEAMS {
-            return Err(super::invalid(
+            return Err(SpecError::new(
                 "laser.beams",
                 format!("at most {MAX_BEAMS}, got {}", l.beams),
             ));
         }
         let scans = duration * l.rate_hz;
         if scans > MAX_SCANS as f64 {
-            return Err(super::invalid(
+            return Err(SpecError::new(
                 "laser.rate_hz",
                 format!(
                     "{duration} s at {} Hz is {scans:.3e} scans; at most {MAX_SCANS}",
@@ -94,7 +94,7 @@ pub(super) fn check_scene(
         }
         let rays = scans * f64::from(l.beams);
         if rays > MAX_RAYS as f64 {
-            return Err(super::invalid(
+            return Err(SpecError::new(
                 "laser.beams",
                 format!(
                     "{scans:.0} scans of {} beams is {rays:.3e} rays; at most {MAX_RAYS:.0e}",
@@ -104,44 +104,12 @@ pub(super) fn check_scene(
         }
     }
     if bodies > MAX_BODIES {
-        return Err(super::invalid(
+        return Err(SpecError::new(
             "boxes",
             format!("{bodies} walls, boxes and map rectangles; at most {MAX_BODIES}"),
         ));
     }
     Ok(())
-}
-
-/// `value` in [lo, hi] (in `unit`), or a message that says the range and why.
-pub(super) fn within(
-    field: &str,
-    value: f64,
-    (lo, hi): (f64, f64),
-    unit: &str,
-) -> Result<f64, Invalid> {
-    super::finite(field, value)?;
-    if (lo..=hi).contains(&value) {
-        Ok(value)
-    } else {
-        Err(super::invalid(
-            field,
-            format!("must be in [{lo}, {hi}] {unit} to be physically meaningful, got {value}"),
-        ))
-    }
-}
-
-/// Ranges for a robot and the things around it: from a toy to a truck, a coin to a room.
-pub(super) mod range {
-    pub const MASS_KG: (f64, f64) = (0.1, 10_000.0);
-    pub const INERTIA_KG_M2: (f64, f64) = (1e-4, 1e5);
-    pub const BODY_M: (f64, f64) = (0.01, 20.0);
-    pub const WHEEL_RADIUS_M: (f64, f64) = (0.005, 2.0);
-    pub const WHEEL_INERTIA_KG_M2: (f64, f64) = (0.0, 100.0);
-    pub const OFFSET_M: (f64, f64) = (-20.0, 20.0);
-    pub const BOX_MASS_KG: (f64, f64) = (1e-3, 1e5);
-    pub const EXTENT_M: (f64, f64) = (1e-3, 1e4);
-    pub const SPEED_M_S: (f64, f64) = (1e-6, 100.0);
-    pub const RANGE_M: (f64, f64) = (1e-3, 1e4);
 }
 
 #[cfg(test)]

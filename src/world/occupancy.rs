@@ -9,6 +9,9 @@
 //! occupied cells collide (free and unknown cells are open floor). Row 0 of the image is
 //! the top of the map.
 
+use crate::pose::{Pose, Vec2};
+use crate::scene::Obstacle;
+use crate::spec::check::{coordinate, SpecError};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -42,6 +45,44 @@ pub struct MapRects {
     pub width: u32,
     pub height: u32,
     pub occupied: u64,
+}
+
+impl MapRects {
+    /// Checks the rectangles as a world keeps them (`[map] loaded`, which a resolved
+    /// world carries), naming a field under `loaded`; and the obstacles they make, each
+    /// a static box named `map[i]`.
+    pub fn obstacles(&self) -> Result<Vec<Obstacle>, SpecError> {
+        let [ox, oy, yaw] = self.origin;
+        for (k, v) in self.origin.iter().enumerate() {
+            coordinate(&format!("loaded.origin[{k}]"), *v)?;
+        }
+        if self.rects.len() > MAX_MAP_RECTS {
+            return Err(SpecError::new(
+                "loaded.rects",
+                format!("at most {MAX_MAP_RECTS} rectangles"),
+            ));
+        }
+        let map_pose = Pose::new(ox, oy, yaw);
+        let mut out = Vec::with_capacity(self.rects.len());
+        for (i, r) in self.rects.iter().enumerate() {
+            if r.iter().any(|v| !v.is_finite()) || r[2] <= r[0] || r[3] <= r[1] {
+                return Err(SpecError::new(
+                    format!("loaded.rects[{i}]"),
+                    "must be [x_min, y_min, x_max, y_max], finite",
+                ));
+            }
+            let centre =
+                map_pose.transform_point(Vec2::new((r[0] + r[2]) / 2.0, (r[1] + r[3]) / 2.0));
+            out.push(Obstacle {
+                name: format!("map[{i}]"),
+                pose: Pose::new(centre.x, centre.y, yaw),
+                half_extents: Vec2::new((r[2] - r[0]) / 2.0, (r[3] - r[1]) / 2.0),
+                movable: None,
+                friction: 0.5,
+            });
+        }
+        Ok(out)
+    }
 }
 
 /// The most pixels a map may have (a 10 000 × 10 000 map at 5 cm is 500 m on a side).

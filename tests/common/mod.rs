@@ -39,7 +39,7 @@ pub fn record_in_memory(
 ) -> (Vec<u8>, tracksim::record::read::LogContents) {
     let sink = std::io::Cursor::new(Vec::new());
     let mut recorder = tracksim::record::Recorder::new(world, sink, None).unwrap();
-    let outcome = tracksim::run::run_with(world, &mut recorder);
+    let outcome = tracksim::run::run_with(world, &mut recorder).unwrap();
     let bytes = recorder
         .finish(&outcome.trace, &outcome.report)
         .unwrap()

@@ -4,6 +4,11 @@
 //! ref[n] and ref[n+1] at the sampling instants without any state. A reference may
 //! *freeze* (PAPER.md experiment 1): from `freeze_at` on, (xref, yref) stay where they were.
 
+pub mod csv;
+mod file;
+
+pub use file::{ReferenceFile, MAX_WAYPOINTS, MIN_SEGMENT_M};
+
 use crate::pose::Vec2;
 use std::f64::consts::FRAC_PI_2;
 
