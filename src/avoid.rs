@@ -9,7 +9,7 @@
 //! The law. Every return p_i of the scan, in base_link, at ρ_i = |p_i| − R from the
 //! robot (R: `robot_radius_m`, the reach of the chassis' front corners), pushes with
 //! weight w_i = (1/ρ_i − 1/ρ0)/N when ρ_i < ρ0 (`influence_m`; N beams). With â the
-//! direction of the tracker's aim point (`TrackerOutput::aim`: the paper's (xd, yd)[n+1],
+//! direction of the tracker's aim point (`TrackerOutput::aim`: the paper's (xd, yd)\[n+1\],
 //! Kanayama's next reference sample, the point-ahead reference, pure pursuit's goal;
 //! clamped to ±90° of the heading):
 //!

@@ -1,6 +1,6 @@
 //! The error figures of a run, computed from its trace.
 //!
-//! **Error** is the paper's: e[n] = ‖(xref, yref)[n] − (x, y)[n]‖ at the sampling
+//! **Error** is the paper's: e\[n\] = ‖(xref, yref)\[n\] − (x, y)\[n\]‖ at the sampling
 //! instants, with the pose the tracker used.
 //!
 //! **Tracking phase**: the samples before the reference stops moving (its freeze, or the

@@ -85,7 +85,7 @@ pub fn wrap_to_pi(angle: f64) -> f64 {
 }
 
 /// The representative of `angle` (mod 2π) nearest to `near`: the branch choice of
-/// PAPER.md step 2 ("take the branch of θez nearest θ[n]").
+/// PAPER.md step 2 ("take the branch of θez nearest θ\[n\]").
 pub fn nearest_branch(angle: f64, near: f64) -> f64 {
     near + wrap_to_pi(angle - near)
 }

@@ -13,7 +13,7 @@
 //! ```text
 //! at tick k (plant state at t = k·dt)
 //!   laser due?               scan = laser.read(scene, pose_in_world); map.add(scan, odometry)
-//!   k % to_ticks == 0:       link pose → tracker.step(ref[n], ref[n+1]) → avoider(scan) → link
+//!   k % to_ticks == 0:       link pose → tracker.step(ref\[n\], ref\[n+1\]) → avoider(scan) → link
 //!   link delivers a command: plant.command
 //!   plant.step(dt, scene)    → state at (k+1)·dt, inter-sample error checked there
 //!   observer.on_tick         (the recorder)
@@ -50,9 +50,9 @@ pub struct Sample {
     pub pose_in_world: Pose,
     /// The pose by odometry.
     pub pose_in_odom: Pose,
-    /// The reference at nTo: (xref, yref, θref)[n], its velocity and acceleration.
+    /// The reference at nTo: (xref, yref, θref)\[n\], its velocity and acceleration.
     pub reference: RefState,
-    /// (xref, yref)[n+1].
+    /// (xref, yref)\[n+1\].
     #[schemars(with = "[f64; 2]")]
     pub ref_next: Vec2,
     /// The tracker's output: its command (v, w), aim, and its diagnostics under its name.
@@ -65,7 +65,7 @@ pub struct Sample {
     pub avoidance: Option<Avoidance>,
     /// Distance from the chassis to the nearest wall or box, by truth, m.
     pub clearance_m: Option<f64>,
-    /// e[n] = ‖ref[n] − pose‖ with the tracker's pose (the paper's error), m.
+    /// e\[n\] = ‖ref\[n\] − pose‖ with the tracker's pose (the paper's error), m.
     pub error_m: f64,
     /// The same with the true pose, m.
     pub error_truth_m: f64,

@@ -7,7 +7,7 @@
 //!
 //! A property worth knowing when reading error figures: once the robot is on the
 //! reference at every sample, its heading deviation d from the path tangent obeys
-//! d[n+1] = −(1 − kθ)·d[n] + kθ·d[n−1], whose roots are kθ and −1. The −1 mode is not
+//! d\[n+1\] = −(1 − kθ)·d\[n\] + kθ·d\[n−1\], whose roots are kθ and −1. The −1 mode is not
 //! damped: the heading keeps alternating about the tangent by whatever the approach left,
 //! the positions at the samples stay exact, and the arcs between samples bulge in and out.
 //! That is why the inter-sample error depends on the start, not on Vref·To alone.
@@ -52,11 +52,11 @@ pub fn entry() -> TrackerEntry {
     )
 }
 
-/// The paper's controller, with its one piece of state: θez[n] from the previous step.
+/// The paper's controller, with its one piece of state: θez\[n\] from the previous step.
 #[derive(Debug, Clone)]
 pub struct LinearInterpolationTracker {
     gains: LicGains,
-    /// θez[n]; `None` before the first step, when θez[0] = θ[0] is taken (no heading error).
+    /// θez\[n\]; `None` before the first step, when θez[0] = θ[0] is taken (no heading error).
     theta_ez_prev: Option<f64>,
 }
 
@@ -76,7 +76,7 @@ impl LinearInterpolationTracker {
 /// coordinates below 10⁶ m (≈ 2e-10 m) and far below any step a robot takes.
 pub const STANDSTILL_M: f64 = 1e-9;
 
-/// θez[n+1] of step 2: the end heading of the arc that leaves (x, y) with heading θ and
+/// θez\[n+1\] of step 2: the end heading of the arc that leaves (x, y) with heading θ and
 /// passes through (x + Δx, y + Δy), on the branch nearest θ.
 ///
 /// The paper's W/V = 2(Δy cos θ − Δx sin θ)/(Δx² + Δy²) is evaluated with the unit
@@ -95,7 +95,7 @@ pub fn arc_end_heading(theta: f64, dx: f64, dy: f64) -> f64 {
     nearest_branch(raw, theta)
 }
 
-/// V[n] of step 4, the least-squares speed along the arc from θ to θez.
+/// V\[n\] of step 4, the least-squares speed along the arc from θ to θez.
 ///
 /// With δ = θez − θ and μ = (θ + θez)/2, a = 2 cos μ sin(δ/2) and b = 2 sin μ sin(δ/2),
 /// so δ/(a² + b²)·(aΔx + bΔy)/To = (δ/2)/sin(δ/2) · (Δx cos μ + Δy sin μ)/To.

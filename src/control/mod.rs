@@ -51,11 +51,11 @@ pub struct TrackerInput<'a> {
     pub step: u64,
     /// nTo, s.
     pub t: f64,
-    /// (x, y, θ)[n], the pose the tracker believes (odometry or truth).
+    /// (x, y, θ)\[n\], the pose the tracker believes (odometry or truth).
     pub pose: Pose,
-    /// The reference at nTo: (xref, yref, θref)[n], its velocity and acceleration.
+    /// The reference at nTo: (xref, yref, θref)\[n\], its velocity and acceleration.
     pub reference: RefState,
-    /// (xref, yref)[n+1].
+    /// (xref, yref)\[n+1\].
     pub ref_next: Vec2,
     /// A final orientation to take near a fixed target, if the reference asks for one.
     pub final_heading: Option<FinalHeading>,
@@ -70,12 +70,12 @@ pub struct TrackerInput<'a> {
 /// aims, and its own intermediate quantities.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct TrackerOutput {
-    /// V[n], m/s.
+    /// V\[n\], m/s.
     pub v: f64,
-    /// W[n], rad/s.
+    /// W\[n\], rad/s.
     pub w: f64,
     /// The point this step steers for, world frame (the avoider bends the field towards
-    /// it): the paper's (xd, yd)[n+1], Kanayama's reference point, pure pursuit's goal.
+    /// it): the paper's (xd, yd)\[n+1\], Kanayama's reference point, pure pursuit's goal.
     #[schemars(with = "[f64; 2]")]
     pub aim: Vec2,
     /// Whether the tracker is turning to a final heading at a stopped reference.

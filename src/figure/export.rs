@@ -16,7 +16,7 @@
 //! dictionary (a page's graphics states, say) in a `HashMap`, so an SVG whose one page or
 //! group holds several such resources of one kind may list them in another order from run
 //! to run; [`pdf`] puts those entries back in a fixed order (see
-//! [`canonical_resource_order`]).
+//! `canonical_resource_order`).
 //!
 //! `<image>` elements are drawn only from `data:` URLs holding an SVG; nothing is read
 //! from disk. Plotters' SVG backend writes none for tracksim's figures.

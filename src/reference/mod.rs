@@ -1,7 +1,7 @@
 //! Reference trajectories (xref, yref)(t) and their heading θref(t).
 //!
 //! Every reference is a function of simulated time only, so the tracker can ask for
-//! ref[n] and ref[n+1] at the sampling instants without any state. A reference may
+//! ref\[n\] and ref\[n+1\] at the sampling instants without any state. A reference may
 //! *freeze* (PAPER.md experiment 1): from `freeze_at` on, (xref, yref) stay where they were.
 
 pub mod csv;
@@ -64,7 +64,7 @@ pub enum Path {
         /// Strictly increasing, s.
         times: Vec<f64>,
         points: Vec<Vec2>,
-        /// Per segment k (points[k] → points[k+1]): heading, rad, and path length to its
+        /// Per segment k (points\[k\] → points\[k+1\]): heading, rad, and path length to its
         /// start, m.
         headings: Vec<f64>,
         lengths: Vec<f64>,
@@ -78,7 +78,7 @@ pub enum Path {
 }
 
 /// The final-orientation request of PAPER.md step 5: use θez = θf once
-/// ‖e[n]‖ + To·|V[n]| ≤ ε.
+/// ‖e\[n\]‖ + To·|V\[n\]| ≤ ε.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FinalHeading {
     /// θf, rad.
@@ -203,7 +203,7 @@ fn timed_segment(times: &[f64], t: f64) -> (usize, f64) {
 }
 
 /// The segment of a polyline at path length `s` (clamped to the path): its index k (from
-/// points[k] to points[k+1]) and how far along it, m.
+/// points\[k\] to points\[k+1\]) and how far along it, m.
 fn segment_at(lengths: &[f64], s: f64) -> (usize, f64) {
     let last = lengths.len() - 2;
     // The first point whose length exceeds s, less one; s at or past the end is on the last.
