@@ -86,7 +86,7 @@ impl Format {
     }
 
     /// The figure's bytes in this format: the SVG itself, or [`png`] or [`pdf`] of it.
-    pub fn export(self, svg: &str) -> Result<Vec<u8>, ExportError> {
+    pub fn export(self, svg: &str) -> Result<Vec<u8>, ConvertError> {
         match self {
             Format::Svg => Ok(svg.as_bytes().to_vec()),
             Format::Png => png(svg),
@@ -154,7 +154,7 @@ pub fn parse_formats(s: &str) -> Result<Vec<Format>, String> {
 
 /// Why a figure could not be exported, and at which step.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-pub enum ExportError {
+pub enum ConvertError {
     /// The SVG could not be read (not XML, no valid size, …).
     #[error("reading the SVG: {0}")]
     Parse(String),
@@ -177,16 +177,16 @@ fn options() -> usvg::Options<'static> {
     opt
 }
 
-fn parse(svg: &str) -> Result<usvg::Tree, ExportError> {
-    usvg::Tree::from_str(svg, &options()).map_err(|e| ExportError::Parse(e.to_string()))
+fn parse(svg: &str) -> Result<usvg::Tree, ConvertError> {
+    usvg::Tree::from_str(svg, &options()).map_err(|e| ConvertError::Parse(e.to_string()))
 }
 
 /// The PNG's size for an SVG of `width` × `height`: [`PNG_WIDTH_PX`] wide, the height in
 /// proportion, rounded (and at least 1).
-fn png_size(width: f32, height: f32) -> Result<(u32, u32), ExportError> {
+fn png_size(width: f32, height: f32) -> Result<(u32, u32), ConvertError> {
     let h = (f64::from(PNG_WIDTH_PX) * f64::from(height) / f64::from(width)).round();
     if !h.is_finite() || h > f64::from(PNG_MAX_HEIGHT_PX) {
-        return Err(ExportError::Render {
+        return Err(ConvertError::Render {
             format: Format::Png,
             reason: format!(
                 "the SVG is {width} × {height}: taller than {} times its width, its PNG \
@@ -200,11 +200,11 @@ fn png_size(width: f32, height: f32) -> Result<(u32, u32), ExportError> {
 }
 
 /// The SVG drawn on white as a PNG [`PNG_WIDTH_PX`] wide (RGBA, 8 bits a channel).
-pub fn png(svg: &str) -> Result<Vec<u8>, ExportError> {
+pub fn png(svg: &str) -> Result<Vec<u8>, ConvertError> {
     let tree = parse(svg)?;
     let size = tree.size();
     let (w, h) = png_size(size.width(), size.height())?;
-    let mut pixmap = tiny_skia::Pixmap::new(w, h).ok_or_else(|| ExportError::Render {
+    let mut pixmap = tiny_skia::Pixmap::new(w, h).ok_or_else(|| ConvertError::Render {
         format: Format::Png,
         reason: format!("cannot allocate a {w} × {h} pixmap"),
     })?;
@@ -217,7 +217,7 @@ pub fn png(svg: &str) -> Result<Vec<u8>, ExportError> {
         tiny_skia::Transform::from_scale(scale, scale),
         &mut pixmap.as_mut(),
     );
-    pixmap.encode_png().map_err(|e| ExportError::Encode {
+    pixmap.encode_png().map_err(|e| ConvertError::Encode {
         format: Format::Png,
         reason: e.to_string(),
     })
@@ -229,7 +229,7 @@ pub const PDF_WIDTH_PT: f32 = 504.0;
 
 /// The SVG as a one-page PDF [`PDF_WIDTH_PT`] wide, the height in proportion, its text
 /// set in an embedded subset of [`FONT_FAMILY`].
-pub fn pdf(svg: &str) -> Result<Vec<u8>, ExportError> {
+pub fn pdf(svg: &str) -> Result<Vec<u8>, ConvertError> {
     let tree = parse(svg)?;
     // svg2pdf maps `dpi` SVG pixels to an inch (72 pt).
     let dpi = tree.size().width() * 72.0 / PDF_WIDTH_PT;
@@ -238,7 +238,7 @@ pub fn pdf(svg: &str) -> Result<Vec<u8>, ExportError> {
         svg2pdf::ConversionOptions::default(),
         svg2pdf::PageOptions { dpi },
     )
-    .map_err(|e| ExportError::Render {
+    .map_err(|e| ConvertError::Render {
         format: Format::Pdf,
         reason: e.to_string(),
     })?;
@@ -490,10 +490,10 @@ mod tests {
         }
         // A sliver is refused for PNG (its pixmap would be huge), drawn as PDF.
         let sliver = r#"<svg xmlns="http://www.w3.org/2000/svg" width="1" height="500"></svg>"#;
-        assert!(matches!(png(sliver), Err(ExportError::Render { .. })));
+        assert!(matches!(png(sliver), Err(ConvertError::Render { .. })));
         assert!(pdf(sliver).is_ok());
         let e = png("not svg").unwrap_err();
-        assert!(matches!(e, ExportError::Parse(_)), "{e}");
+        assert!(matches!(e, ConvertError::Parse(_)), "{e}");
         assert!(e.to_string().starts_with("reading the SVG: "), "{e}");
     }
 

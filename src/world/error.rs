@@ -4,19 +4,21 @@
 use std::fmt;
 use std::path::PathBuf;
 
-/// Where a bad value came from: a file, or the command line.
+/// A value a world was refused for, at its place: a file (with line:column) or the
+/// command line, the field, and what it must be.
 #[derive(Debug, Clone, PartialEq, Eq)]
-pub struct BadInput {
+pub struct FieldError {
     /// File path, built-in name (`<builtin circle>`) or `command line`.
     pub origin: String,
     /// 1-based line and column, where known.
     pub location: Option<(usize, usize)>,
     /// Dotted field path (`tracker.kx`) or flag (`--to`), where known.
     pub field: Option<String>,
+    /// What is wrong, and what it must be.
     pub message: String,
 }
 
-impl fmt::Display for BadInput {
+impl fmt::Display for FieldError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(f, "{}", self.origin)?;
         if let Some((line, col)) = self.location {
@@ -37,7 +39,7 @@ pub enum WorldError {
         source: std::io::Error,
     },
     #[error("{0}")]
-    Bad(BadInput),
+    Bad(FieldError),
     #[error("`{name}` is neither a world file nor a built-in world (built-ins: {known})")]
     UnknownBuiltin { name: String, known: String },
 }
@@ -45,7 +47,7 @@ pub enum WorldError {
 impl WorldError {
     /// An invalid value given on the command line.
     pub fn flag(flag: &str, message: impl Into<String>) -> Self {
-        WorldError::Bad(BadInput {
+        WorldError::Bad(FieldError {
             origin: "command line".into(),
             location: None,
             field: Some(flag.into()),

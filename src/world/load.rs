@@ -3,7 +3,7 @@
 //! with their own spans, the files it names (a CSV reference, a map) read in, and every
 //! error placed at its line and column.
 
-use super::error::{BadInput, WorldError};
+use super::error::{FieldError, WorldError};
 use super::file::{MapFile, WorldFile};
 use super::span::{key_on_line, line_col, SpanIndex};
 use super::{builtin, check, occupancy, Loader, Names, World};
@@ -63,7 +63,7 @@ fn utf8(path: &Path, bytes: Vec<u8>) -> Result<String, WorldError> {
     String::from_utf8(bytes).map_err(|e| {
         let at = e.utf8_error().valid_up_to();
         let valid = std::str::from_utf8(&e.as_bytes()[..at]).unwrap_or_default();
-        WorldError::Bad(BadInput {
+        WorldError::Bad(FieldError {
             origin: path.display().to_string(),
             location: Some(line_col(valid, at)),
             field: None,
@@ -116,7 +116,7 @@ impl Source<'_> {
     }
 
     fn bad(&self, offset: Option<usize>, field: Option<String>, message: String) -> WorldError {
-        WorldError::Bad(BadInput {
+        WorldError::Bad(FieldError {
             origin: self.origin.into(),
             location: offset.map(|o| line_col(self.text, o)),
             field,
@@ -276,7 +276,7 @@ fn read_named_files(
             )
         })?;
         let rows = crate::reference::csv::parse(&path, &text).map_err(|e| {
-            WorldError::Bad(BadInput {
+            WorldError::Bad(FieldError {
                 origin: e.path.clone(),
                 location: Some((e.line, e.column)),
                 field: Some(e.field.clone()),

@@ -21,7 +21,7 @@ pub mod occupancy;
 mod span;
 
 pub use builtin::{builtin_names, builtin_text, BUILTINS, DEFAULT_WORLD};
-pub use error::{BadInput, WorldError};
+pub use error::{FieldError, WorldError};
 pub use file::{Criteria, SettleRule, WorldFile};
 
 pub use crate::control::PoseSource;
@@ -169,7 +169,7 @@ impl World {
             names: self.names,
         };
         check::world(&self.name, file, &loader, &self.base_dir).map_err(|bad| {
-            WorldError::Bad(BadInput {
+            WorldError::Bad(FieldError {
                 origin: format!("<world {}>", self.name),
                 location: None,
                 field: Some(bad.field),
@@ -436,7 +436,7 @@ impl Loader {
     /// directory).
     pub fn check(&self, name: &str, spec: WorldFile) -> Result<World, WorldError> {
         check::world(name, spec, self, Path::new(".")).map_err(|bad| {
-            WorldError::Bad(BadInput {
+            WorldError::Bad(FieldError {
                 origin: format!("<world {name}>"),
                 location: None,
                 field: Some(bad.field),
