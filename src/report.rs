@@ -220,6 +220,40 @@ fn criterion_limit(name: &str, x: f64) -> String {
     }
 }
 
+/// One criterion's verdict: the measured value against the limit, and on a failure the
+/// reason on a line of its own, for a CI log to show.
+fn write_verdict(s: &mut String, v: &Verdict) {
+    let value = v
+        .value
+        .map_or_else(|| "not measured".into(), |x| criterion_value(v.name, x));
+    let relation = match v.bound {
+        Bound::AtMost => "≤",
+        Bound::AtLeast => "≥",
+    };
+    let _ = writeln!(
+        s,
+        "  [{}] {} = {} (must be {relation} {})",
+        if v.pass { "pass" } else { "FAIL" },
+        v.name,
+        value,
+        criterion_limit(v.name, v.limit)
+    );
+    if let Some(reason) = &v.reason {
+        let _ = writeln!(s, "         {reason}");
+    }
+}
+
+impl Status {
+    /// The summary's last word, in capitals so that a log's reader finds it.
+    fn word(self) -> &'static str {
+        match self {
+            Status::Pass => "PASS",
+            Status::Fail => "FAIL",
+            Status::Interrupted => "INTERRUPTED",
+        }
+    }
+}
+
 impl RunReport {
     /// The figures that are not finite numbers, by their JSON names. JSON has no NaN
     /// (serde_json writes it as null), so a run with any fails, naming them.
@@ -283,6 +317,20 @@ impl RunReport {
     /// error includes the avoider's detour where it bent the path, and says so.
     pub fn summary(&self) -> String {
         let mut s = String::new();
+        self.write_what_ran(&mut s);
+        self.write_verdicts(&mut s);
+        self.write_goal(&mut s);
+        self.write_contacts(&mut s);
+        self.write_laser(&mut s);
+        self.write_tracking(&mut s);
+        self.write_freeze(&mut s);
+        s.push_str(self.status.word());
+        s
+    }
+
+    /// Which world, tracker, plant and settings ran, and what it cost: the line to quote
+    /// when a result is passed on.
+    fn write_what_ran(&self, s: &mut String) {
         let _ = writeln!(
             s,
             "tracksim run: world `{}`, tracker {}, plant {}, pose from {}, Vref {} m/s, To {} s, seed {}",
@@ -299,28 +347,20 @@ impl RunReport {
             "  simulated {:.3} s in {:.3} s wall ({} control steps, {} ticks)",
             self.sim_time_s, self.wall_time_s, self.steps, self.ticks
         );
+    }
+
+    /// Each criterion's verdict, a navigation run's three first: what CI gates on comes
+    /// before the figures behind it.
+    fn write_verdicts(&self, s: &mut String) {
         let mut criteria: Vec<&Verdict> = self.criteria.iter().collect();
         criteria.sort_by_key(|v| summary_rank(v.name));
         for v in criteria {
-            let value = v
-                .value
-                .map_or_else(|| "not measured".into(), |x| criterion_value(v.name, x));
-            let relation = match v.bound {
-                Bound::AtMost => "≤",
-                Bound::AtLeast => "≥",
-            };
-            let _ = writeln!(
-                s,
-                "  [{}] {} = {} (must be {relation} {})",
-                if v.pass { "pass" } else { "FAIL" },
-                v.name,
-                value,
-                criterion_limit(v.name, v.limit)
-            );
-            if let Some(reason) = &v.reason {
-                let _ = writeln!(s, "         {reason}");
-            }
+            write_verdict(s, v);
         }
+    }
+
+    /// Whether the robot reached the reference's end, for a world that asks.
+    fn write_goal(&self, s: &mut String) {
         if let Some(reached) = self.reached_goal {
             let _ = writeln!(
                 s,
@@ -329,6 +369,11 @@ impl RunReport {
                 mm(self.metrics.goal_distance_m)
             );
         }
+    }
+
+    /// What a robot on wheels met: contacts, its tyres' slip and its odometry's drift;
+    /// the ideal unicycle has none of them.
+    fn write_contacts(&self, s: &mut String) {
         if self.plant.has_firmware() {
             let _ = writeln!(
                 s,
@@ -340,7 +385,10 @@ impl RunReport {
                 mm(Some(self.odometry_drift_m))
             );
         }
-        let detoured = self.metrics.avoider_acted;
+    }
+
+    /// What the laser saw and what the avoider made of it, for a run with a laser.
+    fn write_laser(&self, s: &mut String) {
         if self.scans > 0 {
             let _ = writeln!(
                 s,
@@ -351,6 +399,12 @@ impl RunReport {
                 self.metrics.detour_length_m,
             );
         }
+    }
+
+    /// The tracking figures. Where the avoider bent the path the errors hold its detour,
+    /// so the heading says so and the error away from obstacles is given beside them.
+    fn write_tracking(&self, s: &mut String) {
+        let detoured = self.metrics.avoider_acted;
         let _ = writeln!(
             s,
             "  tracking{}:",
@@ -401,6 +455,10 @@ impl RunReport {
             "    final heading err {:.4} deg",
             self.metrics.final_heading_error_rad.to_degrees()
         );
+    }
+
+    /// How the robot held still once the reference froze (PAPER.md's experiment 1).
+    fn write_freeze(&self, s: &mut String) {
         if let Some(f) = &self.metrics.freeze {
             let _ = writeln!(
                 s,
@@ -410,15 +468,5 @@ impl RunReport {
                 f.v_sign_changes
             );
         }
-        let _ = write!(
-            s,
-            "{}",
-            match self.status {
-                Status::Pass => "PASS",
-                Status::Fail => "FAIL",
-                Status::Interrupted => "INTERRUPTED",
-            }
-        );
-        s
     }
 }
