@@ -151,43 +151,153 @@ impl Avoider {
         to_goal_m: Option<f64>,
         finishing: bool,
     ) -> Avoidance {
-        let spec = self.spec;
+        let aim = Aim::of(aim_in_base);
+        let seen = Surroundings::of(&self.spec, robot, laser, scan, &aim);
+        if seen.activation == 0.0 {
+            self.side = 0.0;
+        }
+        if finishing {
+            // At its goal, turning to its final heading (PAPER.md step 5): the tracker's.
+            return seen.avoidance(v, w, self.side);
+        }
+        if self.side == 0.0 && aim.far && (v < 0.0 || aim.behind()) {
+            // Forward only: turn towards the aim point instead of reversing blind.
+            let turn = aim.turn_in_place(to, self.spec.max_turn_rad_s);
+            return seen.avoidance(0.0, turn, 0.0);
+        }
+        self.choose_side(&seen, &aim);
+        let drive = Drive::of(&self.spec, &seen, &aim, self.side, to_goal_m);
+        let (v, w) = self.command(v, w, &aim, &seen, &drive);
+        seen.avoidance(v, w, self.side)
+    }
+
+    /// The side to go round what is in the way, chosen when it first appears and kept
+    /// until nothing is near: the side the walls push to, else the roomier one. Kept, so
+    /// that the robot does not dither in front of a crate.
+    fn choose_side(&mut self, seen: &Surroundings, aim: &Aim) {
+        if self.side == 0.0 && seen.in_the_way > 0.0 {
+            let lateral = seen.side_push.dot(&aim.left);
+            self.side = if lateral.abs() > 1e-9 {
+                lateral.signum()
+            } else if seen.room_left >= seen.room_right {
+                1.0
+            } else {
+                -1.0
+            };
+        }
+    }
+
+    /// (V', W') for a command that is not the tracker's final turn nor a turn in place:
+    /// the tracker's own where nothing is near, the field's blend where something is.
+    fn command(&self, v: f64, w: f64, aim: &Aim, seen: &Surroundings, drive: &Drive) -> (f64, f64) {
+        if v > 0.0 && aim.ahead() && seen.activation == 0.0 && seen.path_ahead > self.spec.slow_m {
+            // Nothing near and nothing ahead: the tracker's command, only capped.
+            (v.min(drive.top), w)
+        } else if v > 0.0 && aim.ahead() {
+            let a = seen.activation;
+            (drive.speed(v), (1.0 - a) * w + a * drive.steer)
+        } else if aim.far {
+            // Going round an obstacle with the aim point behind: the tracker's own (V, W)
+            // would reverse; follow the field at the tracker's speed instead.
+            (drive.speed(v.abs()), drive.steer)
+        } else {
+            // A small reverse close to the aim is the tracker's to make.
+            (v.min(drive.top), w)
+        }
+    }
+}
+
+/// Where the tracker wants to go, seen from base_link: the direction the field starts
+/// from, clamped to ±90° of the heading because the laser sees only ahead.
+struct Aim {
+    /// φ: the aim point's bearing, rad (0 for an aim point on the axle).
+    phi: f64,
+    /// Farther than the tracker may reverse to on its own.
+    far: bool,
+    /// â, and â⟂ (â turned +90°).
+    unit: Vec2,
+    left: Vec2,
+}
+
+impl Aim {
+    fn of(aim_in_base: Vec2) -> Self {
         let half_pi = std::f64::consts::FRAC_PI_2;
-        let max_turn = spec.max_turn_rad_s;
         let phi = if aim_in_base.norm() > 0.0 {
             aim_in_base.y.atan2(aim_in_base.x)
         } else {
             0.0
         };
-        let far = aim_in_base.norm() > REVERSE_OK_M;
-        let aim = Vec2::new(
+        let unit = Vec2::new(
             phi.clamp(-half_pi, half_pi).cos(),
             phi.clamp(-half_pi, half_pi).sin(),
         );
-        let aim_left = Vec2::new(-aim.y, aim.x);
+        Self {
+            phi,
+            far: aim_in_base.norm() > REVERSE_OK_M,
+            unit,
+            left: Vec2::new(-unit.y, unit.x),
+        }
+    }
 
+    fn ahead(&self) -> bool {
+        self.phi.abs() <= std::f64::consts::FRAC_PI_2
+    }
+
+    fn behind(&self) -> bool {
+        self.phi.abs() > std::f64::consts::FRAC_PI_2
+    }
+
+    /// W' = clamp(2φ/To, ±max_turn): faces the aim point in about half a sample, as far
+    /// as the avoider's turn allows.
+    fn turn_in_place(&self, to: f64, max_turn: f64) -> f64 {
+        (2.0 * self.phi / to).clamp(-max_turn, max_turn)
+    }
+}
+
+/// What one scan says around the robot, in the law's terms.
+struct Surroundings {
+    /// F⊥: the returns' push, across â.
+    side_push: Vec2,
+    /// B: the weight of the returns in the corridor along â.
+    in_the_way: f64,
+    /// The ranges summed on each side of the robot: which side has more room.
+    room_left: f64,
+    room_right: f64,
+    /// a: how near the nearest return within ρ0 is, 0 to 1.
+    activation: f64,
+    /// d: the free path ahead of the chassis' front, in the corridor it sweeps, m.
+    path_ahead: f64,
+}
+
+impl Surroundings {
+    /// Every return of `scan`, in base_link, weighed by its nearness: returns beyond
+    /// ρ0 count only for the room on each side and the path ahead.
+    fn of(spec: &AvoidSpec, robot: &RobotSpec, laser: &LaserSpec, scan: &Scan, aim: &Aim) -> Self {
         let mount = laser.laser_pose(Pose::new(0.0, 0.0, 0.0));
         let front = robot.body_offset_x_m + robot.length_m / 2.0;
         let half_corridor = robot.width_m / 2.0 + spec.corridor_margin_m;
         let n = scan.ranges.len().max(1) as f64;
-        let mut side_push = Vec2::zeros();
-        let mut in_the_way = 0.0;
-        let (mut room_left, mut room_right) = (0.0, 0.0);
-        let mut activation: f64 = 0.0;
-        let mut path_ahead = f64::INFINITY;
+        let mut seen = Self {
+            side_push: Vec2::zeros(),
+            in_the_way: 0.0,
+            room_left: 0.0,
+            room_right: 0.0,
+            activation: 0.0,
+            path_ahead: f64::INFINITY,
+        };
         for (i, &r) in scan.ranges.iter().enumerate() {
             let a = mount.theta + scan.angle_min + i as f64 * scan.angle_increment;
             let p = Vec2::new(mount.x + r * a.cos(), mount.y + r * a.sin());
             if p.y >= 0.0 {
-                room_left += r;
+                seen.room_left += r;
             } else {
-                room_right += r;
+                seen.room_right += r;
             }
             if r >= scan.range_max {
                 continue;
             }
             if p.x > front && p.y.abs() < half_corridor {
-                path_ahead = path_ahead.min(p.x - front);
+                seen.path_ahead = seen.path_ahead.min(p.x - front);
             }
             let d = p.norm();
             let rho = (d - spec.robot_radius_m).max(0.01);
@@ -195,75 +305,86 @@ impl Avoider {
                 continue;
             }
             let weight = (1.0 / rho - 1.0 / spec.influence_m) / n;
-            activation = activation.max(1.0 - rho / spec.influence_m);
+            seen.activation = seen.activation.max(1.0 - rho / spec.influence_m);
             let push = -weight * p / d;
-            side_push += push - push.dot(&aim) * aim;
-            if p.dot(&aim) > 0.0 && p.dot(&aim_left).abs() < half_corridor {
-                in_the_way += weight;
+            seen.side_push += push - push.dot(&aim.unit) * aim.unit;
+            if p.dot(&aim.unit) > 0.0 && p.dot(&aim.left).abs() < half_corridor {
+                seen.in_the_way += weight;
             }
         }
-        if activation == 0.0 {
-            self.side = 0.0;
-        }
-        let status = |v, w, side| Avoidance {
+        seen
+    }
+
+    /// The command sent, with what the avoider saw, for the log.
+    fn avoidance(&self, v: f64, w: f64, side: f64) -> Avoidance {
+        Avoidance {
             v,
             w,
-            activation,
-            path_ahead_m: path_ahead,
+            activation: self.activation,
+            path_ahead_m: self.path_ahead,
             side,
-        };
-        if finishing {
-            // At its goal, turning to its final heading (PAPER.md step 5): the tracker's.
-            return status(v, w, self.side);
         }
-        if self.side == 0.0 && far && (v < 0.0 || phi.abs() > half_pi) {
-            // Forward only: turn towards the aim point instead of reversing blind.
-            return status(0.0, (2.0 * phi / to).clamp(-max_turn, max_turn), 0.0);
-        }
-        if self.side == 0.0 && in_the_way > 0.0 {
-            let lateral = side_push.dot(&aim_left);
-            self.side = if lateral.abs() > 1e-9 {
-                lateral.signum()
-            } else if room_left >= room_right {
-                1.0
-            } else {
-                -1.0
-            };
-        }
-        let field = aim + spec.repulsion_gain * (side_push + self.side * in_the_way * aim_left);
+    }
+}
+
+/// How the field drives the robot: the turn onto it and the caps on V.
+struct Drive {
+    /// W that turns the heading onto the field in `heading_time_s`, or in place the way
+    /// round when nothing is free ahead.
+    steer: f64,
+    /// δ: the field's direction off the heading.
+    delta: f64,
+    /// The free path's factor on V: 0 at `stop_m`, 1 from `slow_m`.
+    slow: f64,
+    /// top: the catch-up speed, or what the brake can stop at the goal.
+    top: f64,
+    /// c: top lowered towards `near_speed_m_s` as obstacles close in.
+    cap: f64,
+}
+
+impl Drive {
+    fn of(
+        spec: &AvoidSpec,
+        seen: &Surroundings,
+        aim: &Aim,
+        side: f64,
+        to_goal_m: Option<f64>,
+    ) -> Self {
+        let max_turn = spec.max_turn_rad_s;
+        let field =
+            aim.unit + spec.repulsion_gain * (seen.side_push + side * seen.in_the_way * aim.left);
         let delta = field.y.atan2(field.x);
         // Nowhere to go ahead: turn in place, the way round.
-        let steer = if path_ahead <= spec.stop_m {
-            self.side * max_turn
+        let steer = if seen.path_ahead <= spec.stop_m {
+            side * max_turn
         } else {
             (delta / spec.heading_time_s).clamp(-max_turn, max_turn)
         };
-        let slow = ((path_ahead - spec.stop_m) / (spec.slow_m - spec.stop_m)).clamp(0.0, 1.0);
-        let top = match to_goal_m {
-            Some(g) if spec.brake_m_s2 > 0.0 => {
-                spec.max_speed_m_s.min((2.0 * spec.brake_m_s2 * g).sqrt())
-            }
-            _ => spec.max_speed_m_s,
-        };
-        let cap = top - (top - spec.near_speed_m_s).max(0.0) * activation;
-        let speed = |v: f64| v.min(cap) * slow * delta.cos().max(0.0);
-        if v > 0.0 && phi.abs() <= half_pi && activation == 0.0 && path_ahead > spec.slow_m {
-            // Nothing near and nothing ahead: the tracker's command, only capped.
-            status(v.min(top), w, self.side)
-        } else if v > 0.0 && phi.abs() <= half_pi {
-            status(
-                speed(v),
-                (1.0 - activation) * w + activation * steer,
-                self.side,
-            )
-        } else if far {
-            // Going round an obstacle with the aim point behind: the tracker's own (V, W)
-            // would reverse; follow the field at the tracker's speed instead.
-            status(speed(v.abs()), steer, self.side)
-        } else {
-            // A small reverse close to the aim is the tracker's to make.
-            status(v.min(top), w, self.side)
+        let top = braking_cap(spec, to_goal_m);
+        Self {
+            steer,
+            delta,
+            slow: ((seen.path_ahead - spec.stop_m) / (spec.slow_m - spec.stop_m)).clamp(0.0, 1.0),
+            top,
+            cap: top - (top - spec.near_speed_m_s).max(0.0) * seen.activation,
         }
+    }
+
+    /// V' for a speed v: capped, slowed by the path ahead, and by how far the field
+    /// turns away from the heading (nothing while it points sideways or back).
+    fn speed(&self, v: f64) -> f64 {
+        v.min(self.cap) * self.slow * self.delta.cos().max(0.0)
+    }
+}
+
+/// top = min(max_speed_m_s, √(2·b·g)): a speed from which the robot, slowing at b, stops
+/// at the goal g ahead instead of past it (no cap without a goal, or with b = 0).
+fn braking_cap(spec: &AvoidSpec, to_goal_m: Option<f64>) -> f64 {
+    match to_goal_m {
+        Some(g) if spec.brake_m_s2 > 0.0 => {
+            spec.max_speed_m_s.min((2.0 * spec.brake_m_s2 * g).sqrt())
+        }
+        _ => spec.max_speed_m_s,
     }
 }
 
