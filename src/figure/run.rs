@@ -15,67 +15,102 @@ const WIDTH: u32 = 1800;
 /// A run's figures, by file stem, in the order a reader takes them.
 pub fn figures(replay: &Replay) -> Vec<(&'static str, Figure)> {
     let s = &replay.outcome.trace.samples;
-    let series = |f: fn(&Sample) -> f64| s.iter().map(|x| (x.t, f(x))).collect::<Vec<_>>();
-    let mut out = vec![("xy", xy(replay))];
-    let tracker_pose = match replay.world.pose_source {
+    let pose = tracker_pose(replay.world.pose_source);
+    let diagnostics = tracker_diagnostics(s);
+    let mut out = vec![
+        ("xy", xy(replay)),
+        ("error", tracking_error(s, pose)),
+        ("xy_t", positions(s, pose)),
+        ("headings", headings(s, pose, &diagnostics)),
+    ];
+    out.extend(tracker_quantities(&diagnostics).map(|f| ("tracker", f)));
+    out.push(("v_w", commands(s)));
+    out.extend(wheel_torques(replay).map(|f| ("wheels", f)));
+    out
+}
+
+/// The pose the tracker was given, as a legend names it: the figures set it beside the
+/// true pose, and which one it was decides what the gap between them means.
+fn tracker_pose(source: crate::world::PoseSource) -> &'static str {
+    match source {
         crate::world::PoseSource::Truth => "truth",
         crate::world::PoseSource::Odometry => "odometry",
-    };
+    }
+}
+
+/// One quantity of every sample, against its time.
+fn over_time(s: &[Sample], f: impl Fn(&Sample) -> f64) -> Vec<(f64, f64)> {
+    s.iter().map(|x| (x.t, f(x))).collect()
+}
+
+/// e(t) by truth and by the pose the tracker used: they part by the odometry's drift.
+fn tracking_error(s: &[Sample], pose: &str) -> Figure {
     let mut error = Panel::new("t (s)", "tracking error e (mm)");
     error.y_axis = YAxis::FromZero;
-    let mm = |f: fn(&Sample) -> f64| s.iter().map(|x| (x.t, 1e3 * f(x))).collect::<Vec<_>>();
     error.series = vec![
-        Series::line("e, true pose", style::TRUTH, mm(|x| x.error_truth_m)),
         Series::line(
-            format!("e, tracker's pose ({tracker_pose})"),
+            "e, true pose",
+            style::TRUTH,
+            over_time(s, |x| 1e3 * x.error_truth_m),
+        ),
+        Series::line(
+            format!("e, tracker's pose ({pose})"),
             style::ODOMETRY,
-            mm(|x| x.error_m),
+            over_time(s, |x| 1e3 * x.error_m),
         ),
     ];
-    out.push(("error", time_figure("tracking error e(t)", vec![error])));
+    time_figure("tracking error e(t)", vec![error])
+}
 
-    // x(t) and y(t), each against the reference, by truth and by the tracker's pose.
-    let position = |axis: &str, of: fn(Vec2) -> f64| {
-        let mut p = Panel::new("t (s)", &format!("{axis} (m)"));
-        let along = |f: &dyn Fn(&Sample) -> Vec2| s.iter().map(|x| (x.t, of(f(x)))).collect();
-        p.series = vec![
-            Series::line(
-                "reference",
-                style::REFERENCE,
-                along(&|x| x.reference.position),
-            ),
-            Series::line(
-                "true pose",
-                style::TRUTH,
-                along(&|x| x.pose_in_world.position()),
-            ),
-            Series::line(
-                format!("tracker's pose ({tracker_pose})"),
-                style::ODOMETRY,
-                along(&|x| x.pose.position()),
-            ),
-        ];
-        p
-    };
-    let (x, y) = (position("x", |v| v.x), position("y", |v| v.y));
-    out.push(("xy_t", time_figure("x(t) and y(t)", vec![x, y])));
+/// x(t) and y(t), each against the reference, by truth and by the tracker's pose.
+fn positions(s: &[Sample], pose: &str) -> Figure {
+    let x = position(s, pose, "x", |v| v.x);
+    let y = position(s, pose, "y", |v| v.y);
+    time_figure("x(t) and y(t)", vec![x, y])
+}
 
-    // The tracker's angles (θez and θd of the paper, θe of Kanayama's: names starting
-    // with "theta") beside θ; its other quantities in a figure of their own, a panel per
-    // unit.
-    let diagnostics = tracker_diagnostics(s);
+/// One coordinate (`of`) of the reference, the true pose and the tracker's pose.
+fn position(s: &[Sample], pose: &str, axis: &str, of: fn(Vec2) -> f64) -> Panel {
+    let mut p = Panel::new("t (s)", &format!("{axis} (m)"));
+    p.series = vec![
+        Series::line(
+            "reference",
+            style::REFERENCE,
+            over_time(s, |x| of(x.reference.position)),
+        ),
+        Series::line(
+            "true pose",
+            style::TRUTH,
+            over_time(s, |x| of(x.pose_in_world.position())),
+        ),
+        Series::line(
+            format!("tracker's pose ({pose})"),
+            style::ODOMETRY,
+            over_time(s, |x| of(x.pose.position())),
+        ),
+    ];
+    p
+}
+
+/// θ against θref, with the tracker's own angles (θez and θd of the paper, θe of
+/// Kanayama's: its quantities in rad) beside them, since they share the axis.
+fn headings(s: &[Sample], pose: &str, diagnostics: &[Diagnostic]) -> Figure {
     let mut headings = Panel::new("t (s)", "angle (rad)");
     headings.series = vec![
-        Series::line("θref", style::REFERENCE, series(|x| x.reference.heading)),
+        Series::line(
+            "θref",
+            style::REFERENCE,
+            over_time(s, |x| x.reference.heading),
+        ),
         Series::line(
             "θ, true pose",
             style::TRUTH,
-            series(|x| x.pose_in_world.theta),
+            over_time(s, |x| x.pose_in_world.theta),
         ),
         Series::line(
-            format!("θ, tracker's pose ({tracker_pose})"),
+            format!("θ, tracker's pose ({pose})"),
             style::ODOMETRY,
-            series(|x| x.pose.theta),
+            over_time(s, |x| x.pose.theta),
         ),
     ];
     let angles = diagnostics.iter().filter(|d| d.unit == "rad");
@@ -86,10 +121,12 @@ pub fn figures(replay: &Replay) -> Vec<(&'static str, Figure)> {
             d.points.clone(),
         ));
     }
-    out.push((
-        "headings",
-        time_figure("θ, θref and the tracker's angles", vec![headings]),
-    ));
+    time_figure("θ, θref and the tracker's angles", vec![headings])
+}
+
+/// The tracker's quantities that are not angles, a panel per unit (lengths, pure
+/// pursuit's curvature); none for a tracker that logs only angles.
+fn tracker_quantities(diagnostics: &[Diagnostic]) -> Option<Figure> {
     let mut panels: Vec<Panel> = Vec::new();
     for unit in ["m", "1/m"] {
         let mine: Vec<_> = diagnostics.iter().filter(|d| d.unit == unit).collect();
@@ -107,53 +144,59 @@ pub fn figures(replay: &Replay) -> Vec<(&'static str, Figure)> {
         }
         panels.push(p);
     }
-    if !panels.is_empty() {
-        out.push((
-            "tracker",
-            time_figure("the tracker's own quantities", panels),
-        ));
-    }
+    (!panels.is_empty()).then(|| time_figure("the tracker's own quantities", panels))
+}
 
-    // The tracker's command dashed over what was sent: they part where the avoider acted.
+/// V(t) and W(t): the tracker's command dashed over what was sent, so that they part
+/// where the avoider acted.
+fn commands(s: &[Sample]) -> Figure {
     let mut v = Panel::new("t (s)", "V (m/s)");
     v.series = vec![
-        Series::line("sent to the robot", style::TRUTH, series(|x| x.v_out)),
-        Series::line("the tracker's command", Stroke::nth(1), series(|x| x.out.v)),
+        Series::line("sent to the robot", style::TRUTH, over_time(s, |x| x.v_out)),
+        Series::line(
+            "the tracker's command",
+            Stroke::nth(1),
+            over_time(s, |x| x.out.v),
+        ),
     ];
     let mut w = Panel::new("t (s)", "W (rad/s)");
     w.series = vec![
-        Series::line("sent to the robot", style::TRUTH, series(|x| x.w_out)),
-        Series::line("the tracker's command", Stroke::nth(1), series(|x| x.out.w)),
+        Series::line("sent to the robot", style::TRUTH, over_time(s, |x| x.w_out)),
+        Series::line(
+            "the tracker's command",
+            Stroke::nth(1),
+            over_time(s, |x| x.out.w),
+        ),
     ];
-    out.push((
-        "v_w",
-        time_figure("V(t) and W(t) sent to the robot", vec![v, w]),
-    ));
+    time_figure("V(t) and W(t) sent to the robot", vec![v, w])
+}
 
+/// The wheel torques from the log's `/wheels`; none for a plant without wheels.
+fn wheel_torques(replay: &Replay) -> Option<Figure> {
     let wheels = replay.wheels();
-    if !wheels.is_empty() {
-        let mut p = Panel::new("t (s)", "wheel torque (N·m)");
-        p.series = vec![
-            Series::line(
-                "right",
-                Stroke::new(style::okabe_ito::BLUE, Dash::Solid),
-                wheels
-                    .iter()
-                    .map(|w| (w.t, f64::from(w.right.torque)))
-                    .collect(),
-            ),
-            Series::line(
-                "left",
-                Stroke::new(style::okabe_ito::VERMILLION, Dash::Dashed),
-                wheels
-                    .iter()
-                    .map(|w| (w.t, f64::from(w.left.torque)))
-                    .collect(),
-            ),
-        ];
-        out.push(("wheels", time_figure("wheel torques", vec![p])));
+    if wheels.is_empty() {
+        return None;
     }
-    out
+    let mut p = Panel::new("t (s)", "wheel torque (N·m)");
+    p.series = vec![
+        Series::line(
+            "right",
+            Stroke::new(style::okabe_ito::BLUE, Dash::Solid),
+            wheels
+                .iter()
+                .map(|w| (w.t, f64::from(w.right.torque)))
+                .collect(),
+        ),
+        Series::line(
+            "left",
+            Stroke::new(style::okabe_ito::VERMILLION, Dash::Dashed),
+            wheels
+                .iter()
+                .map(|w| (w.t, f64::from(w.left.torque)))
+                .collect(),
+        ),
+    ];
+    Some(time_figure("wheel torques", vec![p]))
 }
 
 /// Panels stacked over a shared time axis.
