@@ -6,6 +6,8 @@ use anyhow::{Context, Result};
 use clap::{Args, Subcommand};
 use std::io::Write;
 use std::path::{Path, PathBuf};
+use tracksim::study::shard::Shard;
+use tracksim::study::{budget, grid, sweep};
 use tracksim::world;
 
 #[derive(Args)]
@@ -114,7 +116,6 @@ fn publish(
     only: Option<&[tracksim::study::grid::GridPoint]>,
     figures: &FigureArgs,
 ) -> Result<Vec<tracksim::study::sweep::Row>> {
-    use tracksim::study::sweep;
     let (style, formats) = figures.parse()?;
     let results = sweep::gather(dirs, only)?;
     let rows = sweep::write_tables_of(&results, out)
@@ -167,59 +168,47 @@ fn print_table(rows: &[tracksim::study::sweep::Row], json: bool) -> Result<()> {
     Ok(())
 }
 
-pub(crate) fn sweep(args: SweepArgs) -> Result<Outcome> {
-    use tracksim::study::{grid, sweep};
+pub(crate) fn sweep(mut args: SweepArgs) -> Result<Outcome> {
     if let Some(SweepCommand::Merge {
         dirs,
         out,
         json,
         figures,
-    }) = args.command
+    }) = args.command.take()
     {
-        for dir in &dirs {
-            if !dir.join("points").is_dir() {
-                return Err(BadInput(format!(
-                    "{}: not a sweep's result directory (it has no points/)",
-                    dir.display()
-                ))
-                .into());
-            }
-        }
-        let out = out.unwrap_or_else(|| dirs[0].clone());
-        // The figure's flags are checked before anything is written.
-        figures.parse()?;
-        if sweep::collect(&dirs)?.is_empty() {
-            return Err(BadInput(format!(
-                "no point results in {}",
-                dirs.iter()
-                    .map(|d| d.display().to_string())
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            ))
-            .into());
-        }
-        // The merged directory keeps the study its page was made from, so that it can
-        // be merged or read again.
-        if let Some(study) = sweep::StudyRecord::read(&dirs) {
-            study.write(&out)?;
-        }
-        let rows = publish(&out, &dirs, None, &figures)?;
-        print_table(&rows, json)?;
-        return Ok(Outcome::Pass);
+        return merge(&dirs, out, json, &figures);
     }
-    let bad = |e: grid::GridError| BadInput(e.to_string());
-    let name = args.world.expect("clap requires it without a subcommand");
-    let world = world::load(&name)?;
-    // The resolved world: every default filled in, a CSV reference's rows inline, so that
-    // each point's world needs no file.
-    let world_text = world.to_toml();
+    let plan = plan(&args)?;
+    if args.budget {
+        budget(&plan)
+    } else {
+        run_grid(&plan, &args.figures, args.json)
+    }
+}
+
+/// What a sweep runs and where: the study, this shard's points of its grid, the result
+/// directory, and how the points run.
+struct Plan {
+    study: sweep::Study,
+    points: Vec<grid::GridPoint>,
+    out: PathBuf,
+    options: sweep::RunOptions,
+}
+
+/// The plan `args` ask for, every flag checked (in the order they were always checked,
+/// so that the first bad one is the one named).
+fn plan(args: &SweepArgs) -> Result<Plan> {
+    let name = args
+        .world
+        .as_deref()
+        .expect("clap requires it without a subcommand");
+    let world = world::load(name)?;
     let sets = args
         .sets
         .iter()
         .map(|s| grid::parse_set(s))
         .collect::<Result<Vec<_>, _>>()
         .map_err(bad)?;
-    let variant = grid::variant_id(&world.to_toml(), &sets);
     let axes = grid::Axes {
         trackers: if args.tracker.is_empty() {
             vec![world.tracker]
@@ -231,93 +220,112 @@ pub(crate) fn sweep(args: SweepArgs) -> Result<Outcome> {
         vrefs: grid::parse_vref(&args.vref).map_err(bad)?,
         seeds: args.seeds,
     };
-    grid::check_size(
-        axes.vrefs.len(),
-        axes.tos.len(),
-        axes.plants.len(),
-        axes.trackers.len(),
-        args.seeds,
-    )
-    .map_err(bad)?;
+    axes.check_size().map_err(bad)?;
     // Bad figure flags are bad input, found before any run.
     args.figures.parse()?;
-    let points = grid::grid(&world.name, &axes, &variant);
-    let shard = match (args.shard, args.shards) {
-        (Some(s), _) => Some(grid::parse_shard(&s).map_err(bad)?),
-        (None, Some(n)) => {
-            let index = std::env::var("SLURM_ARRAY_TASK_ID")
-                .or_else(|_| std::env::var("JOB_COMPLETION_INDEX"))
-                .map_err(|_| {
-                    BadInput(
-                        "--shards: neither SLURM_ARRAY_TASK_ID nor JOB_COMPLETION_INDEX is set"
-                            .into(),
-                    )
-                })?;
-            Some(grid::parse_shard(&format!("{index}/{n}")).map_err(bad)?)
+    let shard = Shard::from_flags(args.shard.as_deref(), args.shards, |v| {
+        std::env::var(v).ok()
+    })
+    .map_err(bad)?;
+    let study = sweep::Study::of(&world, sets);
+    let points = shard.select(grid::grid(&world.name, &axes, &study.variant_id()));
+    Ok(Plan {
+        study,
+        points,
+        out: args
+            .out
+            .clone()
+            .unwrap_or_else(|| Path::new("sweeps").join(&world.name)),
+        options: sweep::RunOptions {
+            jobs: jobs_or_cores(args.jobs),
+            logs: args.logs.then(|| args.profile.unwrap_or_default()),
+        },
+    })
+}
+
+/// A flag the library refused: bad input.
+fn bad(e: impl std::fmt::Display) -> BadInput {
+    BadInput(e.to_string())
+}
+
+/// `sweep merge`: the shards' directories joined into one table, figure and page.
+fn merge(
+    dirs: &[PathBuf],
+    out: Option<PathBuf>,
+    json: bool,
+    figures: &FigureArgs,
+) -> Result<Outcome> {
+    for dir in dirs {
+        if !dir.join("points").is_dir() {
+            return Err(BadInput(format!(
+                "{}: not a sweep's result directory (it has no points/)",
+                dir.display()
+            ))
+            .into());
         }
-        (None, None) => None,
-    };
-    let points: Vec<_> = match shard {
-        Some((i, n)) => points
-            .into_iter()
-            .filter(|p| grid::shard_of(&p.id, n) == i)
-            .collect(),
-        None => points,
-    };
-    let out = args
-        .out
-        .unwrap_or_else(|| Path::new("sweeps").join(&world.name));
-    let options = sweep::RunOptions {
-        jobs: jobs_or_cores(args.jobs),
-        logs: args.logs.then(|| args.profile.unwrap_or_default()),
-    };
+    }
+    let out = out.unwrap_or_else(|| dirs[0].clone());
+    // The figure's flags are checked before anything is written.
+    figures.parse()?;
+    if sweep::collect(dirs)?.is_empty() {
+        return Err(BadInput(format!(
+            "no point results in {}",
+            dirs.iter()
+                .map(|d| d.display().to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        ))
+        .into());
+    }
+    // The merged directory keeps the study its page was made from, so that it can be
+    // merged or read again.
+    if let Some(study) = sweep::StudyRecord::read(dirs) {
+        study.write(&out)?;
+    }
+    let rows = publish(&out, dirs, None, figures)?;
+    print_table(&rows, json)?;
+    Ok(Outcome::Pass)
+}
+
+/// `--budget`: the library runs the variants; each gets a progress bar here, and the
+/// table is printed. Exit 74 if a point could not be run or recorded.
+fn budget(plan: &Plan) -> Result<Outcome> {
+    let Plan {
+        study,
+        points,
+        out,
+        options,
+    } = plan;
+    let budget = budget::run(study, points, out, *options, &progress::Progress::bar).map_err(
+        |e| match e {
+            budget::BudgetError::BadPoint(e) => anyhow::Error::new(BadInput(e)),
+            budget::BudgetError::Io(e) => e.into(),
+        },
+    )?;
+    print!("{}", budget.markdown());
+    Ok(if budget.failed > 0 {
+        Outcome::IoError
+    } else {
+        Outcome::Pass
+    })
+}
+
+/// The plan's points run, then tabulated, drawn and printed.
+fn run_grid(plan: &Plan, figures: &FigureArgs, json: bool) -> Result<Outcome> {
+    let Plan {
+        study,
+        points,
+        out,
+        options,
+    } = plan;
     // Every point's world checked before any runs: a bad --to or --set is bad input, not
     // a sweep of failed points.
-    let check = |study: &sweep::Study, points: &[grid::GridPoint]| -> Result<()> {
-        study.check(points).map_err(|e| BadInput(e).into())
-    };
-    if args.budget {
-        let mut tables = Vec::new();
-        let mut failed = 0;
-        let physics: Vec<_> = points
-            .iter()
-            .filter(|p| p.plant == world::PlantKind::Physics)
-            .cloned()
-            .collect();
-        for (name, variant_sets) in sweep::budget_variants() {
-            let study = sweep::Study {
-                world_name: world.name.clone(),
-                world_text: world_text.clone(),
-                sets: sets.iter().cloned().chain(variant_sets).collect(),
-            };
-            check(&study, &physics)?;
-            let dir = out.join("budget").join(name.replace(' ', "_"));
-            let bar = progress::Progress::bar(&name, physics.len() as u64);
-            failed += sweep::run(&study, &physics, &dir, options, &|l: &str| bar.step(l))?.failed;
-            bar.finish();
-            let rows = sweep::write_tables(std::slice::from_ref(&dir), &dir, Some(&physics))?;
-            tables.push((name, rows));
-        }
-        let text = sweep::budget_markdown(&tables);
-        std::fs::write(out.join("budget.md"), &text)?;
-        print!("{text}");
-        return Ok(if failed > 0 {
-            Outcome::IoError
-        } else {
-            Outcome::Pass
-        });
-    }
-    let study = sweep::Study {
-        world_name: world.name.clone(),
-        world_text,
-        sets,
-    };
-    check(&study, &points)?;
-    sweep::StudyRecord::of(&study)
-        .write(&out)
+    study.check(points).map_err(BadInput)?;
+    sweep::StudyRecord::of(study)
+        .write(out)
         .with_context(|| format!("writing {}", out.join(sweep::STUDY_FILE).display()))?;
     let bar = progress::Progress::bar("sweep", points.len() as u64);
-    let counts = sweep::run(&study, &points, &out, options, &|line: &str| bar.step(line))
+    let counts = sweep::run(study, points, out, *options, &|line: &str| bar.step(line))
         .with_context(|| format!("writing results in {}", out.display()))?;
     bar.finish();
     eprintln!(
@@ -327,17 +335,23 @@ pub(crate) fn sweep(args: SweepArgs) -> Result<Outcome> {
         counts.skipped,
         out.display()
     );
-    let rows = publish(
-        &out,
-        std::slice::from_ref(&out),
-        Some(&points),
-        &args.figures,
-    )?;
-    print_table(&rows, args.json)?;
+    let rows = publish(out, std::slice::from_ref(out), Some(points), figures)?;
+    print_table(&rows, json)?;
     // The worlds were checked: a point that failed could not be run or recorded.
     Ok(if counts.failed > 0 {
         Outcome::IoError
     } else {
         Outcome::Pass
     })
+}
+
+/// The sweep's progress bar as a budget's variant shows it.
+impl budget::Bar for progress::Progress {
+    fn step(&self, line: &str) {
+        progress::Progress::step(self, line);
+    }
+
+    fn finish(&self) {
+        progress::Progress::finish(self);
+    }
 }

@@ -1,8 +1,8 @@
 //! A sweep's grid: tracker × plant × To × Vref × seed, each point with a stable id.
 //!
 //! Ids are made from the point's values alone, so the same grid gives the same ids on
-//! every machine; shards are the ids' CRC-32 modulo the shard count, so a point's shard
-//! never depends on the order or size of the grid.
+//! every machine, and a point's shard (shard.rs, from its id) never depends on the order
+//! or size of the grid.
 
 use crate::control::TrackerKind;
 use crate::world::PlantKind;
@@ -16,8 +16,6 @@ pub enum GridError {
     To(String),
     #[error("--set: `{0}` is not TABLE.NAME=VALUE, TABLE one of dynamics, robot, avoid, laser, link, identified")]
     Set(String),
-    #[error("--shard: `{0}` is not I/N with 0 <= I < N")]
-    Shard(String),
     #[error("the grid has {0} points (tracker × plant × To × Vref × seed); at most {MAX_POINTS}")]
     TooLarge(String),
 }
@@ -114,19 +112,6 @@ pub fn parse_set(text: &str) -> Result<(String, String, String), GridError> {
     Ok((table.into(), name.into(), value.into()))
 }
 
-/// `I/N`.
-pub fn parse_shard(text: &str) -> Result<(u32, u32), GridError> {
-    let bad = || GridError::Shard(text.into());
-    let (i, n) = text.split_once('/').ok_or_else(bad)?;
-    let (i, n): (u32, u32) = (i.parse().map_err(|_| bad())?, n.parse().map_err(|_| bad())?);
-    (n > 0 && i < n).then_some((i, n)).ok_or_else(bad)
-}
-
-/// The shard a point belongs to.
-pub fn shard_of(id: &str, shards: u32) -> u32 {
-    crc32fast::hash(id.as_bytes()) % shards
-}
-
 /// Longest `--set` list spelled out in a point id; a longer one, or one with a character
 /// a file name should not have, is named by its CRC-32, so that ids stay well inside a
 /// file name's 255 bytes and in one directory.
@@ -162,6 +147,19 @@ pub struct Axes {
     pub vrefs: Vec<f64>,
     /// Seeds 0 … seeds−1 (at least one).
     pub seeds: u64,
+}
+
+impl Axes {
+    /// Checks that the grid of these axes is one a sweep can hold.
+    pub fn check_size(&self) -> Result<(), GridError> {
+        check_size(
+            self.vrefs.len(),
+            self.tos.len(),
+            self.plants.len(),
+            self.trackers.len(),
+            self.seeds,
+        )
+    }
 }
 
 /// Every point, in a fixed order: tracker, plant, To, Vref, seed.
@@ -205,7 +203,7 @@ mod tests {
     }
 
     #[test]
-    fn shards_split_the_grid_without_overlap() {
+    fn every_point_has_an_id_of_its_own() {
         let axes = Axes {
             trackers: vec![TrackerKind::Scaglia2010, TrackerKind::PurePursuit],
             plants: vec![PlantKind::Kinematic, PlantKind::Physics],
@@ -217,13 +215,10 @@ mod tests {
         assert_eq!(g.len(), 2 * 2 * 2 * 3 * 2);
         let ids: std::collections::BTreeSet<_> = g.iter().map(|p| p.id.as_str()).collect();
         assert_eq!(ids.len(), g.len(), "ids are unique");
-        let mut seen = 0;
-        for i in 0..3 {
-            seen += g.iter().filter(|p| shard_of(&p.id, 3) == i).count();
-        }
-        assert_eq!(seen, g.len());
-        assert_eq!(parse_shard("2/3").unwrap(), (2, 3));
-        assert!(parse_shard("3/3").is_err());
+    }
+
+    #[test]
+    fn only_the_tables_a_sweep_may_vary_are_set() {
         assert!(parse_set("dynamics.mu=0.5").is_ok());
         assert!(parse_set("tracker.kx=0.5").is_err());
     }

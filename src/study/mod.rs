@@ -2,8 +2,10 @@
 //! compared with the paper's tables, and the calibration of the physics plant to Table 1.
 
 pub mod aggregate;
+pub mod budget;
 pub mod calibrate;
 pub mod check;
 pub mod grid;
 pub mod paper;
+pub mod shard;
 pub mod sweep;

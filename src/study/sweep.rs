@@ -38,6 +38,22 @@ pub struct PointResult {
 }
 
 impl Study {
+    /// The study of `world` (resolved: every default filled in, a CSV reference's rows
+    /// inline, so that each point's world needs no file) with `sets`.
+    pub fn of(world: &world::World, sets: Vec<Setting>) -> Self {
+        Self {
+            world_name: world.name.clone(),
+            world_text: world.to_toml(),
+            sets,
+        }
+    }
+
+    /// The part of its points' ids that names what the study runs
+    /// ([`super::grid::variant_id`]).
+    pub fn variant_id(&self) -> String {
+        super::grid::variant_id(&self.world_text, &self.sets)
+    }
+
     /// The world of `point`: the study's text with its `--set` values, on the point's
     /// plant, Vref, To and seed.
     pub fn world(&self, point: &GridPoint) -> Result<world::World, String> {
@@ -344,7 +360,8 @@ pub fn table(results: &[PointResult]) -> Vec<Row> {
         .collect()
 }
 
-fn cell(v: Option<f64>) -> String {
+/// A figure in the Markdown tables: four decimals, or a dash where there is none.
+pub(super) fn cell(v: Option<f64>) -> String {
     v.map_or_else(|| "—".into(), |x| format!("{x:.4}"))
 }
 
@@ -455,66 +472,6 @@ pub fn write_tables_of(results: &[PointResult], out: &Path) -> std::io::Result<V
     std::fs::write(out.join("table.md"), markdown(&rows))?;
     std::fs::write(out.join("table.csv"), csv(&rows))?;
     Ok(rows)
-}
-
-/// The error budget's variants: every effect on, each off alone, each on alone. The
-/// effects are the `[dynamics]` switches and the host–robot link (off: `mode = "ideal"`).
-pub fn budget_variants() -> Vec<(String, Vec<Setting>)> {
-    let mut effects: Vec<&str> = crate::robot::DynamicsSpec::pioneer_2dx()
-        .switches()
-        .iter()
-        .map(|(n, _)| *n)
-        .collect();
-    effects.push(LINK_EFFECT);
-    // On leaves the world's own value; off sets the ideal one.
-    let set = |name: &str, on: bool| -> Option<Setting> {
-        if name == LINK_EFFECT {
-            return (!on).then(|| ("link".into(), "mode".into(), "\"ideal\"".into()));
-        }
-        Some(("dynamics".into(), name.into(), on.to_string()))
-    };
-    let all = |on: &dyn Fn(&str) -> bool| -> Vec<Setting> {
-        effects.iter().filter_map(|t| set(t, on(t))).collect()
-    };
-    let mut out = vec![("all on".to_string(), Vec::new())];
-    for s in &effects {
-        out.push((format!("{s} off"), set(s, false).into_iter().collect()));
-    }
-    for s in &effects {
-        out.push((format!("only {s}"), all(&|t| t == *s)));
-    }
-    out.push(("all off".to_string(), all(&|_| false)));
-    out
-}
-
-/// The budget's name for the host–robot link as one effect.
-pub const LINK_EFFECT: &str = "link";
-
-/// The budget table: one row per variant, max error by odometry / by truth (mm) per Vref.
-pub fn budget_markdown(variants: &[(String, Vec<Row>)]) -> String {
-    let columns: Vec<(f64, f64)> = variants
-        .first()
-        .map(|(_, rows)| rows.iter().map(|r| (r.to, r.vref)).collect())
-        .unwrap_or_default();
-    let mut s = String::from("| variant |");
-    for (to, vref) in &columns {
-        s.push_str(&format!(" To {to} s, {vref} m/s: odom / truth (mm) |"));
-    }
-    s.push_str("\n|---|");
-    s.push_str(&"---|".repeat(columns.len()));
-    s.push('\n');
-    for (name, rows) in variants {
-        s.push_str(&format!("| {name} |"));
-        for r in rows {
-            s.push_str(&format!(
-                " {} / {} |",
-                cell(r.ours.mean_mm),
-                cell(r.ours.truth_mm)
-            ));
-        }
-        s.push('\n');
-    }
-    s
 }
 
 /// What a sweep directory keeps of its study (`study.json`), for `merge` and the report:
