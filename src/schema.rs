@@ -18,7 +18,7 @@ pub fn world() -> Value {
 
 /// The world file, with the tables of `registry`'s trackers and sensors.
 pub fn world_with(registry: &Registry) -> Value {
-    let mut generator = schemars::SchemaGenerator::default();
+    let mut generator = crate::spec::schema::generator();
     let mut root = generator
         .root_schema_for::<crate::world::WorldFile>()
         .to_value();

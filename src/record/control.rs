@@ -57,15 +57,15 @@ pub struct SummaryMessage {
 /// The JSON Schemas of the telemetry messages, generated from their types (schemars): what
 /// the log's JSON channels carry, and `schemas/*.schema.json` holds.
 pub fn control_schema() -> serde_json::Value {
-    schemars::schema_for!(crate::sim::Sample).to_value()
+    crate::spec::schema::of::<crate::sim::Sample>()
 }
 
 pub fn wheels_schema() -> serde_json::Value {
-    schemars::schema_for!(WheelsMessage).to_value()
+    crate::spec::schema::of::<WheelsMessage>()
 }
 
 pub fn summary_schema() -> serde_json::Value {
-    schemars::schema_for!(SummaryMessage).to_value()
+    crate::spec::schema::of::<SummaryMessage>()
 }
 
 /// A telemetry topic: its name, its schema's title, and its JSON Schema.

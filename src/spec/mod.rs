@@ -7,5 +7,6 @@ pub mod check;
 pub mod exact;
 pub mod identified;
 pub mod link;
+pub mod schema;
 pub mod settings;
 pub mod ticks;
