@@ -13,13 +13,6 @@ use std::path::{Path, PathBuf};
 /// The longest a function may be, in lines.
 const MAX_LINES: usize = 120;
 
-/// TEMPORARY: functions known to be over the limit, each being split or moved by another
-/// change; remove an entry as soon as its function is short. (file, function name).
-const TEMPORARILY_EXEMPT: [(&str, &str); 1] = [
-    // 133 lines; being moved out of world/ by the change that rewrites it.
-    ("src/world/mod.rs", "reference"),
-];
-
 /// One function found: its name, the line of its `fn` (1-based) and its length in lines.
 #[derive(Debug, Clone, PartialEq)]
 struct Function {
@@ -256,7 +249,6 @@ fn no_function_is_longer_than_the_limit() {
     let mut files = Vec::new();
     sources(&root.join("src"), &mut files);
     let mut too_long = Vec::new();
-    let mut exempt_seen = Vec::new();
     for file in files {
         let rel = file
             .strip_prefix(root)
@@ -267,22 +259,10 @@ fn no_function_is_longer_than_the_limit() {
             if f.lines <= MAX_LINES {
                 continue;
             }
-            if TEMPORARILY_EXEMPT.contains(&(rel.as_str(), f.name.as_str())) {
-                exempt_seen.push((rel.clone(), f.name.clone()));
-                continue;
-            }
             too_long.push(format!(
                 "{rel}:{} fn {} is {} lines",
                 f.line, f.name, f.lines
             ));
-        }
-    }
-    for (file, name) in TEMPORARILY_EXEMPT {
-        if !exempt_seen.iter().any(|(f, n)| f == file && n == name) {
-            eprintln!(
-                "note: {file} fn {name} is exempt but no longer over {MAX_LINES} lines: \
-                 remove it from TEMPORARILY_EXEMPT"
-            );
         }
     }
     assert!(
