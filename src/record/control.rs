@@ -80,7 +80,9 @@ pub const TELEMETRY: [Telemetry; 3] = [
 
 /// Declares the telemetry channels as JSON with their JSON Schemas (the Foxglove
 /// profile's way).
-pub fn add_telemetry_channels<W: LogWrite>(sink: &mut Sink<W>) -> Result<(), super::RecordError> {
+pub fn add_telemetry_channels<W: LogWrite>(
+    sink: &mut Sink<W>,
+) -> Result<(), super::error::RecordError> {
     for (topic, title, schema) in TELEMETRY {
         sink.add_json_channel(topic, title, &schema())?;
     }

@@ -10,11 +10,12 @@
 //! samples (`/control`) are logged a control period after their time.
 
 use super::control::{SummaryMessage, WheelsMessage};
+use super::error::RecordError;
 use super::profile::{Level, Profile};
 use super::read::{LogContents, LoggedMessage};
 use super::ros2::{self, Ros2};
 use super::sink::{LogWrite, Sink};
-use super::writer::{open_mcap, RecordError};
+use super::writer::open_mcap;
 use crate::map::MapGrid;
 use crate::pose::Vec2;
 use crate::sim::Sample;

@@ -11,10 +11,10 @@
 //! | `/events` | `foxglove.Log` |
 //! | `/control`, `/wheels`, `/run/summary` | JSON telemetry |
 
+use super::error::RecordError;
 use super::profile::{Level, Profile};
 use super::sink::{LogWrite, SchemaSpec, Sink};
 use super::topics;
-use super::writer::RecordError;
 use crate::map::MapGrid;
 use crate::pose::{Pose, Vec2};
 use crate::sensors::laser::Scan;

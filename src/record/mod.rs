@@ -2,6 +2,7 @@
 //! one, and read back safely.
 
 pub mod control;
+pub mod error;
 pub mod export;
 pub mod file;
 pub mod foxglove;
@@ -13,7 +14,8 @@ pub mod sink;
 pub mod topics;
 pub mod writer;
 
+pub use error::RecordError;
 pub use file::{ClaimError, LogFile};
 pub use foxglove::TOPICS;
 pub use profile::{LogProfile, Profile};
-pub use writer::{RecordError, Recorder, WHEELS_EVERY_CYCLES};
+pub use writer::{Recorder, WHEELS_EVERY_CYCLES};

@@ -15,9 +15,9 @@
 //! the writing happens (tests compare them).
 
 use super::control::{SummaryMessage, WheelsMessage};
+use super::error::RecordError;
 use super::profile::{Level, Profile};
 use super::sink::{LogWrite, Sink};
-use super::writer::RecordError;
 use crate::map::MapGrid;
 use crate::pose::Pose;
 use crate::sensors::laser::Scan;

@@ -10,8 +10,8 @@
 //! Both carry tracksim's own telemetry (`/control`, `/wheels`, `/run/summary`) as JSON, so
 //! `tracksim replay` reads either.
 
+use super::error::RecordError;
 use super::sink::{LogWrite, Sink};
-use super::writer::RecordError;
 use crate::map::MapGrid;
 use crate::pose::Pose;
 use crate::sensors::laser::Scan;

@@ -4,7 +4,7 @@
 //! numbers them, counts them, and reuses one buffer for every encoding. During a run it
 //! lives on the writer thread ([`super::pipe`]).
 
-use super::writer::RecordError;
+use super::error::RecordError;
 use mcap::records::{MessageHeader, Metadata};
 use std::collections::BTreeMap;
 use std::io::{Seek, Write};

@@ -8,6 +8,7 @@
 //! the same bytes. The run's wall time is therefore not in the log at all.
 
 use super::control::{SummaryMessage, WheelsMessage};
+use super::error::RecordError;
 use super::foxglove::Foxglove;
 use super::pipe::{Entry, Pipe};
 use super::profile::{Level, Profile};
@@ -20,15 +21,6 @@ use mcap::records::Metadata;
 use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
-
-/// Everything the recorder can fail at: the file system, or MCAP encoding.
-#[derive(Debug, thiserror::Error)]
-pub enum RecordError {
-    #[error("writing the log: {0}")]
-    Mcap(#[from] mcap::McapError),
-    #[error("writing the log: {0}")]
-    Io(#[from] std::io::Error),
-}
 
 /// Writes one run in profile `P` (Foxglove's unless said). Create it before the run,
 /// hand it to the loop, then [`Recorder::finish`].

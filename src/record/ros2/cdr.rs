@@ -4,8 +4,8 @@
 //! Fast-CDR have it; `cdr-encoding` counts from the start of its own output, so the
 //! header is written before it.
 
+use crate::record::error::RecordError;
 use crate::record::sink::{LogWrite, Sink};
-use crate::record::RecordError;
 use byteorder::LittleEndian;
 
 /// CDR_LE, options 0.

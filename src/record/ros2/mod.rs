@@ -25,10 +25,10 @@ pub mod cdr;
 pub mod definitions;
 pub mod msg;
 
+use super::error::RecordError;
 use super::profile::{Level, Profile};
 use super::sink::{LogWrite, SchemaSpec, Sink};
 use super::topics::logged_range;
-use super::writer::RecordError;
 use crate::map::MapGrid;
 use crate::pose::{rotate, wrap_to_pi, Pose};
 use crate::sensors::laser::Scan;
