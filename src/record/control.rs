@@ -4,7 +4,6 @@
 //! run's report), one `/wheels` message per onboard servo cycle, and `/run/summary` at
 //! the end.
 
-use super::sink::{LogWrite, Sink};
 use crate::plant::{PlantStats, WheelTelemetry};
 use serde::{Deserialize, Serialize};
 
@@ -77,14 +76,3 @@ pub const TELEMETRY: [Telemetry; 3] = [
     ("/wheels", "tracksim.Wheels", wheels_schema),
     ("/run/summary", "tracksim.Summary", summary_schema),
 ];
-
-/// Declares the telemetry channels as JSON with their JSON Schemas (the Foxglove
-/// profile's way).
-pub fn add_telemetry_channels<W: LogWrite>(
-    sink: &mut Sink<W>,
-) -> Result<(), super::error::RecordError> {
-    for (topic, title, schema) in TELEMETRY {
-        sink.add_json_channel(topic, title, &schema())?;
-    }
-    Ok(())
-}

@@ -62,6 +62,15 @@ fn add_proto<W: LogWrite>(
     sink.add_channel(topic, spec, "protobuf", &BTreeMap::new())
 }
 
+/// Declares the telemetry channels as JSON with their JSON Schemas (the ROS 2 profile
+/// wraps them in strings instead).
+fn add_telemetry_channels<W: LogWrite>(sink: &mut Sink<W>) -> Result<(), RecordError> {
+    for (topic, title, schema) in super::control::TELEMETRY {
+        sink.add_json_channel(topic, title, &schema())?;
+    }
+    Ok(())
+}
+
 impl Foxglove {
     /// The scene as of `ns`: walls and boxes again (a seek shows them), movable boxes
     /// where they are, and the path since the last update.
@@ -112,7 +121,7 @@ impl Profile for Foxglove {
         add_proto(sink, "/scan", LaserScan::get_schema())?;
         add_proto(sink, "/scene", SceneUpdate::get_schema())?;
         add_proto(sink, "/map", Grid::get_schema())?;
-        super::control::add_telemetry_channels(sink)?;
+        add_telemetry_channels(sink)?;
         add_proto(sink, "/events", Log::get_schema())
     }
 
