@@ -8,6 +8,8 @@
 //! with its quartiles.
 
 use std::time::Instant;
+use tracksim::record::foxglove::Foxglove;
+use tracksim::record::Recorder;
 use tracksim::world::{self, Overrides, PlantKind};
 
 fn median_and_quartiles(mut x: Vec<f64>) -> (f64, f64, f64) {
@@ -37,7 +39,7 @@ fn main() {
     let recorded = || {
         let t = Instant::now();
         let file = std::io::BufWriter::new(std::fs::File::create(&path).unwrap());
-        let mut recorder = tracksim::record::Recorder::new(&lab, file, None).unwrap();
+        let mut recorder = Recorder::<_, Foxglove>::start(&lab, file, None).unwrap();
         let outcome = tracksim::run::run_with(&lab, &mut recorder);
         std::hint::black_box(recorder.finish(&outcome.trace, &outcome.report).unwrap());
         t.elapsed().as_secs_f64()

@@ -9,6 +9,8 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use std::hint::black_box;
+use tracksim::record::foxglove::Foxglove;
+use tracksim::record::Recorder;
 use tracksim::sensors::laser::Laser;
 use tracksim::world::{self, Overrides, World};
 
@@ -86,7 +88,7 @@ fn bench(c: &mut Criterion) {
     group.bench_function("mcap_file", |b| {
         b.iter(|| {
             let file = std::io::BufWriter::new(std::fs::File::create(&path).unwrap());
-            let mut recorder = tracksim::record::Recorder::new(&lab, file, None).unwrap();
+            let mut recorder = Recorder::<_, Foxglove>::start(&lab, file, None).unwrap();
             let outcome = tracksim::run::run_with(&lab, &mut recorder);
             black_box(recorder.finish(&outcome.trace, &outcome.report).unwrap());
         })

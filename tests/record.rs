@@ -6,6 +6,7 @@ use common::{assert_exit, tracksim};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::Duration;
+use tracksim::record::foxglove::Foxglove;
 use tracksim::record::read::{read_log, recover};
 use tracksim::record::Recorder;
 use tracksim::world::{self, Overrides, World};
@@ -33,7 +34,7 @@ fn record(
     std::collections::BTreeMap<&'static str, u64>,
 ) {
     let file = std::io::BufWriter::new(std::fs::File::create(path).unwrap());
-    let mut recorder = Recorder::new(world, file, None).unwrap();
+    let mut recorder = Recorder::<_, Foxglove>::start(world, file, None).unwrap();
     let outcome = tracksim::run::run_with(world, &mut recorder);
     let (_, counts) = recorder.finish(&outcome.trace, &outcome.report).unwrap();
     (outcome, counts)
@@ -141,7 +142,7 @@ fn wheels_are_logged_in_single_precision() {
     let world = lab_physics();
     let sink = std::io::Cursor::new(Vec::new());
     let mut observer = WheelsBeside {
-        recorder: Recorder::new(&world, sink, None).unwrap(),
+        recorder: Recorder::<_, Foxglove>::start(&world, sink, None).unwrap(),
         every: world.pid_ticks * tracksim::record::WHEELS_EVERY_CYCLES,
         seen: Vec::new(),
     };

@@ -3,6 +3,7 @@
 
 use std::io::{Cursor, Seek, SeekFrom, Write};
 use std::time::Duration;
+use tracksim::record::foxglove::Foxglove;
 use tracksim::record::Recorder;
 use tracksim::world::{self, Overrides, PlantKind, World};
 
@@ -41,7 +42,7 @@ impl Seek for Slow {
 }
 
 fn record<W: tracksim::record::sink::LogWrite>(world: &World, sink: W) -> (W, u64) {
-    let mut recorder = Recorder::new(world, sink, None).unwrap();
+    let mut recorder = Recorder::<_, Foxglove>::start(world, sink, None).unwrap();
     let outcome = tracksim::run::run_with(world, &mut recorder);
     let (sink, _) = recorder.finish(&outcome.trace, &outcome.report).unwrap();
     (sink, outcome.trace.ticks)
@@ -96,7 +97,7 @@ fn a_full_disk_stops_the_run_and_fails_the_finish() {
         log: Cursor::new(Vec::new()),
         room: 100_000,
     };
-    let mut recorder = Recorder::new(&world, sink, None).unwrap();
+    let mut recorder = Recorder::<_, Foxglove>::start(&world, sink, None).unwrap();
     let outcome = tracksim::run::run_with(&world, &mut recorder);
     let all = (world.duration / world.dt).round() as u64;
     assert!(

@@ -9,7 +9,6 @@
 
 use super::control::{SummaryMessage, WheelsMessage};
 use super::error::RecordError;
-use super::foxglove::Foxglove;
 use super::pipe::{Entry, Pipe};
 use super::profile::{Level, Profile};
 use super::sink::{LogWrite, Sink};
@@ -22,9 +21,10 @@ use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
-/// Writes one run in profile `P` (Foxglove's unless said). Create it before the run,
-/// hand it to the loop, then [`Recorder::finish`].
-pub struct Recorder<W: LogWrite, P: Profile = Foxglove> {
+/// Writes one run in profile `P`, which the caller names (`Recorder::<_, Foxglove>`): the
+/// schedule knows no profile. Create it before the run, hand it to the loop, then
+/// [`Recorder::finish`].
+pub struct Recorder<W: LogWrite, P: Profile> {
     pipe: Pipe<W, P>,
     world: World,
     dt_ns: u64,
@@ -43,16 +43,9 @@ fn log_time(tick: u64, dt_ns: u64) -> u64 {
     tick * dt_ns
 }
 
-impl<W: LogWrite> Recorder<W> {
-    /// Starts a Foxglove-profile log of `world` on `sink`; `stop` (set by Ctrl-C) ends the
-    /// run early.
-    pub fn new(world: &World, sink: W, stop: Option<Arc<AtomicBool>>) -> Result<Self, RecordError> {
-        Self::start(world, sink, stop)
-    }
-}
-
 impl<W: LogWrite, P: Profile> Recorder<W, P> {
-    /// Starts a log of `world` in profile `P` on `sink`.
+    /// Starts a log of `world` in profile `P` on `sink`; `stop` (set by Ctrl-C) ends the
+    /// run early.
     pub fn start(
         world: &World,
         sink: W,

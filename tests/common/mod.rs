@@ -6,6 +6,8 @@ pub mod ros2msg;
 
 use std::path::PathBuf;
 use std::process::{Command, Output};
+use tracksim::record::foxglove::Foxglove;
+use tracksim::record::Recorder;
 
 /// A fresh directory for one test of `suite`, unique to this process.
 pub fn scratch(suite: &str, name: &str) -> PathBuf {
@@ -38,7 +40,7 @@ pub fn record_in_memory(
     world: &tracksim::world::World,
 ) -> (Vec<u8>, tracksim::record::read::LogContents) {
     let sink = std::io::Cursor::new(Vec::new());
-    let mut recorder = tracksim::record::Recorder::new(world, sink, None).unwrap();
+    let mut recorder = Recorder::<_, Foxglove>::start(world, sink, None).unwrap();
     let outcome = tracksim::run::run_with(world, &mut recorder);
     let bytes = recorder
         .finish(&outcome.trace, &outcome.report)
