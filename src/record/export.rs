@@ -15,7 +15,6 @@ use super::profile::{Level, Profile};
 use super::read::{LogContents, LoggedMessage};
 use super::ros2::{self, Ros2};
 use super::sink::{LogWrite, Sink};
-use super::writer::open_mcap;
 use crate::map::MapGrid;
 use crate::pose::Vec2;
 use crate::sim::Sample;
@@ -53,7 +52,7 @@ pub fn export_ros2<W: LogWrite>(
     if let Some(damage) = contents.damage_text() {
         return Err(ExportError::Damaged(damage));
     }
-    let mut sink = Sink::new(open_mcap(out, Ros2::MCAP_PROFILE)?);
+    let mut sink = Sink::open(out, Ros2::MCAP_PROFILE)?;
     let mut profile = Ros2::new(world);
     profile.declare(&mut sink)?;
     for (name, metadata) in &contents.metadata {
@@ -140,7 +139,7 @@ pub fn export_ros2<W: LogWrite>(
         profile.tick(&mut sink, next_clock, next_clock * dt_ns)?;
         next_clock += clock_ticks;
     }
-    Ok(sink.finish()?)
+    Ok(sink.finish::<W>()?)
 }
 
 /// A telemetry message of the log decoded as a `T`, to refuse one that is not.

@@ -13,7 +13,7 @@
 
 use super::error::RecordError;
 use super::profile::{Level, Profile};
-use super::sink::{LogWrite, SchemaSpec, Sink};
+use super::sink::{SchemaSpec, Sink};
 use super::topics;
 use crate::map::MapGrid;
 use crate::pose::{Pose, Vec2};
@@ -48,8 +48,8 @@ pub struct Foxglove {
     path_updates: u64,
 }
 
-fn add_proto<W: LogWrite>(
-    sink: &mut Sink<W>,
+fn add_proto(
+    sink: &mut Sink,
     topic: &'static str,
     schema: Option<foxglove::Schema>,
 ) -> Result<(), RecordError> {
@@ -64,7 +64,7 @@ fn add_proto<W: LogWrite>(
 
 /// Declares the telemetry channels as JSON with their JSON Schemas (the ROS 2 profile
 /// wraps them in strings instead).
-fn add_telemetry_channels<W: LogWrite>(sink: &mut Sink<W>) -> Result<(), RecordError> {
+fn add_telemetry_channels(sink: &mut Sink) -> Result<(), RecordError> {
     for (topic, title, schema) in super::control::TELEMETRY {
         sink.add_json_channel(topic, title, &schema())?;
     }
@@ -74,9 +74,9 @@ fn add_telemetry_channels<W: LogWrite>(sink: &mut Sink<W>) -> Result<(), RecordE
 impl Foxglove {
     /// The scene as of `ns`: walls and boxes again (a seek shows them), movable boxes
     /// where they are, and the path since the last update.
-    fn write_scene<W: LogWrite>(
+    fn write_scene(
         &mut self,
-        sink: &mut Sink<W>,
+        sink: &mut Sink,
         ns: u64,
         poses: Option<&[Pose]>,
     ) -> Result<(), RecordError> {
@@ -113,7 +113,7 @@ impl Profile for Foxglove {
         }
     }
 
-    fn declare<W: LogWrite>(&self, sink: &mut Sink<W>) -> Result<(), RecordError> {
+    fn declare(&self, sink: &mut Sink) -> Result<(), RecordError> {
         add_proto(sink, "/tf", FrameTransforms::get_schema())?;
         for topic in ["/pose/truth", "/pose/odom", "/pose/reference"] {
             add_proto(sink, topic, PoseInFrame::get_schema())?;
@@ -125,16 +125,11 @@ impl Profile for Foxglove {
         add_proto(sink, "/events", Log::get_schema())
     }
 
-    fn start<W: LogWrite>(&mut self, sink: &mut Sink<W>) -> Result<(), RecordError> {
+    fn start(&mut self, sink: &mut Sink) -> Result<(), RecordError> {
         sink.write_proto("/scene", 0, &topics::static_scene(&self.world, 0))
     }
 
-    fn sample<W: LogWrite>(
-        &mut self,
-        sink: &mut Sink<W>,
-        ns: u64,
-        s: &Sample,
-    ) -> Result<(), RecordError> {
+    fn sample(&mut self, sink: &mut Sink, ns: u64, s: &Sample) -> Result<(), RecordError> {
         let laser = self.world.laser;
         sink.write_proto("/tf", ns, &topics::transforms(ns, s, laser.as_ref()))?;
         sink.write_proto(
@@ -158,18 +153,13 @@ impl Profile for Foxglove {
         Ok(())
     }
 
-    fn scan<W: LogWrite>(
-        &mut self,
-        sink: &mut Sink<W>,
-        ns: u64,
-        scan: &Scan,
-    ) -> Result<(), RecordError> {
+    fn scan(&mut self, sink: &mut Sink, ns: u64, scan: &Scan) -> Result<(), RecordError> {
         sink.write_proto("/scan", ns, &topics::laser_scan(ns, scan))
     }
 
-    fn event<W: LogWrite>(
+    fn event(
         &mut self,
-        sink: &mut Sink<W>,
+        sink: &mut Sink,
         ns: u64,
         level: Level,
         text: String,
@@ -177,18 +167,13 @@ impl Profile for Foxglove {
         sink.write_proto("/events", ns, &topics::log(ns, level, text))
     }
 
-    fn map<W: LogWrite>(
-        &mut self,
-        sink: &mut Sink<W>,
-        ns: u64,
-        grid: &MapGrid,
-    ) -> Result<(), RecordError> {
+    fn map(&mut self, sink: &mut Sink, ns: u64, grid: &MapGrid) -> Result<(), RecordError> {
         sink.write_proto("/map", ns, &topics::map_grid(ns, grid))
     }
 
-    fn periodic<W: LogWrite>(
+    fn periodic(
         &mut self,
-        sink: &mut Sink<W>,
+        sink: &mut Sink,
         ns: u64,
         obstacles: Option<&[Pose]>,
         last: bool,

@@ -17,7 +17,7 @@
 use super::control::{SummaryMessage, WheelsMessage};
 use super::error::RecordError;
 use super::profile::{Level, Profile};
-use super::sink::{LogWrite, Sink};
+use super::sink::Sink;
 use crate::map::MapGrid;
 use crate::pose::Pose;
 use crate::sensors::laser::Scan;
@@ -57,21 +57,21 @@ pub enum Entry {
     Flush,
 }
 
-type Written<W, P> = Result<(Sink<W>, P), RecordError>;
+type Written<P> = Result<(Sink, P), RecordError>;
 
 /// The simulation's end of the writer thread.
-pub struct Pipe<W: LogWrite, P: Profile> {
+pub struct Pipe<P: Profile> {
     batch: Vec<Entry>,
     to_writer: Option<SyncSender<Vec<Entry>>>,
     /// Batches written, emptied, to fill again.
     written: Receiver<Vec<Entry>>,
-    writer: Option<JoinHandle<Written<W, P>>>,
+    writer: Option<JoinHandle<Written<P>>>,
 }
 
-impl<W: LogWrite, P: Profile> Pipe<W, P> {
+impl<P: Profile> Pipe<P> {
     /// Moves `sink` (its channels declared) and `profile` to a writer thread. `dt_ns`: the
     /// tick, to time the profile's ticks.
-    pub fn start(sink: Sink<W>, profile: P, dt_ns: u64) -> Result<Self, RecordError> {
+    pub fn start(sink: Sink, profile: P, dt_ns: u64) -> Result<Self, RecordError> {
         let (to_writer, batches) = sync_channel(BATCHES_QUEUED);
         let (give_back, written) = channel();
         let writer = std::thread::Builder::new()
@@ -122,12 +122,12 @@ impl<W: LogWrite, P: Profile> Pipe<W, P> {
 
     /// Hands over what is left and waits for the writer to write all of it; the sink and
     /// the profile come back.
-    pub fn finish(mut self) -> Written<W, P> {
+    pub fn finish(mut self) -> Written<P> {
         self.hand_over()?;
         self.join()
     }
 
-    fn join(&mut self) -> Written<W, P> {
+    fn join(&mut self) -> Written<P> {
         self.to_writer = None;
         let writer = self.writer.take().ok_or_else(closed)?;
         writer.join().unwrap_or_else(|_| {
@@ -142,13 +142,13 @@ fn closed() -> RecordError {
 
 /// The writer thread: each batch's entries in order; the batch then goes back to be
 /// emptied. Returns at the first error, which hangs up the channel; the pipe then joins it.
-fn write_batches<W: LogWrite, P: Profile>(
-    mut sink: Sink<W>,
+fn write_batches<P: Profile>(
+    mut sink: Sink,
     mut profile: P,
     dt_ns: u64,
     batches: Receiver<Vec<Entry>>,
     give_back: Sender<Vec<Entry>>,
-) -> Written<W, P> {
+) -> Written<P> {
     let mut json = Vec::with_capacity(4096);
     for batch in batches {
         for entry in &batch {
@@ -160,8 +160,8 @@ fn write_batches<W: LogWrite, P: Profile>(
     Ok((sink, profile))
 }
 
-fn write<W: LogWrite, P: Profile>(
-    sink: &mut Sink<W>,
+fn write<P: Profile>(
+    sink: &mut Sink,
     profile: &mut P,
     json: &mut Vec<u8>,
     dt_ns: u64,
@@ -194,8 +194,8 @@ fn write<W: LogWrite, P: Profile>(
 }
 
 /// tracksim's JSON telemetry: `message` as JSON, in the profile's wrapping.
-fn telemetry<W: LogWrite, P: Profile>(
-    sink: &mut Sink<W>,
+fn telemetry<P: Profile>(
+    sink: &mut Sink,
     profile: &mut P,
     json: &mut Vec<u8>,
     topic: &'static str,

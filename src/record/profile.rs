@@ -11,7 +11,7 @@
 //! `tracksim replay` reads either.
 
 use super::error::RecordError;
-use super::sink::{LogWrite, Sink};
+use super::sink::Sink;
 use crate::map::MapGrid;
 use crate::pose::Pose;
 use crate::sensors::laser::Scan;
@@ -72,30 +72,20 @@ pub trait Profile: Sized + Send + 'static {
     fn new(world: &World) -> Self;
 
     /// Declares every channel, the telemetry's among them.
-    fn declare<W: LogWrite>(&self, sink: &mut Sink<W>) -> Result<(), RecordError>;
+    fn declare(&self, sink: &mut Sink) -> Result<(), RecordError>;
 
     /// At t = 0, before any sample.
-    fn start<W: LogWrite>(&mut self, sink: &mut Sink<W>) -> Result<(), RecordError>;
+    fn start(&mut self, sink: &mut Sink) -> Result<(), RecordError>;
 
     /// A control sample at its time `ns`.
-    fn sample<W: LogWrite>(
-        &mut self,
-        sink: &mut Sink<W>,
-        ns: u64,
-        sample: &Sample,
-    ) -> Result<(), RecordError>;
+    fn sample(&mut self, sink: &mut Sink, ns: u64, sample: &Sample) -> Result<(), RecordError>;
 
-    fn scan<W: LogWrite>(
-        &mut self,
-        sink: &mut Sink<W>,
-        ns: u64,
-        scan: &Scan,
-    ) -> Result<(), RecordError>;
+    fn scan(&mut self, sink: &mut Sink, ns: u64, scan: &Scan) -> Result<(), RecordError>;
 
     /// A line for the run's event log.
-    fn event<W: LogWrite>(
+    fn event(
         &mut self,
-        sink: &mut Sink<W>,
+        sink: &mut Sink,
         ns: u64,
         level: Level,
         text: String,
@@ -103,9 +93,9 @@ pub trait Profile: Sized + Send + 'static {
 
     /// tracksim's JSON telemetry on `topic` (`/control`, `/wheels`, `/run/summary`):
     /// `json` is the message's JSON text. As it is, unless the profile must wrap it.
-    fn telemetry<W: LogWrite>(
+    fn telemetry(
         &mut self,
-        sink: &mut Sink<W>,
+        sink: &mut Sink,
         topic: &'static str,
         ns: u64,
         json: &str,
@@ -114,29 +104,19 @@ pub trait Profile: Sized + Send + 'static {
     }
 
     /// The obstacle map, each second it grew and at the end if it grew since.
-    fn map<W: LogWrite>(
-        &mut self,
-        sink: &mut Sink<W>,
-        ns: u64,
-        grid: &MapGrid,
-    ) -> Result<(), RecordError>;
+    fn map(&mut self, sink: &mut Sink, ns: u64, grid: &MapGrid) -> Result<(), RecordError>;
 
     /// After tick `now` − 1, at `ns` = now · dt.
-    fn tick<W: LogWrite>(
-        &mut self,
-        _sink: &mut Sink<W>,
-        _now: u64,
-        _ns: u64,
-    ) -> Result<(), RecordError> {
+    fn tick(&mut self, _sink: &mut Sink, _now: u64, _ns: u64) -> Result<(), RecordError> {
         Ok(())
     }
 
     /// Every simulated second, and once more at the end (`last`): what changes slowly,
     /// such as a scene. `obstacles`: the movable obstacles' poses, where the world has a
     /// scene; `map_grew`: whether the obstacle map grew since the last call.
-    fn periodic<W: LogWrite>(
+    fn periodic(
         &mut self,
-        _sink: &mut Sink<W>,
+        _sink: &mut Sink,
         _ns: u64,
         _obstacles: Option<&[Pose]>,
         _last: bool,

@@ -3,14 +3,21 @@
 //! A profile declares its channels here and writes encoded messages by topic; the sink
 //! numbers them, counts them, and reuses one buffer for every encoding. During a run it
 //! lives on the writer thread ([`super::pipe`]).
+//!
+//! The sink holds what it writes to boxed, so it has no type parameter, and neither do
+//! the profiles' methods that take it; the writer comes back as itself when the log is
+//! finished ([`Sink::finish`]). Only MCAP's chunk writes go through the box, a few a
+//! second.
 
 use super::error::RecordError;
 use mcap::records::{MessageHeader, Metadata};
+use std::any::Any;
 use std::collections::BTreeMap;
 use std::io::{Seek, Write};
 
-/// What a log can be written to: a file, or memory; it moves to the writer thread.
-pub trait LogWrite: Write + Seek + Send + 'static {}
+/// What a log can be written to: a file, or memory; it moves to the writer thread, and
+/// is handed back as its own type at the end (`Any`).
+pub trait LogWrite: Write + Seek + Send + Any {}
 impl<W: Write + Seek + Send + 'static> LogWrite for W {}
 
 /// A schema as MCAP stores it: its name, its encoding (`protobuf`, `jsonschema`,
@@ -21,8 +28,8 @@ pub struct SchemaSpec<'a> {
     pub data: &'a [u8],
 }
 
-pub struct Sink<W: LogWrite> {
-    writer: Option<mcap::Writer<W>>,
+pub struct Sink {
+    writer: Option<mcap::Writer<Box<dyn LogWrite>>>,
     ids: BTreeMap<&'static str, u16>,
     sequence: u32,
     /// Messages written per topic.
@@ -30,18 +37,29 @@ pub struct Sink<W: LogWrite> {
     buffer: Vec<u8>,
 }
 
-impl<W: LogWrite> Sink<W> {
-    pub fn new(writer: mcap::Writer<W>) -> Self {
-        Self {
-            writer: Some(writer),
+impl Sink {
+    /// A log on `out` with tracksim's options and the header's `profile` ("" or "ros2").
+    pub fn open<W: LogWrite>(out: W, profile: &str) -> Result<Self, RecordError> {
+        let options = mcap::WriteOptions::new()
+            .compression(Some(mcap::Compression::Zstd))
+            .chunk_size(Some(4 * 1024 * 1024))
+            // One thread: a run is one core's work, and the bytes must not depend on the
+            // machine. Level 1: the logs are small anyway, and time matters more.
+            .compression_threads(0)
+            .compression_level(1)
+            .library(format!("tracksim {}", env!("CARGO_PKG_VERSION")))
+            .profile(profile);
+        let out: Box<dyn LogWrite> = Box::new(out);
+        Ok(Self {
+            writer: Some(options.create(out)?),
             ids: BTreeMap::new(),
             sequence: 0,
             counts: BTreeMap::new(),
             buffer: Vec::with_capacity(4096),
-        }
+        })
     }
 
-    fn mcap(&mut self) -> &mut mcap::Writer<W> {
+    fn mcap(&mut self) -> &mut mcap::Writer<Box<dyn LogWrite>> {
         self.writer
             .as_mut()
             .expect("a sink is written before it is finished")
@@ -140,10 +158,15 @@ impl<W: LogWrite> Sink<W> {
         Ok(())
     }
 
-    /// Ends the file: the summary section and the footer. Returns the sink's writer.
-    pub fn finish(mut self) -> Result<(W, BTreeMap<&'static str, u64>), RecordError> {
+    /// Ends the file: the summary section and the footer. Returns the writer the sink was
+    /// opened on, `W`, and the messages written per topic.
+    pub fn finish<W: LogWrite>(mut self) -> Result<(W, BTreeMap<&'static str, u64>), RecordError> {
         let mut writer = self.writer.take().expect("finished once");
         writer.finish()?;
-        Ok((writer.into_inner(), self.counts))
+        let out: Box<dyn Any> = writer.into_inner();
+        let out = out
+            .downcast::<W>()
+            .expect("a sink is finished as the writer it was opened on");
+        Ok((*out, self.counts))
     }
 }

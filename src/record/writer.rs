@@ -18,6 +18,7 @@ use crate::sim::{Observer, Sample, SimState, Trace};
 use crate::world::World;
 use mcap::records::Metadata;
 use std::collections::BTreeMap;
+use std::marker::PhantomData;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
@@ -25,7 +26,9 @@ use std::sync::Arc;
 /// schedule knows no profile. Create it before the run, hand it to the loop, then
 /// [`Recorder::finish`].
 pub struct Recorder<W: LogWrite, P: Profile> {
-    pipe: Pipe<W, P>,
+    pipe: Pipe<P>,
+    /// What the log is written to, handed back by [`Recorder::finish`].
+    out: PhantomData<fn() -> W>,
     world: World,
     dt_ns: u64,
     flush_ticks: u64,
@@ -51,7 +54,7 @@ impl<W: LogWrite, P: Profile> Recorder<W, P> {
         sink: W,
         stop: Option<Arc<AtomicBool>>,
     ) -> Result<Self, RecordError> {
-        let mut sink = Sink::new(open_mcap(sink, P::MCAP_PROFILE)?);
+        let mut sink = Sink::open(sink, P::MCAP_PROFILE)?;
         let mut profile = P::new(world);
         profile.declare(&mut sink)?;
         sink.write_metadata(run_metadata(world))?;
@@ -59,6 +62,7 @@ impl<W: LogWrite, P: Profile> Recorder<W, P> {
         let dt_ns = (world.dt * 1e9).round() as u64;
         Ok(Self {
             pipe: Pipe::start(sink, profile, dt_ns)?,
+            out: PhantomData,
             world: world.clone(),
             dt_ns,
             // Every simulated second, or every tick where a tick is longer than that.
@@ -195,25 +199,8 @@ impl<W: LogWrite, P: Profile> Recorder<W, P> {
             self.event(t, level, text);
         }
         let (sink, _) = self.pipe.finish()?;
-        sink.finish()
+        sink.finish::<W>()
     }
-}
-
-/// An MCAP writer on `sink` with tracksim's options and the header's `profile`.
-pub(crate) fn open_mcap<W: LogWrite>(
-    sink: W,
-    profile: &str,
-) -> Result<mcap::Writer<W>, RecordError> {
-    let options = mcap::WriteOptions::new()
-        .compression(Some(mcap::Compression::Zstd))
-        .chunk_size(Some(4 * 1024 * 1024))
-        // One thread: a run is one core's work, and the bytes must not depend on the
-        // machine. Level 1: the logs are small anyway, and time matters more.
-        .compression_threads(0)
-        .compression_level(1)
-        .library(format!("tracksim {}", env!("CARGO_PKG_VERSION")))
-        .profile(profile);
-    Ok(options.create(sink)?)
 }
 
 /// The `tracksim` metadata record: the resolved world (all a replay or a re-run needs),

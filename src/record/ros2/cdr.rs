@@ -5,7 +5,7 @@
 //! header is written before it.
 
 use crate::record::error::RecordError;
-use crate::record::sink::{LogWrite, Sink};
+use crate::record::sink::Sink;
 use byteorder::LittleEndian;
 
 /// CDR_LE, options 0.
@@ -26,8 +26,8 @@ pub fn decode<T: serde::de::DeserializeOwned>(payload: &[u8]) -> Option<T> {
     (used == body.len()).then_some(value)
 }
 
-pub fn write<W: LogWrite>(
-    sink: &mut Sink<W>,
+pub fn write(
+    sink: &mut Sink,
     topic: &'static str,
     ns: u64,
     message: &impl serde::Serialize,

@@ -27,7 +27,7 @@ pub mod msg;
 
 use super::error::RecordError;
 use super::profile::{Level, Profile};
-use super::sink::{LogWrite, SchemaSpec, Sink};
+use super::sink::{SchemaSpec, Sink};
 use super::topics::logged_range;
 use crate::map::MapGrid;
 use crate::pose::{rotate, wrap_to_pi, Pose};
@@ -147,7 +147,7 @@ impl Profile for Ros2 {
         }
     }
 
-    fn declare<W: LogWrite>(&self, sink: &mut Sink<W>) -> Result<(), RecordError> {
+    fn declare(&self, sink: &mut Sink) -> Result<(), RecordError> {
         for &(topic, type_name) in TOPICS {
             let text = definitions::schema_text(type_name);
             let mut metadata = BTreeMap::new();
@@ -187,9 +187,9 @@ impl Profile for Ros2 {
         Ok(())
     }
 
-    fn telemetry<W: LogWrite>(
+    fn telemetry(
         &mut self,
-        sink: &mut Sink<W>,
+        sink: &mut Sink,
         topic: &'static str,
         ns: u64,
         json: &str,
@@ -197,7 +197,7 @@ impl Profile for Ros2 {
         cdr::write(sink, topic, ns, &msg::Text { data: json })
     }
 
-    fn start<W: LogWrite>(&mut self, sink: &mut Sink<W>) -> Result<(), RecordError> {
+    fn start(&mut self, sink: &mut Sink) -> Result<(), RecordError> {
         if let Some(laser) = &self.world.laser {
             let [x, y, theta] = laser.mount;
             let tf = msg::TfMessage {
@@ -216,12 +216,7 @@ impl Profile for Ros2 {
         )
     }
 
-    fn sample<W: LogWrite>(
-        &mut self,
-        sink: &mut Sink<W>,
-        ns: u64,
-        s: &Sample,
-    ) -> Result<(), RecordError> {
+    fn sample(&mut self, sink: &mut Sink, ns: u64, s: &Sample) -> Result<(), RecordError> {
         let map_from_odom = super::topics::compose_inverse(s.pose_in_world, s.pose_in_odom);
         let tf = msg::TfMessage {
             transforms: vec![
@@ -253,12 +248,7 @@ impl Profile for Ros2 {
         cdr::write(sink, "/cmd_vel", ns, &msg::Twist::planar(s.v_out, s.w_out))
     }
 
-    fn scan<W: LogWrite>(
-        &mut self,
-        sink: &mut Sink<W>,
-        ns: u64,
-        scan: &Scan,
-    ) -> Result<(), RecordError> {
+    fn scan(&mut self, sink: &mut Sink, ns: u64, scan: &Scan) -> Result<(), RecordError> {
         let ranges = scan
             .ranges
             .iter()
@@ -267,9 +257,9 @@ impl Profile for Ros2 {
         cdr::write(sink, "/scan", ns, &laser_scan(ns, &self.world, ranges))
     }
 
-    fn event<W: LogWrite>(
+    fn event(
         &mut self,
-        sink: &mut Sink<W>,
+        sink: &mut Sink,
         ns: u64,
         level: Level,
         text: String,
@@ -277,12 +267,7 @@ impl Profile for Ros2 {
         cdr::write(sink, "/rosout", ns, &log(ns, level, text))
     }
 
-    fn tick<W: LogWrite>(
-        &mut self,
-        sink: &mut Sink<W>,
-        now: u64,
-        ns: u64,
-    ) -> Result<(), RecordError> {
+    fn tick(&mut self, sink: &mut Sink, now: u64, ns: u64) -> Result<(), RecordError> {
         if now.is_multiple_of(self.clock_ticks) {
             cdr::write(
                 sink,
@@ -296,12 +281,7 @@ impl Profile for Ros2 {
         Ok(())
     }
 
-    fn map<W: LogWrite>(
-        &mut self,
-        sink: &mut Sink<W>,
-        ns: u64,
-        grid: &MapGrid,
-    ) -> Result<(), RecordError> {
+    fn map(&mut self, sink: &mut Sink, ns: u64, grid: &MapGrid) -> Result<(), RecordError> {
         cdr::write(sink, "/map", ns, &occupancy_grid(ns, grid))
     }
 }
