@@ -6,12 +6,12 @@ pub mod error;
 pub mod export;
 pub mod file;
 pub mod foxglove;
+pub mod logged;
 pub mod pipe;
 pub mod profile;
 pub mod read;
 pub mod ros2;
 pub mod sink;
-pub mod topics;
 pub mod writer;
 
 pub use error::RecordError;

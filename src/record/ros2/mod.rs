@@ -26,9 +26,9 @@ pub mod definitions;
 pub mod msg;
 
 use super::error::RecordError;
+use super::logged;
 use super::profile::{Level, Profile};
 use super::sink::{SchemaSpec, Sink};
-use super::topics::logged_range;
 use crate::map::MapGrid;
 use crate::pose::{rotate, wrap_to_pi, Pose};
 use crate::sensors::laser::Scan;
@@ -217,7 +217,7 @@ impl Profile for Ros2 {
     }
 
     fn sample(&mut self, sink: &mut Sink, ns: u64, s: &Sample) -> Result<(), RecordError> {
-        let map_from_odom = super::topics::compose_inverse(s.pose_in_world, s.pose_in_odom);
+        let map_from_odom = logged::compose_inverse(s.pose_in_world, s.pose_in_odom);
         let tf = msg::TfMessage {
             transforms: vec![
                 transform(ns, "map", "odom", map_from_odom),
@@ -252,7 +252,7 @@ impl Profile for Ros2 {
         let ranges = scan
             .ranges
             .iter()
-            .map(|&r| logged_range(r, scan.range_max).map_or(f32::INFINITY, |r| r as f32))
+            .map(|&r| logged::range(r, scan.range_max).map_or(f32::INFINITY, |r| r as f32))
             .collect();
         cdr::write(sink, "/scan", ns, &laser_scan(ns, &self.world, ranges))
     }

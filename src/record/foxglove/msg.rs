@@ -3,7 +3,8 @@
 //! Frames follow REP-105: `world` (truth), `odom` (where odometry started: the world at
 //! t = 0, drifting from it as odometry does), `base_link`, `laser`.
 
-use crate::pose::{rotate, Pose, Vec2};
+use crate::pose::{Pose, Vec2};
+use crate::record::logged::{self, compose_inverse};
 use crate::sensors::laser::{LaserSpec, Scan};
 use crate::sim::Sample;
 use crate::world::World;
@@ -56,15 +57,6 @@ fn transform(ns: u64, parent: &str, child: &str, p: Pose) -> FrameTransform {
     }
 }
 
-/// `a ∘ b⁻¹` for planar poses: with a = world_from_base and b = odom_from_base, the
-/// world_from_odom transform.
-pub(crate) fn compose_inverse(a: Pose, b: Pose) -> Pose {
-    // One rotation, by θa − θb: composing with b's inverse would round twice.
-    let theta = a.theta - b.theta;
-    let p = a.position() - rotate(theta, b.position());
-    Pose::new(p.x, p.y, theta)
-}
-
 /// world → odom → base_link → laser at a sample.
 pub fn transforms(ns: u64, s: &Sample, laser: Option<&LaserSpec>) -> FrameTransforms {
     let world_from_odom = compose_inverse(s.pose_in_world, s.pose_in_odom);
@@ -87,34 +79,13 @@ pub fn pose_in_frame(ns: u64, frame: &str, p: Pose) -> PoseInFrame {
     }
 }
 
-/// The log's range grid: 2⁻¹⁰ m (0.98 mm), the LMS200's 1 mm resolution on a binary grid,
-/// so that each range's low mantissa bits are zero and zstd compresses the scans (full
-/// doubles of noisy ranges made a third of a lab log). The simulation's own scans, which
-/// the map and the avoider use, are not rounded.
-pub const LOGGED_RANGE_STEP_M: f64 = 1.0 / 1024.0;
-
-/// A range as the log keeps it: on the [`LOGGED_RANGE_STEP_M`] grid, or `None` for a beam
-/// with no return. Every profile logs ranges through this, so their scans agree.
-pub fn logged_range(r: f64, range_max: f64) -> Option<f64> {
-    if r >= range_max {
-        return None;
-    }
-    let on_grid = (r / LOGGED_RANGE_STEP_M).round() * LOGGED_RANGE_STEP_M;
-    // A return just short of the maximum stays short of it on the grid.
-    Some(if on_grid >= range_max {
-        ((range_max / LOGGED_RANGE_STEP_M).ceil() - 1.0) * LOGGED_RANGE_STEP_M
-    } else {
-        on_grid
-    })
-}
-
 /// A scan as Foxglove draws it: a beam with no return is NaN, so nothing is drawn for it
 /// (a range at the maximum would be drawn as a phantom arc).
 pub fn laser_scan(ns: u64, scan: &Scan) -> LaserScan {
     let ranges = scan
         .ranges
         .iter()
-        .map(|&r| logged_range(r, scan.range_max).unwrap_or(f64::NAN))
+        .map(|&r| logged::range(r, scan.range_max).unwrap_or(f64::NAN))
         .collect();
     LaserScan {
         timestamp: timestamp(ns),
@@ -286,19 +257,6 @@ pub fn map_grid(ns: u64, grid: &crate::map::MapGrid) -> fg::Grid {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn world_from_odom_undoes_odometry() {
-        let world_from_base = Pose::new(1.0, 2.0, 0.5);
-        let odom_from_base = Pose::new(0.3, -0.1, 0.2);
-        let w = compose_inverse(world_from_base, odom_from_base);
-        // world_from_odom ∘ odom_from_base = world_from_base.
-        let (s, c) = w.theta.sin_cos();
-        let x = w.x + c * odom_from_base.x - s * odom_from_base.y;
-        let y = w.y + s * odom_from_base.x + c * odom_from_base.y;
-        assert!((x - 1.0).abs() < 1e-12 && (y - 2.0).abs() < 1e-12);
-        assert!((w.theta + odom_from_base.theta - 0.5).abs() < 1e-12);
-    }
 
     /// A straight reference is drawn by its two ends (the reference at 0 and where it
     /// stops); a curved one by 201 points along it.

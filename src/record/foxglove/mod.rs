@@ -11,10 +11,11 @@
 //! | `/events` | `foxglove.Log` |
 //! | `/control`, `/wheels`, `/run/summary` | JSON telemetry |
 
+pub mod msg;
+
 use super::error::RecordError;
 use super::profile::{Level, Profile};
 use super::sink::{SchemaSpec, Sink};
-use super::topics;
 use crate::map::MapGrid;
 use crate::pose::{Pose, Vec2};
 use crate::sensors::laser::Scan;
@@ -83,9 +84,9 @@ impl Foxglove {
         let from = self.path_sent.saturating_sub(1);
         // One message: a viewer that seeks shows the latest message of a topic, which
         // then holds the walls and boxes as well as what moved.
-        let mut update = topics::static_scene(&self.world, ns);
+        let mut update = msg::static_scene(&self.world, ns);
         update.entities.extend(
-            topics::moving_scene(
+            msg::moving_scene(
                 &self.world,
                 ns,
                 poses,
@@ -126,35 +127,35 @@ impl Profile for Foxglove {
     }
 
     fn start(&mut self, sink: &mut Sink) -> Result<(), RecordError> {
-        sink.write_proto("/scene", 0, &topics::static_scene(&self.world, 0))
+        sink.write_proto("/scene", 0, &msg::static_scene(&self.world, 0))
     }
 
     fn sample(&mut self, sink: &mut Sink, ns: u64, s: &Sample) -> Result<(), RecordError> {
         let laser = self.world.laser;
-        sink.write_proto("/tf", ns, &topics::transforms(ns, s, laser.as_ref()))?;
+        sink.write_proto("/tf", ns, &msg::transforms(ns, s, laser.as_ref()))?;
         sink.write_proto(
             "/pose/truth",
             ns,
-            &topics::pose_in_frame(ns, "world", s.pose_in_world),
+            &msg::pose_in_frame(ns, "world", s.pose_in_world),
         )?;
         sink.write_proto(
             "/pose/odom",
             ns,
-            &topics::pose_in_frame(ns, "odom", s.pose_in_odom),
+            &msg::pose_in_frame(ns, "odom", s.pose_in_odom),
         )?;
         let r = &s.reference;
         let reference = Pose::new(r.position.x, r.position.y, r.heading);
         sink.write_proto(
             "/pose/reference",
             ns,
-            &topics::pose_in_frame(ns, "world", reference),
+            &msg::pose_in_frame(ns, "world", reference),
         )?;
         self.path.push(s.pose_in_world.position());
         Ok(())
     }
 
     fn scan(&mut self, sink: &mut Sink, ns: u64, scan: &Scan) -> Result<(), RecordError> {
-        sink.write_proto("/scan", ns, &topics::laser_scan(ns, scan))
+        sink.write_proto("/scan", ns, &msg::laser_scan(ns, scan))
     }
 
     fn event(
@@ -164,11 +165,11 @@ impl Profile for Foxglove {
         level: Level,
         text: String,
     ) -> Result<(), RecordError> {
-        sink.write_proto("/events", ns, &topics::log(ns, level, text))
+        sink.write_proto("/events", ns, &msg::log(ns, level, text))
     }
 
     fn map(&mut self, sink: &mut Sink, ns: u64, grid: &MapGrid) -> Result<(), RecordError> {
-        sink.write_proto("/map", ns, &topics::map_grid(ns, grid))
+        sink.write_proto("/map", ns, &msg::map_grid(ns, grid))
     }
 
     fn periodic(
