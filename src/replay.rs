@@ -8,6 +8,7 @@
 
 use crate::record::control::{SummaryMessage, WheelsMessage};
 use crate::record::read::{read_from, Damage, LogContents, LoggedMessage};
+use crate::record::topic;
 use crate::record::LogProfile;
 use crate::run::{judge, RunOutcome};
 use crate::sim::{Sample, Trace};
@@ -116,11 +117,11 @@ fn from_contents(p: &str, contents: LogContents) -> Result<Replay, ReplayError> 
         }
     })?;
     let mut samples: Vec<Sample> = Vec::new();
-    for m in contents.on("/control") {
-        samples.push(telemetry(p, &contents, "/control", m)?);
+    for m in contents.on(topic::CONTROL) {
+        samples.push(telemetry(p, &contents, topic::CONTROL, m)?);
     }
-    let summary: Option<SummaryMessage> = match contents.on("/run/summary").next() {
-        Some(m) => Some(telemetry(p, &contents, "/run/summary", m)?),
+    let summary: Option<SummaryMessage> = match contents.on(topic::SUMMARY).next() {
+        Some(m) => Some(telemetry(p, &contents, topic::SUMMARY, m)?),
         None => None,
     };
     let to_ticks = world::whole_ticks(world.to, world.dt).expect("validated world");
@@ -135,7 +136,7 @@ fn from_contents(p: &str, contents: LogContents) -> Result<Replay, ReplayError> 
             .map(|w| (w[1].pose_in_world.position() - w[0].pose_in_world.position()).norm())
             .sum(),
         map_cells: 0,
-        scans: contents.on("/scan").count() as u64,
+        scans: contents.on(topic::SCAN).count() as u64,
         ticks: samples.last().map_or(0, |s| s.tick),
         interrupted: true,
     });
@@ -203,10 +204,13 @@ impl Replay {
         };
         std::fs::create_dir_all(dir).map_err(werr(dir))?;
         let mut written = Vec::new();
-        for (topic, file) in [("/control", "control.csv"), ("/wheels", "wheels.csv")] {
+        for (name, file) in [
+            (topic::CONTROL, "control.csv"),
+            (topic::WHEELS, "wheels.csv"),
+        ] {
             let rows: Vec<BTreeMap<String, String>> = self
                 .contents
-                .on(topic)
+                .on(name)
                 .filter_map(|m| self.contents.json_of(m))
                 .filter_map(|json| serde_json::from_slice::<serde_json::Value>(&json).ok())
                 .map(|v| flatten(&v))
@@ -294,7 +298,7 @@ impl Replay {
     /// The samples and wheel messages, decoded, for the figures.
     pub fn wheels(&self) -> Vec<WheelsMessage> {
         self.contents
-            .on("/wheels")
+            .on(topic::WHEELS)
             .filter_map(|m| self.contents.json_of(m))
             .filter_map(|json| serde_json::from_slice(&json).ok())
             .collect()

@@ -31,7 +31,7 @@ fn record(
     path: &Path,
 ) -> (
     tracksim::run::RunOutcome,
-    std::collections::BTreeMap<&'static str, u64>,
+    std::collections::BTreeMap<String, u64>,
 ) {
     let file = std::io::BufWriter::new(std::fs::File::create(path).unwrap());
     let mut recorder = Recorder::<_, Foxglove>::start(world, file, None).unwrap();
@@ -82,7 +82,7 @@ fn a_run_replays_to_the_same_report_and_counts() {
     // Every topic's count is the run's own counter, and those follow from the run.
     let logged = replay.contents.counts();
     for (topic, n) in &counts {
-        assert_eq!(logged.get(*topic).copied().unwrap_or(0), *n, "{topic}");
+        assert_eq!(logged.get(topic).copied().unwrap_or(0), *n, "{topic}");
     }
     let trace = &outcome.trace;
     assert_eq!(counts["/control"], trace.samples.len() as u64);

@@ -79,8 +79,8 @@ fn a_lab_log_in_the_ros2_profile_decodes_every_message_against_its_schema() {
     let count = |t: &str| topics.get(t).map_or(0, Vec::len);
     let counts: BTreeMap<&str, usize> = topics.keys().map(|t| (t.as_str(), count(t))).collect();
     eprintln!("messages per topic: {counts:?}");
-    for (topic, _) in tracksim::record::ros2::TOPICS {
-        assert!(count(topic) > 0, "{topic} is empty");
+    for channel in tracksim::record::topic::Topics::builtin().ros2() {
+        assert!(count(channel.name()) > 0, "{} is empty", channel.name());
     }
     // One of each per control sample; the clock every 10 ms from 0 to 50 s.
     let samples = count("/control");

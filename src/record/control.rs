@@ -2,7 +2,10 @@
 //! control step (a [`crate::sim::Sample`], serialised as it is: poses, the reference, the
 //! tracker's command and diagnostics under its name, what a replay needs to rebuild the
 //! run's report), one `/wheels` message per onboard servo cycle, and `/run/summary` at
-//! the end.
+//! the end. Their topics are declared in [`super::topic`].
+//!
+//! The types' doc comments are their JSON Schemas' descriptions, which every log carries:
+//! a word changed in one changes the bytes of every log.
 
 use crate::plant::{PlantStats, WheelTelemetry};
 use serde::{Deserialize, Serialize};
@@ -66,13 +69,3 @@ pub fn wheels_schema() -> serde_json::Value {
 pub fn summary_schema() -> serde_json::Value {
     schemars::schema_for!(SummaryMessage).to_value()
 }
-
-/// A telemetry topic: its name, its schema's title, and its JSON Schema.
-pub type Telemetry = (&'static str, &'static str, fn() -> serde_json::Value);
-
-/// The telemetry topics every profile has, with their schemas' titles and JSON Schemas.
-pub const TELEMETRY: [Telemetry; 3] = [
-    ("/control", "tracksim.Control", control_schema),
-    ("/wheels", "tracksim.Wheels", wheels_schema),
-    ("/run/summary", "tracksim.Summary", summary_schema),
-];

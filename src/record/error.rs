@@ -9,4 +9,7 @@ pub enum RecordError {
     Mcap(#[from] mcap::McapError),
     #[error("writing the log: {0}")]
     Io(#[from] std::io::Error),
+    /// A message for a topic whose channel was not declared when the log was opened.
+    #[error("writing the log: no channel was declared for {0}")]
+    Undeclared(String),
 }

@@ -15,6 +15,7 @@ use super::profile::{Level, Profile};
 use super::read::{LogContents, LoggedMessage};
 use super::ros2::{self, Ros2};
 use super::sink::{LogWrite, Sink};
+use super::topic::{Topics, CONTROL, EVENTS, MAP, SCAN, SUMMARY, WHEELS};
 use crate::map::MapGrid;
 use crate::pose::Vec2;
 use crate::sim::Sample;
@@ -45,7 +46,7 @@ pub fn export_ros2<W: LogWrite>(
     contents: &LogContents,
     world: &World,
     out: W,
-) -> Result<(W, BTreeMap<&'static str, u64>), ExportError> {
+) -> Result<(W, BTreeMap<String, u64>), ExportError> {
     if contents.profile == Ros2::MCAP_PROFILE {
         return Err(ExportError::AlreadyRos2);
     }
@@ -54,7 +55,7 @@ pub fn export_ros2<W: LogWrite>(
     }
     let mut sink = Sink::open(out, Ros2::MCAP_PROFILE)?;
     let mut profile = Ros2::new(world);
-    profile.declare(&mut sink)?;
+    profile.declare(&mut sink, &Topics::builtin())?;
     for (name, metadata) in &contents.metadata {
         let record = mcap::records::Metadata {
             name: name.clone(),
@@ -70,7 +71,7 @@ pub fn export_ros2<W: LogWrite>(
     let clock_ticks = profile.clock_ticks();
     let mut next_clock = clock_ticks;
     for m in &contents.messages {
-        let Some(topic) = contents.topic(m.channel_id) else {
+        let Some(name) = contents.topic(m.channel_id) else {
             continue;
         };
         let ns = m.log_time;
@@ -87,42 +88,42 @@ pub fn export_ros2<W: LogWrite>(
             profile.tick(&mut sink, next_clock, next_clock * dt_ns)?;
             next_clock += clock_ticks;
         }
-        match topic {
-            "/control" => {
-                let sample: Sample = telemetry(m, "/control", &bad)?;
+        match name {
+            CONTROL => {
+                let sample: Sample = telemetry(m, CONTROL, &bad)?;
                 profile.sample(&mut sink, ns, &sample)?;
-                profile.telemetry(&mut sink, "/control", ns, utf8(m, "/control", &bad)?)?;
+                profile.telemetry(&mut sink, CONTROL, ns, utf8(m, CONTROL, &bad)?)?;
             }
-            "/wheels" => {
-                telemetry::<WheelsMessage>(m, "/wheels", &bad)?;
-                profile.telemetry(&mut sink, "/wheels", ns, utf8(m, "/wheels", &bad)?)?;
+            WHEELS => {
+                telemetry::<WheelsMessage>(m, WHEELS, &bad)?;
+                profile.telemetry(&mut sink, WHEELS, ns, utf8(m, WHEELS, &bad)?)?;
             }
-            "/run/summary" => {
-                telemetry::<SummaryMessage>(m, "/run/summary", &bad)?;
-                let json = utf8(m, "/run/summary", &bad)?;
-                profile.telemetry(&mut sink, "/run/summary", ns, json)?;
+            SUMMARY => {
+                telemetry::<SummaryMessage>(m, SUMMARY, &bad)?;
+                let json = utf8(m, SUMMARY, &bad)?;
+                profile.telemetry(&mut sink, SUMMARY, ns, json)?;
             }
-            "/scan" => {
+            SCAN => {
                 let scan = foxglove::messages::LaserScan::decode(m.data.as_slice())
-                    .map_err(|e| bad("/scan", e.to_string()))?;
+                    .map_err(|e| bad(SCAN, e.to_string()))?;
                 // Foxglove's NaN (no return) is REP-117's +inf.
                 let ranges = scan
                     .ranges
                     .iter()
                     .map(|&r| if r.is_nan() { f32::INFINITY } else { r as f32 })
                     .collect();
-                ros2::cdr::write(&mut sink, "/scan", ns, &ros2::laser_scan(ns, world, ranges))?;
+                ros2::cdr::write(&mut sink, SCAN, ns, &ros2::laser_scan(ns, world, ranges))?;
             }
-            "/events" => {
+            EVENTS => {
                 let log = foxglove::messages::Log::decode(m.data.as_slice())
-                    .map_err(|e| bad("/events", e.to_string()))?;
+                    .map_err(|e| bad(EVENTS, e.to_string()))?;
                 let level = Level::try_from(log.level).unwrap_or(Level::Info);
                 profile.event(&mut sink, ns, level, log.message)?;
             }
-            "/map" => {
+            MAP => {
                 let grid = foxglove::messages::Grid::decode(m.data.as_slice())
-                    .map_err(|e| bad("/map", e.to_string()))?;
-                let grid = map_of_grid(&grid).ok_or_else(|| bad("/map", "malformed".into()))?;
+                    .map_err(|e| bad(MAP, e.to_string()))?;
+                let grid = map_of_grid(&grid).ok_or_else(|| bad(MAP, "malformed".into()))?;
                 profile.map(&mut sink, ns, &grid)?;
             }
             // Rebuilt from the samples (/tf, poses) or Foxglove's alone (/scene).
@@ -131,7 +132,7 @@ pub fn export_ros2<W: LogWrite>(
     }
     // The clock to the run's last tick, as the live recorder wrote it.
     let ticks = contents
-        .on("/run/summary")
+        .on(SUMMARY)
         .next()
         .and_then(|m| serde_json::from_slice::<SummaryMessage>(&m.data).ok())
         .map_or(0, |s| s.ticks.min(last_tick));

@@ -12,10 +12,11 @@ pub mod profile;
 pub mod read;
 pub mod ros2;
 pub mod sink;
+pub mod topic;
 pub mod writer;
 
 pub use error::RecordError;
 pub use file::{ClaimError, LogFile};
-pub use foxglove::TOPICS;
 pub use profile::{LogProfile, Profile};
-pub use writer::{Recorder, WHEELS_EVERY_CYCLES};
+pub use topic::WHEELS_EVERY_CYCLES;
+pub use writer::Recorder;

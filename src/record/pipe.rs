@@ -18,6 +18,7 @@ use super::control::{SummaryMessage, WheelsMessage};
 use super::error::RecordError;
 use super::profile::{Level, Profile};
 use super::sink::Sink;
+use super::topic;
 use crate::map::MapGrid;
 use crate::pose::Pose;
 use crate::sensors::laser::Scan;
@@ -34,7 +35,7 @@ pub const BATCHES_QUEUED: usize = 1;
 pub enum Entry {
     /// A control sample: the profile's poses and transforms.
     Sample(u64, Box<Sample>),
-    /// A completed sample: `/control`.
+    /// A completed sample: [`topic::CONTROL`].
     Control(u64, Box<Sample>),
     Scan(u64, Box<Scan>),
     Wheels(u64, WheelsMessage),
@@ -168,10 +169,12 @@ fn write<P: Profile>(
     entry: &Entry,
 ) -> Result<(), RecordError> {
     match *entry {
-        Entry::Control(ns, ref sample) => telemetry(sink, profile, json, "/control", ns, sample),
-        Entry::Wheels(ns, ref wheels) => telemetry(sink, profile, json, "/wheels", ns, wheels),
+        Entry::Control(ns, ref sample) => {
+            telemetry(sink, profile, json, topic::CONTROL, ns, sample)
+        }
+        Entry::Wheels(ns, ref wheels) => telemetry(sink, profile, json, topic::WHEELS, ns, wheels),
         Entry::Summary(ns, ref summary) => {
-            telemetry(sink, profile, json, "/run/summary", ns, summary)
+            telemetry(sink, profile, json, topic::SUMMARY, ns, summary)
         }
         Entry::Sample(ns, ref sample) => profile.sample(sink, ns, sample),
         Entry::Scan(ns, ref scan) => profile.scan(sink, ns, scan),
@@ -198,7 +201,7 @@ fn telemetry<P: Profile>(
     sink: &mut Sink,
     profile: &mut P,
     json: &mut Vec<u8>,
-    topic: &'static str,
+    topic: &str,
     ns: u64,
     message: &impl serde::Serialize,
 ) -> Result<(), RecordError> {

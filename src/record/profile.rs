@@ -1,8 +1,9 @@
 //! A log's profile: which topics it has and how each message is encoded.
 //!
-//! The [`super::Recorder`] decides *when* something is logged (every sample, scan and
-//! event, the wheels every fourth servo cycle, the scene and map every second); a profile
-//! decides *what* goes out for it. Two profiles:
+//! [`super::topic`] declares which topics a log has; the [`super::Recorder`] decides
+//! *when* something is logged (every sample, scan and event, the wheels every fourth servo
+//! cycle, the scene and map every second); a profile decides *what* goes out for it.
+//! Two profiles:
 //! - [`super::foxglove::Foxglove`] (the default): Foxglove's well-known protobuf schemas,
 //!   for the Foxglove app and the shipped layout;
 //! - [`super::ros2::Ros2`]: ROS 2 messages in CDR with `ros2msg` schemas, for `ros2 bag`.
@@ -12,6 +13,7 @@
 
 use super::error::RecordError;
 use super::sink::Sink;
+use super::topic::Topics;
 use crate::map::MapGrid;
 use crate::pose::Pose;
 use crate::sensors::laser::Scan;
@@ -71,8 +73,9 @@ pub trait Profile: Sized + Send + 'static {
 
     fn new(world: &World) -> Self;
 
-    /// Declares every channel, the telemetry's among them.
-    fn declare(&self, sink: &mut Sink) -> Result<(), RecordError>;
+    /// Declares its channels for `topics`, the telemetry's among them, in its order
+    /// ([`Topics::foxglove`], [`Topics::ros2`]).
+    fn declare(&self, sink: &mut Sink, topics: &Topics) -> Result<(), RecordError>;
 
     /// At t = 0, before any sample.
     fn start(&mut self, sink: &mut Sink) -> Result<(), RecordError>;
@@ -96,7 +99,7 @@ pub trait Profile: Sized + Send + 'static {
     fn telemetry(
         &mut self,
         sink: &mut Sink,
-        topic: &'static str,
+        topic: &str,
         ns: u64,
         json: &str,
     ) -> Result<(), RecordError> {

@@ -10,6 +10,7 @@
 //! second.
 
 use super::error::RecordError;
+use super::topic::Name;
 use mcap::records::{MessageHeader, Metadata};
 use std::any::Any;
 use std::collections::BTreeMap;
@@ -30,10 +31,10 @@ pub struct SchemaSpec<'a> {
 
 pub struct Sink {
     writer: Option<mcap::Writer<Box<dyn LogWrite>>>,
-    ids: BTreeMap<&'static str, u16>,
+    ids: BTreeMap<Name, u16>,
     sequence: u32,
     /// Messages written per topic.
-    pub counts: BTreeMap<&'static str, u64>,
+    counts: BTreeMap<Name, u64>,
     buffer: Vec<u8>,
 }
 
@@ -73,15 +74,15 @@ impl Sink {
     /// Declares `topic` with its schema, message encoding and channel metadata.
     pub fn add_channel(
         &mut self,
-        topic: &'static str,
+        topic: Name,
         schema: SchemaSpec<'_>,
         message_encoding: &str,
         metadata: &BTreeMap<String, String>,
     ) -> Result<(), RecordError> {
         let w = self.mcap();
         let sid = w.add_schema(schema.name, schema.encoding, schema.data)?;
-        let id = w.add_channel(sid, topic, message_encoding, metadata)?;
-        self.ids.insert(topic, id);
+        let id = w.add_channel(sid, &topic, message_encoding, metadata)?;
+        self.ids.insert(topic.clone(), id);
         self.counts.insert(topic, 0);
         Ok(())
     }
@@ -89,7 +90,7 @@ impl Sink {
     /// Declares a JSON channel whose schema is `schema` (a JSON Schema).
     pub fn add_json_channel(
         &mut self,
-        topic: &'static str,
+        topic: Name,
         title: &str,
         schema: &serde_json::Value,
     ) -> Result<(), RecordError> {
@@ -103,13 +104,11 @@ impl Sink {
     }
 
     /// Writes one message of `topic` at simulated time `time_ns` (log and publish time).
-    pub fn write_raw(
-        &mut self,
-        topic: &'static str,
-        time_ns: u64,
-        data: &[u8],
-    ) -> Result<(), RecordError> {
-        let channel_id = self.ids[topic];
+    pub fn write_raw(&mut self, topic: &str, time_ns: u64, data: &[u8]) -> Result<(), RecordError> {
+        let channel_id = *self
+            .ids
+            .get(topic)
+            .ok_or_else(|| RecordError::Undeclared(topic.to_string()))?;
         self.sequence += 1;
         let header = MessageHeader {
             channel_id,
@@ -120,14 +119,16 @@ impl Sink {
         if let Some(w) = self.writer.as_mut() {
             w.write_to_known_channel(&header, data)?;
         }
-        *self.counts.get_mut(topic).expect("declared topic") += 1;
+        if let Some(count) = self.counts.get_mut(topic) {
+            *count += 1;
+        }
         Ok(())
     }
 
     /// Encodes into the reused buffer with `encode`, then writes it.
     pub fn write_with(
         &mut self,
-        topic: &'static str,
+        topic: &str,
         time_ns: u64,
         encode: impl FnOnce(&mut Vec<u8>),
     ) -> Result<(), RecordError> {
@@ -141,7 +142,7 @@ impl Sink {
 
     pub fn write_proto(
         &mut self,
-        topic: &'static str,
+        topic: &str,
         time_ns: u64,
         message: &impl foxglove::Encode,
     ) -> Result<(), RecordError> {
@@ -160,13 +161,14 @@ impl Sink {
 
     /// Ends the file: the summary section and the footer. Returns the writer the sink was
     /// opened on, `W`, and the messages written per topic.
-    pub fn finish<W: LogWrite>(mut self) -> Result<(W, BTreeMap<&'static str, u64>), RecordError> {
+    pub fn finish<W: LogWrite>(mut self) -> Result<(W, BTreeMap<String, u64>), RecordError> {
         let mut writer = self.writer.take().expect("finished once");
         writer.finish()?;
         let out: Box<dyn Any> = writer.into_inner();
         let out = out
             .downcast::<W>()
             .expect("a sink is finished as the writer it was opened on");
-        Ok((*out, self.counts))
+        let counts = self.counts.into_iter();
+        Ok((*out, counts.map(|(t, n)| (t.into_owned(), n)).collect()))
     }
 }

@@ -12,6 +12,7 @@ use super::error::RecordError;
 use super::pipe::{Entry, Pipe};
 use super::profile::{Level, Profile};
 use super::sink::{LogWrite, Sink};
+use super::topic::{Topics, WHEELS_EVERY_CYCLES};
 use crate::report::RunReport;
 use crate::sensors::laser::Scan;
 use crate::sim::{Observer, Sample, SimState, Trace};
@@ -56,7 +57,7 @@ impl<W: LogWrite, P: Profile> Recorder<W, P> {
     ) -> Result<Self, RecordError> {
         let mut sink = Sink::open(sink, P::MCAP_PROFILE)?;
         let mut profile = P::new(world);
-        profile.declare(&mut sink)?;
+        profile.declare(&mut sink, &Topics::builtin())?;
         sink.write_metadata(run_metadata(world))?;
         profile.start(&mut sink)?;
         let dt_ns = (world.dt * 1e9).round() as u64;
@@ -168,7 +169,7 @@ impl<W: LogWrite, P: Profile> Recorder<W, P> {
         mut self,
         trace: &Trace,
         report: &RunReport,
-    ) -> Result<(W, BTreeMap<&'static str, u64>), RecordError> {
+    ) -> Result<(W, BTreeMap<String, u64>), RecordError> {
         if let Some(e) = self.error.take() {
             return Err(e);
         }
@@ -255,8 +256,3 @@ impl<W: LogWrite, P: Profile> Observer for Recorder<W, P> {
             || self.error.is_some()
     }
 }
-
-/// Servo cycles per `/wheels` message: 4, 20 ms on the Pioneer, still ten samples across
-/// the servo's 0.15–0.25 s lag. Every cycle (200 a second) was half a lab log, most of it
-/// MCAP's per-message records and index entries rather than data.
-pub const WHEELS_EVERY_CYCLES: u64 = 4;

@@ -1,44 +1,22 @@
 //! The Foxglove profile (the default): Foxglove's well-known protobuf messages, which the
-//! Foxglove app draws and the shipped layout (`foxglove/tracksim-layout.json`) names.
-//!
-//! | topic | schema |
-//! |---|---|
-//! | `/tf` | `foxglove.FrameTransforms`: world → odom → base_link → laser |
-//! | `/pose/truth`, `/pose/odom`, `/pose/reference` | `foxglove.PoseInFrame` |
-//! | `/scan` | `foxglove.LaserScan`, no return as NaN |
-//! | `/scene` | `foxglove.SceneUpdate`: walls, boxes, reference, driven path |
-//! | `/map` | `foxglove.Grid`: the obstacle map |
-//! | `/events` | `foxglove.Log` |
-//! | `/control`, `/wheels`, `/run/summary` | JSON telemetry |
+//! Foxglove app draws and the shipped layout (`foxglove/tracksim-layout.json`) names, and
+//! tracksim's telemetry as JSON with its JSON Schema. Which topics, with which schemas,
+//! is [`super::topic`]'s table; here, what each message holds (built in [`msg`]): `/tf`
+//! is world → odom → base_link → laser, a scan's beam with no return is NaN (Foxglove
+//! draws nothing for it), `/scene` the walls, boxes, reference and driven path.
 
 pub mod msg;
 
 use super::error::RecordError;
 use super::profile::{Level, Profile};
 use super::sink::{SchemaSpec, Sink};
+use super::topic::{self, FoxgloveChannel, Name, Topics};
 use crate::map::MapGrid;
 use crate::pose::{Pose, Vec2};
 use crate::sensors::laser::Scan;
 use crate::sim::Sample;
 use crate::world::World;
-use foxglove::messages::{FrameTransforms, Grid, LaserScan, Log, PoseInFrame, SceneUpdate};
-use foxglove::Encode;
 use std::collections::BTreeMap;
-
-/// The Foxglove profile's topics, in the order their channels are declared.
-pub const TOPICS: &[&str] = &[
-    "/tf",
-    "/pose/truth",
-    "/pose/odom",
-    "/pose/reference",
-    "/scan",
-    "/scene",
-    "/map",
-    "/control",
-    "/wheels",
-    "/run/summary",
-    "/events",
-];
 
 pub struct Foxglove {
     world: World,
@@ -51,7 +29,7 @@ pub struct Foxglove {
 
 fn add_proto(
     sink: &mut Sink,
-    topic: &'static str,
+    topic: Name,
     schema: Option<foxglove::Schema>,
 ) -> Result<(), RecordError> {
     let schema = schema.expect("well-known schemas have one");
@@ -61,15 +39,6 @@ fn add_proto(
         data: &schema.data,
     };
     sink.add_channel(topic, spec, "protobuf", &BTreeMap::new())
-}
-
-/// Declares the telemetry channels as JSON with their JSON Schemas (the ROS 2 profile
-/// wraps them in strings instead).
-fn add_telemetry_channels(sink: &mut Sink) -> Result<(), RecordError> {
-    for (topic, title, schema) in super::control::TELEMETRY {
-        sink.add_json_channel(topic, title, &schema())?;
-    }
-    Ok(())
 }
 
 impl Foxglove {
@@ -95,7 +64,7 @@ impl Foxglove {
             )
             .entities,
         );
-        sink.write_proto("/scene", ns, &update)?;
+        sink.write_proto(topic::SCENE, ns, &update)?;
         self.path_updates += 1;
         self.path_sent = self.path.len();
         Ok(())
@@ -114,39 +83,41 @@ impl Profile for Foxglove {
         }
     }
 
-    fn declare(&self, sink: &mut Sink) -> Result<(), RecordError> {
-        add_proto(sink, "/tf", FrameTransforms::get_schema())?;
-        for topic in ["/pose/truth", "/pose/odom", "/pose/reference"] {
-            add_proto(sink, topic, PoseInFrame::get_schema())?;
+    fn declare(&self, sink: &mut Sink, topics: &Topics) -> Result<(), RecordError> {
+        for channel in topics.foxglove() {
+            match channel {
+                FoxgloveChannel::Proto { name, schema } => add_proto(sink, name, schema())?,
+                // The telemetry as it is: JSON with its JSON Schema (the ROS 2 profile
+                // wraps it in strings instead).
+                FoxgloveChannel::Json { name, json } => {
+                    sink.add_json_channel(name, &json.title, &json.schema.value())?
+                }
+            }
         }
-        add_proto(sink, "/scan", LaserScan::get_schema())?;
-        add_proto(sink, "/scene", SceneUpdate::get_schema())?;
-        add_proto(sink, "/map", Grid::get_schema())?;
-        add_telemetry_channels(sink)?;
-        add_proto(sink, "/events", Log::get_schema())
+        Ok(())
     }
 
     fn start(&mut self, sink: &mut Sink) -> Result<(), RecordError> {
-        sink.write_proto("/scene", 0, &msg::static_scene(&self.world, 0))
+        sink.write_proto(topic::SCENE, 0, &msg::static_scene(&self.world, 0))
     }
 
     fn sample(&mut self, sink: &mut Sink, ns: u64, s: &Sample) -> Result<(), RecordError> {
         let laser = self.world.laser;
-        sink.write_proto("/tf", ns, &msg::transforms(ns, s, laser.as_ref()))?;
+        sink.write_proto(topic::TF, ns, &msg::transforms(ns, s, laser.as_ref()))?;
         sink.write_proto(
-            "/pose/truth",
+            topic::POSE_TRUTH,
             ns,
             &msg::pose_in_frame(ns, "world", s.pose_in_world),
         )?;
         sink.write_proto(
-            "/pose/odom",
+            topic::POSE_ODOM,
             ns,
             &msg::pose_in_frame(ns, "odom", s.pose_in_odom),
         )?;
         let r = &s.reference;
         let reference = Pose::new(r.position.x, r.position.y, r.heading);
         sink.write_proto(
-            "/pose/reference",
+            topic::POSE_REFERENCE,
             ns,
             &msg::pose_in_frame(ns, "world", reference),
         )?;
@@ -155,7 +126,7 @@ impl Profile for Foxglove {
     }
 
     fn scan(&mut self, sink: &mut Sink, ns: u64, scan: &Scan) -> Result<(), RecordError> {
-        sink.write_proto("/scan", ns, &msg::laser_scan(ns, scan))
+        sink.write_proto(topic::SCAN, ns, &msg::laser_scan(ns, scan))
     }
 
     fn event(
@@ -165,11 +136,11 @@ impl Profile for Foxglove {
         level: Level,
         text: String,
     ) -> Result<(), RecordError> {
-        sink.write_proto("/events", ns, &msg::log(ns, level, text))
+        sink.write_proto(topic::EVENTS, ns, &msg::log(ns, level, text))
     }
 
     fn map(&mut self, sink: &mut Sink, ns: u64, grid: &MapGrid) -> Result<(), RecordError> {
-        sink.write_proto("/map", ns, &msg::map_grid(ns, grid))
+        sink.write_proto(topic::MAP, ns, &msg::map_grid(ns, grid))
     }
 
     fn periodic(

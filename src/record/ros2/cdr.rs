@@ -28,7 +28,7 @@ pub fn decode<T: serde::de::DeserializeOwned>(payload: &[u8]) -> Option<T> {
 
 pub fn write(
     sink: &mut Sink,
-    topic: &'static str,
+    topic: &str,
     ns: u64,
     message: &impl serde::Serialize,
 ) -> Result<(), RecordError> {

@@ -223,8 +223,11 @@ mod tests {
     #[test]
     fn every_logged_type_has_its_definitions_shipped() {
         // schema_text panics on a type with no shipped text: none may be missing.
-        for (_, type_name) in crate::record::ros2::TOPICS {
-            assert!(schema_text(type_name).contains('\n'));
+        use crate::record::topic::{Ros2Channel, Topics};
+        for channel in Topics::builtin().ros2() {
+            if let Ros2Channel::Typed { ty, .. } = channel {
+                assert!(schema_text(ty.name).contains('\n'));
+            }
         }
         assert!(schema_text(crate::record::ros2::STRING_TYPE).ends_with("string data\n"));
     }

@@ -1,19 +1,7 @@
 //! The ROS 2 profile: an MCAP file as `ros2 bag` writes one (header profile `ros2`,
-//! `ros2msg` schemas, CDR payloads), so ROS 2 tools play it.
-//!
-//! | topic | type | what |
-//! |---|---|---|
-//! | `/tf` | tf2_msgs/msg/TFMessage | map → odom (odometry's drift), odom → base_link, each sample |
-//! | `/tf_static` | tf2_msgs/msg/TFMessage | base_link → laser, once (with a laser), latched |
-//! | `/odom` | nav_msgs/msg/Odometry | the pose by odometry, in odom |
-//! | `/ground_truth` | nav_msgs/msg/Odometry | the true pose, in map |
-//! | `/scan` | sensor_msgs/msg/LaserScan | no return is +inf (REP-117) |
-//! | `/cmd_vel` | geometry_msgs/msg/Twist | what was sent to the robot |
-//! | `/map` | nav_msgs/msg/OccupancyGrid | the obstacle map, in odom, when it grows |
-//! | `/plan` | nav_msgs/msg/Path | the reference at every nTo, once, latched |
-//! | `/clock` | rosgraph_msgs/msg/Clock | simulated time, every 10 ms (nearest whole tick) |
-//! | `/rosout` | rcl_interfaces/msg/Log | the run's events and verdicts |
-//! | `/control`, `/wheels`, `/run/summary` | std_msgs/msg/String | tracksim's JSON telemetry |
+//! `ros2msg` schemas, CDR payloads), so ROS 2 tools play it. Which topics, of which types,
+//! is [`super::topic`]'s table (the JSON telemetry as std_msgs/msg/String); here, what
+//! each message holds.
 //!
 //! Frames follow REP-105: `map` is the world (truth), `odom` where odometry began, and
 //! map → odom is the transform that carries odometry's drift (a localiser's job on a real
@@ -29,6 +17,7 @@ use super::error::RecordError;
 use super::logged;
 use super::profile::{Level, Profile};
 use super::sink::{SchemaSpec, Sink};
+use super::topic::{self, Ros2Channel, Topics, CLOCK_PERIOD_S};
 use crate::map::MapGrid;
 use crate::pose::{rotate, wrap_to_pi, Pose};
 use crate::sensors::laser::Scan;
@@ -37,34 +26,11 @@ use crate::world::World;
 use msg::{Header, Time};
 use std::collections::BTreeMap;
 
-/// The ROS 2 profile's topics and their types, in the order their channels are declared
-/// (the JSON telemetry follows them).
-pub const TOPICS: &[(&str, &str)] = &[
-    ("/tf", "tf2_msgs/msg/TFMessage"),
-    ("/tf_static", "tf2_msgs/msg/TFMessage"),
-    ("/odom", "nav_msgs/msg/Odometry"),
-    ("/ground_truth", "nav_msgs/msg/Odometry"),
-    ("/scan", "sensor_msgs/msg/LaserScan"),
-    ("/cmd_vel", "geometry_msgs/msg/Twist"),
-    ("/map", "nav_msgs/msg/OccupancyGrid"),
-    ("/plan", "nav_msgs/msg/Path"),
-    ("/clock", "rosgraph_msgs/msg/Clock"),
-    ("/rosout", "rcl_interfaces/msg/Log"),
-];
-
 /// The type that carries the JSON telemetry.
 pub const STRING_TYPE: &str = "std_msgs/msg/String";
 
 /// The telemetry channels' metadata key for their messages' JSON Schema.
 pub const JSON_SCHEMA_KEY: &str = "json_schema";
-
-/// Topics published once and latched (transient local), so a late subscriber, RViz
-/// opened after `ros2 bag play` started, still gets them.
-const LATCHED: &[&str] = &["/tf_static", "/plan", "/map"];
-
-/// `/clock` every 10 ms of simulated time (the nearest whole number of ticks, at least
-/// one): finer than any other topic of the log.
-pub const CLOCK_PERIOD_S: f64 = 0.01;
 
 /// At most this many poses in `/plan`: a long run's reference is strided to fit.
 pub const PLAN_MAX_POSES: usize = 5000;
@@ -147,42 +113,34 @@ impl Profile for Ros2 {
         }
     }
 
-    fn declare(&self, sink: &mut Sink) -> Result<(), RecordError> {
-        for &(topic, type_name) in TOPICS {
-            let text = definitions::schema_text(type_name);
+    fn declare(&self, sink: &mut Sink, topics: &Topics) -> Result<(), RecordError> {
+        for channel in topics.ros2() {
             let mut metadata = BTreeMap::new();
+            let (name, type_name, latched) = match &channel {
+                Ros2Channel::Typed { name, ty } => (name.clone(), ty.name, ty.latched),
+                // tracksim's telemetry as JSON text in std_msgs/msg/String: rosbag2 refuses
+                // a bag whose channels mix serialisation formats (sequential_reader.cpp,
+                // check_topics_serialization_formats), so a `json` channel would keep the
+                // whole file from playing. The JSON Schema rides in the channel's metadata.
+                Ros2Channel::Json { name, json } => {
+                    metadata.insert(
+                        JSON_SCHEMA_KEY.to_string(),
+                        serde_json::to_string(&*json.schema.value()).expect("a schema serialises"),
+                    );
+                    (name.clone(), STRING_TYPE, false)
+                }
+            };
             metadata.insert(
                 "offered_qos_profiles".to_string(),
-                definitions::qos_yaml(LATCHED.contains(&topic)),
+                definitions::qos_yaml(latched),
             );
+            let text = definitions::schema_text(type_name);
             let spec = SchemaSpec {
                 name: type_name,
                 encoding: "ros2msg",
                 data: text.as_bytes(),
             };
-            sink.add_channel(topic, spec, "cdr", &metadata)?;
-        }
-        // tracksim's telemetry as JSON text in std_msgs/msg/String: rosbag2 refuses a bag
-        // whose channels mix serialisation formats (sequential_reader.cpp,
-        // check_topics_serialization_formats), so a `json` channel would keep the whole
-        // file from playing. The JSON Schema rides in the channel's metadata.
-        let text = definitions::schema_text(STRING_TYPE);
-        for (topic, _, schema) in super::control::TELEMETRY {
-            let mut metadata = BTreeMap::new();
-            metadata.insert(
-                "offered_qos_profiles".to_string(),
-                definitions::qos_yaml(false),
-            );
-            metadata.insert(
-                JSON_SCHEMA_KEY.to_string(),
-                serde_json::to_string(&schema()).expect("a schema serialises"),
-            );
-            let spec = SchemaSpec {
-                name: STRING_TYPE,
-                encoding: "ros2msg",
-                data: text.as_bytes(),
-            };
-            sink.add_channel(topic, spec, "cdr", &metadata)?;
+            sink.add_channel(name, spec, "cdr", &metadata)?;
         }
         Ok(())
     }
@@ -190,7 +148,7 @@ impl Profile for Ros2 {
     fn telemetry(
         &mut self,
         sink: &mut Sink,
-        topic: &'static str,
+        topic: &str,
         ns: u64,
         json: &str,
     ) -> Result<(), RecordError> {
@@ -203,12 +161,12 @@ impl Profile for Ros2 {
             let tf = msg::TfMessage {
                 transforms: vec![transform(0, "base_link", "laser", Pose::new(x, y, theta))],
             };
-            cdr::write(sink, "/tf_static", 0, &tf)?;
+            cdr::write(sink, topic::TF_STATIC, 0, &tf)?;
         }
-        cdr::write(sink, "/plan", 0, &plan(&self.world))?;
+        cdr::write(sink, topic::PLAN, 0, &plan(&self.world))?;
         cdr::write(
             sink,
-            "/clock",
+            topic::CLOCK,
             0,
             &msg::Clock {
                 clock: Time::from_ns(0),
@@ -224,7 +182,7 @@ impl Profile for Ros2 {
                 transform(ns, "odom", "base_link", s.pose_in_odom),
             ],
         };
-        cdr::write(sink, "/tf", ns, &tf)?;
+        cdr::write(sink, topic::TF, ns, &tf)?;
         let (odom_twist, truth_twist) = match self.previous {
             Some((t, odom, truth)) if s.t > t => (
                 mean_twist(odom, s.pose_in_odom, s.t - t),
@@ -235,17 +193,22 @@ impl Profile for Ros2 {
         self.previous = Some((s.t, s.pose_in_odom, s.pose_in_world));
         cdr::write(
             sink,
-            "/odom",
+            topic::ODOM,
             ns,
             &Self::odometry(ns, "odom", s.pose_in_odom, odom_twist),
         )?;
         cdr::write(
             sink,
-            "/ground_truth",
+            topic::GROUND_TRUTH,
             ns,
             &Self::odometry(ns, "map", s.pose_in_world, truth_twist),
         )?;
-        cdr::write(sink, "/cmd_vel", ns, &msg::Twist::planar(s.v_out, s.w_out))
+        cdr::write(
+            sink,
+            topic::CMD_VEL,
+            ns,
+            &msg::Twist::planar(s.v_out, s.w_out),
+        )
     }
 
     fn scan(&mut self, sink: &mut Sink, ns: u64, scan: &Scan) -> Result<(), RecordError> {
@@ -254,7 +217,7 @@ impl Profile for Ros2 {
             .iter()
             .map(|&r| logged::range(r, scan.range_max).map_or(f32::INFINITY, |r| r as f32))
             .collect();
-        cdr::write(sink, "/scan", ns, &laser_scan(ns, &self.world, ranges))
+        cdr::write(sink, topic::SCAN, ns, &laser_scan(ns, &self.world, ranges))
     }
 
     fn event(
@@ -264,14 +227,14 @@ impl Profile for Ros2 {
         level: Level,
         text: String,
     ) -> Result<(), RecordError> {
-        cdr::write(sink, "/rosout", ns, &log(ns, level, text))
+        cdr::write(sink, topic::ROSOUT, ns, &log(ns, level, text))
     }
 
     fn tick(&mut self, sink: &mut Sink, now: u64, ns: u64) -> Result<(), RecordError> {
         if now.is_multiple_of(self.clock_ticks) {
             cdr::write(
                 sink,
-                "/clock",
+                topic::CLOCK,
                 ns,
                 &msg::Clock {
                     clock: Time::from_ns(ns),
@@ -282,7 +245,7 @@ impl Profile for Ros2 {
     }
 
     fn map(&mut self, sink: &mut Sink, ns: u64, grid: &MapGrid) -> Result<(), RecordError> {
-        cdr::write(sink, "/map", ns, &occupancy_grid(ns, grid))
+        cdr::write(sink, topic::MAP, ns, &occupancy_grid(ns, grid))
     }
 }
 
