@@ -445,6 +445,44 @@ fn export_refuses_damaged_or_altered_logs_and_leaves_nothing_behind() {
     assert!(!same.exists());
 }
 
+/// A log holding a topic that tracksim does not declare, or one only the ROS 2 profile
+/// has, is refused with the topic named, rather than exported without it.
+#[test]
+fn export_refuses_a_topic_it_does_not_declare_rather_than_drop_it() {
+    let d = dir("undeclared");
+    let good = d.join("good.mcap");
+    record("lab", "kinematic", &good, &[]);
+    for (name, topic) in [("extra", "/extra"), ("clock", "/clock")] {
+        let bad = d.join(format!("{name}.mcap"));
+        // A second event log under `topic`: foxglove.Log in protobuf, one message.
+        altered(&good, &bad, |c| {
+            let (&events, channel) = c
+                .channels
+                .iter()
+                .find(|(_, ch)| ch.topic == "/events")
+                .unwrap();
+            let mut channel = channel.clone();
+            channel.topic = topic.into();
+            let id = c.channels.keys().max().unwrap() + 1;
+            c.channels.insert(id, channel);
+            let k = (0..c.messages.len())
+                .find(|&k| c.messages[k].channel_id == events)
+                .unwrap();
+            let mut message = c.messages[k].clone();
+            message.channel_id = id;
+            c.messages.push(message);
+        });
+        assert_eq!(read_log(&bad).unwrap().counts()[topic], 1, "{topic}");
+        let out_path = d.join(format!("{name}-ros2.mcap"));
+        let out = export(&bad, &out_path);
+        assert_exit(&out, 2);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(&format!("topic {topic} ")), "{topic}: {err}");
+        let part = out_path.with_extension("mcap.part");
+        assert!(!out_path.exists() && !part.exists(), "{topic} left a file");
+    }
+}
+
 #[test]
 fn a_sweep_resumed_in_another_profile_records_its_logs_again() {
     let d = dir("resume");

@@ -1,13 +1,15 @@
 //! `replay LOG --export-ros2 OUT`: a Foxglove-profile log rewritten in the ROS 2 profile,
 //! from the log alone.
 //!
-//! Each topic is rebuilt from what the log holds: the poses, twists and commands from
-//! `/control` (the samples, logged exactly), the scans from `/scan` (already on the logged
-//! range grid, so both profiles' ranges agree), the map from `/map`, the events from
-//! `/events`, the telemetry as it is; the plan and the static transform from the world in
-//! the metadata. Every topic's messages then equal, byte for byte, those of the same run
-//! recorded with `--profile ros2`; only their interleaving in the file differs, since the
-//! samples (`/control`) are logged a control period after their time.
+//! Each topic is rebuilt from what the log holds, as its declaration in [`super::topic`]
+//! says: the poses, twists and commands from `/control` (the samples, logged exactly),
+//! the scans from `/scan` (already on the logged range grid, so both profiles' ranges
+//! agree), the map from `/map`, the events from `/events`, the telemetry as it is; the
+//! plan and the static transform from the world in the metadata. Every topic's messages
+//! then equal, byte for byte, those of the same run recorded with `--profile ros2`; only
+//! their interleaving in the file differs, since the samples (`/control`) are logged a
+//! control period after their time. A topic the table does not declare is refused, not
+//! dropped: the export would silently lose it.
 
 use super::control::{SummaryMessage, WheelsMessage};
 use super::error::RecordError;
@@ -15,7 +17,7 @@ use super::profile::{Level, Profile};
 use super::read::{LogContents, LoggedMessage};
 use super::ros2::{self, Ros2};
 use super::sink::{LogWrite, Sink};
-use super::topic::{Topics, CONTROL, EVENTS, MAP, SCAN, SUMMARY, WHEELS};
+use super::topic::{InRos2, Kind, Topics, CONTROL, EVENTS, MAP, SCAN, SUMMARY, WHEELS};
 use crate::map::MapGrid;
 use crate::pose::Vec2;
 use crate::sim::Sample;
@@ -30,9 +32,13 @@ pub enum ExportError {
     AlreadyRos2,
     #[error("{0}; export a whole log (`--recover OUT` first keeps what is readable)")]
     Damaged(String),
-    #[error("{topic} message at {t_s} s does not decode: {reason}")]
+    #[error("topic {topic} ({encoding}) is not one tracksim declares: the export would drop it")]
+    Undeclared { topic: String, encoding: String },
+    #[error("topic {0} is the ROS 2 profile's, not a Foxglove-profile log's")]
+    NotFoxglove(String),
+    #[error("{topic} message at {t_s} s: {reason}")]
     BadMessage {
-        topic: &'static str,
+        topic: String,
         t_s: f64,
         reason: String,
     },
@@ -53,9 +59,10 @@ pub fn export_ros2<W: LogWrite>(
     if let Some(damage) = contents.damage_text() {
         return Err(ExportError::Damaged(damage));
     }
+    let topics = declared(contents)?;
     let mut sink = Sink::open(out, Ros2::MCAP_PROFILE)?;
     let mut profile = Ros2::new(world);
-    profile.declare(&mut sink, &Topics::builtin())?;
+    profile.declare(&mut sink, &topics)?;
     for (name, metadata) in &contents.metadata {
         let record = mcap::records::Metadata {
             name: name.clone(),
@@ -70,64 +77,39 @@ pub fn export_ros2<W: LogWrite>(
     let last_tick = (world.duration / world.dt).round() as u64;
     let clock_ticks = profile.clock_ticks();
     let mut next_clock = clock_ticks;
+    let mut export = Export {
+        sink: &mut sink,
+        profile: &mut profile,
+        world,
+    };
     for m in &contents.messages {
-        let Some(name) = contents.topic(m.channel_id) else {
-            continue;
-        };
-        let ns = m.log_time;
-        let bad = |topic: &'static str, reason: String| ExportError::BadMessage {
-            topic,
-            t_s: ns as f64 * 1e-9,
+        let name = contents.topic(m.channel_id).unwrap_or("(no channel)");
+        let bad = |reason: String| ExportError::BadMessage {
+            topic: name.to_string(),
+            t_s: m.log_time as f64 * 1e-9,
             reason,
         };
-        if ns > last_tick * dt_ns {
-            return Err(bad("log time", "after the run's end".into()));
+        if m.log_time > last_tick * dt_ns {
+            return Err(bad("logged after the run's end".into()));
         }
         // The clock as the live recorder ticks it: every clock period up to this time.
-        while next_clock <= last_tick && next_clock * dt_ns <= ns {
-            profile.tick(&mut sink, next_clock, next_clock * dt_ns)?;
+        while next_clock <= last_tick && next_clock * dt_ns <= m.log_time {
+            let ns = next_clock * dt_ns;
+            export.profile.tick(export.sink, next_clock, ns)?;
             next_clock += clock_ticks;
         }
-        match name {
-            CONTROL => {
-                let sample: Sample = telemetry(m, CONTROL, &bad)?;
-                profile.sample(&mut sink, ns, &sample)?;
-                profile.telemetry(&mut sink, CONTROL, ns, utf8(m, CONTROL, &bad)?)?;
-            }
-            WHEELS => {
-                telemetry::<WheelsMessage>(m, WHEELS, &bad)?;
-                profile.telemetry(&mut sink, WHEELS, ns, utf8(m, WHEELS, &bad)?)?;
-            }
-            SUMMARY => {
-                telemetry::<SummaryMessage>(m, SUMMARY, &bad)?;
-                let json = utf8(m, SUMMARY, &bad)?;
-                profile.telemetry(&mut sink, SUMMARY, ns, json)?;
-            }
-            SCAN => {
-                let scan = foxglove::messages::LaserScan::decode(m.data.as_slice())
-                    .map_err(|e| bad(SCAN, e.to_string()))?;
-                // Foxglove's NaN (no return) is REP-117's +inf.
-                let ranges = scan
-                    .ranges
-                    .iter()
-                    .map(|&r| if r.is_nan() { f32::INFINITY } else { r as f32 })
-                    .collect();
-                ros2::cdr::write(&mut sink, SCAN, ns, &ros2::laser_scan(ns, world, ranges))?;
-            }
-            EVENTS => {
-                let log = foxglove::messages::Log::decode(m.data.as_slice())
-                    .map_err(|e| bad(EVENTS, e.to_string()))?;
-                let level = Level::try_from(log.level).unwrap_or(Level::Info);
-                profile.event(&mut sink, ns, level, log.message)?;
-            }
-            MAP => {
-                let grid = foxglove::messages::Grid::decode(m.data.as_slice())
-                    .map_err(|e| bad(MAP, e.to_string()))?;
-                let grid = map_of_grid(&grid).ok_or_else(|| bad(MAP, "malformed".into()))?;
-                profile.map(&mut sink, ns, &grid)?;
-            }
-            // Rebuilt from the samples (/tf, poses) or Foxglove's alone (/scene).
-            _ => {}
+        let Some(topic) = topics.get(name) else {
+            return Err(bad("on a channel the log does not declare".into()));
+        };
+        match &topic.kind {
+            Kind::Json(_) => export.telemetry(name, m, &bad)?,
+            Kind::Foxglove {
+                ros2: InRos2::Direct(_) | InRos2::Renamed { .. },
+                ..
+            } => export.convert(name, m, &bad)?,
+            // Rebuilt from other topics (the samples), or left out: the table says which.
+            Kind::Foxglove { .. } => {}
+            Kind::Ros2Only { .. } => return Err(ExportError::NotFoxglove(name.to_string())),
         }
     }
     // The clock to the run's last tick, as the live recorder wrote it.
@@ -143,21 +125,120 @@ pub fn export_ros2<W: LogWrite>(
     Ok(sink.finish::<W>()?)
 }
 
+/// The log's topics, as the table declares them; a channel of any other, or of one only
+/// the ROS 2 profile has, is refused: its messages would be dropped.
+fn declared(contents: &LogContents) -> Result<Topics, ExportError> {
+    let topics = Topics::builtin();
+    for channel in contents.channels.values() {
+        match topics.get(&channel.topic) {
+            Some(t) if t.in_foxglove() => {}
+            Some(_) => return Err(ExportError::NotFoxglove(channel.topic.clone())),
+            None => {
+                return Err(ExportError::Undeclared {
+                    topic: channel.topic.clone(),
+                    encoding: channel.message_encoding.clone(),
+                })
+            }
+        }
+    }
+    Ok(topics)
+}
+
+/// A Foxglove topic that export converts message by message.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Conversion {
+    Scan,
+    Map,
+    Event,
+}
+
+/// How export converts the messages of `topic`, one the ROS 2 profile writes directly or
+/// under another name.
+fn conversion(topic: &str) -> Option<Conversion> {
+    match topic {
+        SCAN => Some(Conversion::Scan),
+        MAP => Some(Conversion::Map),
+        EVENTS => Some(Conversion::Event),
+        _ => None,
+    }
+}
+
+/// The ROS 2 log being written, and what its messages are made from.
+struct Export<'a> {
+    sink: &'a mut Sink,
+    profile: &'a mut Ros2,
+    world: &'a World,
+}
+
+type Bad<'a> = dyn Fn(String) -> ExportError + 'a;
+
+impl Export<'_> {
+    /// A telemetry message, checked and passed through; a sample also makes the topics
+    /// rebuilt from it.
+    fn telemetry(&mut self, name: &str, m: &LoggedMessage, bad: &Bad) -> Result<(), ExportError> {
+        match name {
+            CONTROL => {
+                let sample: Sample = telemetry(m, bad)?;
+                self.profile.sample(self.sink, m.log_time, &sample)?;
+            }
+            WHEELS => {
+                let _: WheelsMessage = telemetry(m, bad)?;
+            }
+            SUMMARY => {
+                let _: SummaryMessage = telemetry(m, bad)?;
+            }
+            _ => {
+                let _: serde_json::Value = telemetry(m, bad)?;
+            }
+        }
+        let json = utf8(m, bad)?;
+        Ok(self.profile.telemetry(self.sink, name, m.log_time, json)?)
+    }
+
+    /// A message of a topic the ROS 2 profile writes directly or renamed.
+    fn convert(&mut self, name: &str, m: &LoggedMessage, bad: &Bad) -> Result<(), ExportError> {
+        let ns = m.log_time;
+        let data = m.data.as_slice();
+        let undecodable = |e: prost::DecodeError| bad(format!("does not decode: {e}"));
+        match conversion(name) {
+            Some(Conversion::Scan) => {
+                let scan = foxglove::messages::LaserScan::decode(data).map_err(undecodable)?;
+                // Foxglove's NaN (no return) is REP-117's +inf.
+                let ranges = scan
+                    .ranges
+                    .iter()
+                    .map(|&r| if r.is_nan() { f32::INFINITY } else { r as f32 })
+                    .collect();
+                let scan = ros2::laser_scan(ns, self.world, ranges);
+                ros2::cdr::write(self.sink, SCAN, ns, &scan)?;
+            }
+            Some(Conversion::Event) => {
+                let log = foxglove::messages::Log::decode(data).map_err(undecodable)?;
+                let level = Level::try_from(log.level).unwrap_or(Level::Info);
+                self.profile.event(self.sink, ns, level, log.message)?;
+            }
+            Some(Conversion::Map) => {
+                let grid = foxglove::messages::Grid::decode(data).map_err(undecodable)?;
+                let grid = map_of_grid(&grid)
+                    .ok_or_else(|| bad("does not decode: not a grid of the obstacle map".into()))?;
+                self.profile.map(self.sink, ns, &grid)?;
+            }
+            None => return Err(bad("no conversion to ROS 2 is written for it".into())),
+        }
+        Ok(())
+    }
+}
+
 /// A telemetry message of the log decoded as a `T`, to refuse one that is not.
 fn telemetry<T: serde::de::DeserializeOwned>(
     m: &LoggedMessage,
-    topic: &'static str,
-    bad: &impl Fn(&'static str, String) -> ExportError,
+    bad: &Bad,
 ) -> Result<T, ExportError> {
-    serde_json::from_slice(&m.data).map_err(|e| bad(topic, e.to_string()))
+    serde_json::from_slice(&m.data).map_err(|e| bad(format!("does not decode: {e}")))
 }
 
-fn utf8<'a>(
-    m: &'a LoggedMessage,
-    topic: &'static str,
-    bad: &impl Fn(&'static str, String) -> ExportError,
-) -> Result<&'a str, ExportError> {
-    std::str::from_utf8(&m.data).map_err(|e| bad(topic, e.to_string()))
+fn utf8<'a>(m: &'a LoggedMessage, bad: &Bad) -> Result<&'a str, ExportError> {
+    std::str::from_utf8(&m.data).map_err(|e| bad(format!("does not decode: {e}")))
 }
 
 /// The obstacle map back from its Foxglove Grid (one UINT8 cell a byte, row-major).
@@ -178,4 +259,23 @@ fn map_of_grid(grid: &foxglove::messages::Grid) -> Option<MapGrid> {
         rows: grid.data.len() / columns,
         occupied: grid.data.iter().map(|&v| v != 0).collect(),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_topic_the_ros2_profile_writes_from_its_own_messages_is_converted() {
+        for t in Topics::builtin().iter() {
+            let converted = matches!(
+                t.kind,
+                Kind::Foxglove {
+                    ros2: InRos2::Direct(_) | InRos2::Renamed { .. },
+                    ..
+                }
+            );
+            assert_eq!(conversion(&t.name).is_some(), converted, "{}", t.name);
+        }
+    }
 }
