@@ -8,7 +8,14 @@ use common::{assert_exit, scratch, tracksim};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
-use tracksim::record::read::{read_log, LogContents};
+use tracksim::record::export::export_ros2;
+use tracksim::record::foxglove::Foxglove;
+use tracksim::record::read::{read_from, read_log, LogContents};
+use tracksim::record::ros2::Ros2;
+use tracksim::record::sink::LogWrite;
+use tracksim::record::topic::{Period, Topics};
+use tracksim::record::{Profile, Recorder};
+use tracksim::sim::{Observer, Sample, SimState};
 
 fn dir(name: &str) -> PathBuf {
     scratch("ros2", name)
@@ -481,6 +488,100 @@ fn export_refuses_a_topic_it_does_not_declare_rather_than_drop_it() {
         let part = out_path.with_extension("mcap.part");
         assert!(!out_path.exists() && !part.exists(), "{topic} left a file");
     }
+}
+
+/// A JSON topic of a sensor's own, declared when the recorder starts.
+const BUMPER: &str = "/sensors/bumper";
+
+fn bumper_schema() -> serde_json::Value {
+    serde_json::json!({
+        "title": "Bumper",
+        "type": "object",
+        "properties": {"t": {"type": "number"}, "pressed": {"type": "boolean"}},
+        "required": ["t", "pressed"]
+    })
+}
+
+/// The recorder, and beside it a sensor that logs its [`BUMPER`] reading every sample.
+struct WithBumper<W: LogWrite, P: Profile>(Recorder<W, P>);
+
+impl<W: LogWrite, P: Profile> Observer for WithBumper<W, P> {
+    fn on_sample(&mut self, s: &Sample, state: &SimState) {
+        self.0.on_sample(s, state);
+        let reading = serde_json::json!({"t": s.t, "pressed": s.t > 10.0});
+        self.0.json(BUMPER, s.tick, &reading);
+    }
+    fn on_sample_complete(&mut self, s: &Sample) {
+        self.0.on_sample_complete(s)
+    }
+    fn on_scan(&mut self, scan: &tracksim::sensors::laser::Scan, state: &SimState) {
+        self.0.on_scan(scan, state)
+    }
+    fn on_tick(&mut self, tick: u64, state: &SimState) {
+        self.0.on_tick(tick, state)
+    }
+    fn on_end(&mut self, state: &SimState) {
+        self.0.on_end(state)
+    }
+    fn should_stop(&self) -> bool {
+        self.0.should_stop()
+    }
+}
+
+/// `world` recorded in profile `P` with the bumper's topic, in memory.
+fn record_with_bumper<P: Profile>(world: &tracksim::world::World) -> LogContents {
+    let mut topics = Topics::builtin();
+    topics
+        .declare_json(BUMPER, "Bumper", bumper_schema(), Period::EveryTo)
+        .unwrap();
+    let sink = std::io::Cursor::new(Vec::new());
+    let recorder = Recorder::<_, P>::start_with(world, topics, sink, None).unwrap();
+    let mut observer = WithBumper(recorder);
+    let outcome = tracksim::run::run_with(world, &mut observer);
+    let (sink, counts) = observer.0.finish(&outcome.trace, &outcome.report).unwrap();
+    assert_eq!(counts[BUMPER], outcome.trace.samples.len() as u64);
+    let bytes = sink.into_inner();
+    read_from(std::io::Cursor::new(&bytes), bytes.len() as u64).unwrap()
+}
+
+/// A JSON topic declared at run time goes out as the built-in telemetry does: `json` with
+/// its JSON Schema in the Foxglove profile, a std_msgs/msg/String with the schema in its
+/// channel's metadata in the ROS 2 profile; and an export passes it through, equal to
+/// the ROS 2 recording's.
+#[test]
+fn a_json_topic_declared_at_run_time_is_logged_in_both_profiles_and_exported() {
+    let world = tracksim::world::load("line").unwrap();
+    let foxglove = record_with_bumper::<Foxglove>(&world);
+    let ros2 = record_with_bumper::<Ros2>(&world);
+    let channel = |c: &LogContents| {
+        let ch = c.channels.values().find(|ch| ch.topic == BUMPER).unwrap();
+        (ch.clone(), c.schemas[&ch.schema_id].clone())
+    };
+    let (ch, schema) = channel(&foxglove);
+    assert_eq!(
+        (ch.message_encoding.as_str(), schema.encoding.as_str()),
+        ("json", "jsonschema")
+    );
+    assert_eq!(schema.name, "Bumper");
+    let logged: serde_json::Value = serde_json::from_slice(&schema.data).unwrap();
+    assert_eq!(logged, bumper_schema());
+    let first: serde_json::Value =
+        serde_json::from_slice(&foxglove.on(BUMPER).next().unwrap().data).unwrap();
+    assert_eq!(first, serde_json::json!({"t": 0.0, "pressed": false}));
+
+    let (ch, schema) = channel(&ros2);
+    assert_eq!(schema.name, "std_msgs/msg/String");
+    let in_metadata: serde_json::Value = serde_json::from_str(&ch.metadata["json_schema"]).unwrap();
+    assert_eq!(in_metadata, bumper_schema());
+    let decoded = decode_all(&ros2);
+    assert_eq!(decoded[BUMPER].len(), foxglove.on(BUMPER).count());
+
+    let memory = std::io::Cursor::new(Vec::new());
+    let (memory, _) = export_ros2(&foxglove, &world, memory).unwrap();
+    let bytes = memory.into_inner();
+    let exported = read_from(std::io::Cursor::new(&bytes), bytes.len() as u64).unwrap();
+    assert_eq!(streams(&exported), streams(&ros2));
+    assert_eq!(channel(&exported), channel(&ros2));
 }
 
 #[test]

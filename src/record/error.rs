@@ -1,6 +1,6 @@
 //! What recording can fail at. Its own file, at the bottom of `record/`: every part of the
-//! recorder returns it (the sink, the profiles, the writer thread, the schedule), so it
-//! may import none of them.
+//! recorder returns these (the table of topics, the sink, the profiles, the writer
+//! thread, the schedule), so it may import none of them.
 
 /// Everything the recorder can fail at: the file system, or MCAP encoding.
 #[derive(Debug, thiserror::Error)]
@@ -12,4 +12,18 @@ pub enum RecordError {
     /// A message for a topic whose channel was not declared when the log was opened.
     #[error("writing the log: no channel was declared for {0}")]
     Undeclared(String),
+    /// JSON telemetry for a topic not declared as JSON.
+    #[error("writing the log: {0} is not a JSON topic")]
+    NotJson(String),
+    #[error("writing the log: {0}")]
+    Json(#[from] serde_json::Error),
+}
+
+/// Why a topic cannot be declared.
+#[derive(Debug, thiserror::Error)]
+pub enum TopicError {
+    #[error("topic `{0}`: a topic's name starts with `/`")]
+    NotAbsolute(String),
+    #[error("topic `{0}` is declared already")]
+    Taken(String),
 }

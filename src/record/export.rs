@@ -17,7 +17,7 @@ use super::profile::{Level, Profile};
 use super::read::{LogContents, LoggedMessage};
 use super::ros2::{self, Ros2};
 use super::sink::{LogWrite, Sink};
-use super::topic::{InRos2, Kind, Topics, CONTROL, EVENTS, MAP, SCAN, SUMMARY, WHEELS};
+use super::topic::{InRos2, Kind, Period, Topics, CONTROL, EVENTS, MAP, SCAN, SUMMARY, WHEELS};
 use crate::map::MapGrid;
 use crate::pose::Vec2;
 use crate::sim::Sample;
@@ -36,6 +36,8 @@ pub enum ExportError {
     Undeclared { topic: String, encoding: String },
     #[error("topic {0} is the ROS 2 profile's, not a Foxglove-profile log's")]
     NotFoxglove(String),
+    #[error("topic {topic}: its JSON Schema is refused: {reason}")]
+    BadSchema { topic: String, reason: String },
     #[error("{topic} message at {t_s} s: {reason}")]
     BadMessage {
         topic: String,
@@ -125,21 +127,36 @@ pub fn export_ros2<W: LogWrite>(
     Ok(sink.finish::<W>()?)
 }
 
-/// The log's topics, as the table declares them; a channel of any other, or of one only
-/// the ROS 2 profile has, is refused: its messages would be dropped.
+/// The log's topics: the built-in ones, and the JSON topics its recorder declared at run
+/// time, which the log's channels hold (JSON with a JSON Schema), declared again in the
+/// same order. A channel of any other topic, or of one only the ROS 2 profile has, is
+/// refused: its messages would be dropped.
 fn declared(contents: &LogContents) -> Result<Topics, ExportError> {
-    let topics = Topics::builtin();
+    let mut topics = Topics::builtin();
     for channel in contents.channels.values() {
-        match topics.get(&channel.topic) {
-            Some(t) if t.in_foxglove() => {}
-            Some(_) => return Err(ExportError::NotFoxglove(channel.topic.clone())),
-            None => {
-                return Err(ExportError::Undeclared {
-                    topic: channel.topic.clone(),
-                    encoding: channel.message_encoding.clone(),
-                })
-            }
+        let topic = &channel.topic;
+        match topics.get(topic) {
+            Some(t) if t.in_foxglove() => continue,
+            Some(_) => return Err(ExportError::NotFoxglove(topic.clone())),
+            None => {}
         }
+        let schema = contents.schemas.get(&channel.schema_id);
+        let Some(schema) =
+            schema.filter(|s| channel.message_encoding == "json" && s.encoding == "jsonschema")
+        else {
+            return Err(ExportError::Undeclared {
+                topic: topic.clone(),
+                encoding: channel.message_encoding.clone(),
+            });
+        };
+        let bad_schema = |reason: String| ExportError::BadSchema {
+            topic: topic.clone(),
+            reason,
+        };
+        let json = serde_json::from_slice(&schema.data).map_err(|e| bad_schema(e.to_string()))?;
+        topics
+            .declare_json(topic.clone(), schema.name.clone(), json, Period::AsRecorded)
+            .map_err(|e| bad_schema(e.to_string()))?;
     }
     Ok(topics)
 }

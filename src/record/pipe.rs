@@ -18,7 +18,7 @@ use super::control::{SummaryMessage, WheelsMessage};
 use super::error::RecordError;
 use super::profile::{Level, Profile};
 use super::sink::Sink;
-use super::topic;
+use super::topic::{self, Name};
 use crate::map::MapGrid;
 use crate::pose::Pose;
 use crate::sensors::laser::Scan;
@@ -40,6 +40,8 @@ pub enum Entry {
     Scan(u64, Box<Scan>),
     Wheels(u64, WheelsMessage),
     Summary(u64, Box<SummaryMessage>),
+    /// A message of a JSON topic declared at run time: its topic and its text.
+    Json(u64, Name, String),
     Event(u64, Level, String),
     /// Ticks `from..=to` have ended, with nothing else logged between them.
     Ticks {
@@ -176,6 +178,7 @@ fn write<P: Profile>(
         Entry::Summary(ns, ref summary) => {
             telemetry(sink, profile, json, topic::SUMMARY, ns, summary)
         }
+        Entry::Json(ns, ref topic, ref text) => profile.telemetry(sink, topic, ns, text),
         Entry::Sample(ns, ref sample) => profile.sample(sink, ns, sample),
         Entry::Scan(ns, ref scan) => profile.scan(sink, ns, scan),
         Entry::Event(ns, level, ref text) => profile.event(sink, ns, level, text.clone()),

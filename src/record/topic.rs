@@ -15,6 +15,7 @@
 //! have always had.
 
 use super::control::{control_schema, summary_schema, wheels_schema};
+use super::error::TopicError;
 use foxglove::messages::{FrameTransforms, Grid, LaserScan, Log, PoseInFrame, SceneUpdate};
 use foxglove::Encode;
 use std::borrow::Cow;
@@ -92,6 +93,8 @@ pub enum Period {
     AsTheyHappen,
     AtTheStart,
     AtTheEnd,
+    /// As in the log it is read from: a topic declared at run time, exported.
+    AsRecorded,
 }
 
 /// What a topic is, in each profile.
@@ -474,6 +477,39 @@ impl Topics {
     pub fn get(&self, name: &str) -> Option<&Topic> {
         self.list.iter().find(|t| t.name == name)
     }
+
+    /// Declares a JSON telemetry topic after the others: `name` (`/sensors/bumper`), its
+    /// schema's `title` and its JSON Schema. It goes out as every JSON topic does, in
+    /// both profiles, and an export passes it through. Its name must be new to both
+    /// profiles.
+    pub fn declare_json(
+        &mut self,
+        name: impl Into<Name>,
+        title: impl Into<Name>,
+        schema: serde_json::Value,
+        period: Period,
+    ) -> Result<(), TopicError> {
+        let name = name.into();
+        if !name.starts_with('/') {
+            return Err(TopicError::NotAbsolute(name.into_owned()));
+        }
+        let ros2_names = self
+            .ros2()
+            .map(|c| c.name().to_string())
+            .collect::<Vec<_>>();
+        if self.get(&name).is_some() || ros2_names.iter().any(|n| *n == name) {
+            return Err(TopicError::Taken(name.into_owned()));
+        }
+        self.list.push(Topic {
+            name,
+            period,
+            kind: Kind::Json(Json {
+                title: title.into(),
+                schema: JsonSchema::Given(Arc::new(schema)),
+            }),
+        });
+        Ok(())
+    }
 }
 
 impl std::fmt::Display for Period {
@@ -488,6 +524,7 @@ impl std::fmt::Display for Period {
             Period::AsTheyHappen => write!(f, "as they happen"),
             Period::AtTheStart => write!(f, "once, at the start"),
             Period::AtTheEnd => write!(f, "once, at the end"),
+            Period::AsRecorded => write!(f, "as recorded"),
         }
     }
 }
@@ -589,6 +626,29 @@ mod tests {
                 );
             }
         }
+    }
+
+    #[test]
+    fn a_json_topic_declared_at_run_time_follows_the_others_in_both_profiles() {
+        let mut topics = Topics::builtin();
+        let schema = serde_json::json!({"type": "object"});
+        topics
+            .declare_json("/sensors/bumper", "Bumper", schema.clone(), Period::EveryTo)
+            .unwrap();
+        assert_eq!(foxglove_names(&topics).last().unwrap(), "/sensors/bumper");
+        assert_eq!(ros2_names(&topics).last().unwrap(), "/sensors/bumper");
+        let Some(Ros2Channel::Json { json, .. }) = topics.ros2().last() else {
+            panic!("a JSON channel");
+        };
+        assert_eq!(*json.schema.value(), schema);
+        // A name either profile has is taken (/rosout is /events in ROS 2), and a name
+        // is absolute.
+        for name in ["/sensors/bumper", "/scan", "/rosout", "/clock"] {
+            let e = topics.declare_json(name, "X", schema.clone(), Period::EveryTo);
+            assert!(matches!(e, Err(TopicError::Taken(_))), "{name}");
+        }
+        let e = topics.declare_json("bumper", "X", schema, Period::EveryTo);
+        assert!(matches!(e, Err(TopicError::NotAbsolute(_))));
     }
 
     #[test]

@@ -12,7 +12,7 @@ use super::error::RecordError;
 use super::pipe::{Entry, Pipe};
 use super::profile::{Level, Profile};
 use super::sink::{LogWrite, Sink};
-use super::topic::{Topics, WHEELS_EVERY_CYCLES};
+use super::topic::{Kind, Topics, WHEELS_EVERY_CYCLES};
 use crate::report::RunReport;
 use crate::sensors::laser::Scan;
 use crate::sim::{Observer, Sample, SimState, Trace};
@@ -40,6 +40,8 @@ pub struct Recorder<W: LogWrite, P: Profile> {
     freeze_logged: bool,
     stop: Option<Arc<AtomicBool>>,
     error: Option<RecordError>,
+    /// The log's topics, to take JSON messages only for JSON topics.
+    topics: Topics,
 }
 
 /// Simulated nanoseconds of `tick`.
@@ -48,16 +50,27 @@ fn log_time(tick: u64, dt_ns: u64) -> u64 {
 }
 
 impl<W: LogWrite, P: Profile> Recorder<W, P> {
-    /// Starts a log of `world` in profile `P` on `sink`; `stop` (set by Ctrl-C) ends the
-    /// run early.
+    /// Starts a log of `world` in profile `P` on `sink`, with the built-in topics; `stop`
+    /// (set by Ctrl-C) ends the run early.
     pub fn start(
         world: &World,
         sink: W,
         stop: Option<Arc<AtomicBool>>,
     ) -> Result<Self, RecordError> {
+        Self::start_with(world, Topics::builtin(), sink, stop)
+    }
+
+    /// [`Recorder::start`] with `topics`: the built-in ones and the JSON topics declared
+    /// at run time ([`Topics::declare_json`]), whose messages [`Recorder::json`] takes.
+    pub fn start_with(
+        world: &World,
+        topics: Topics,
+        sink: W,
+        stop: Option<Arc<AtomicBool>>,
+    ) -> Result<Self, RecordError> {
         let mut sink = Sink::open(sink, P::MCAP_PROFILE)?;
         let mut profile = P::new(world);
-        profile.declare(&mut sink, &Topics::builtin())?;
+        profile.declare(&mut sink, &topics)?;
         sink.write_metadata(run_metadata(world))?;
         profile.start(&mut sink)?;
         let dt_ns = (world.dt * 1e9).round() as u64;
@@ -74,7 +87,25 @@ impl<W: LogWrite, P: Profile> Recorder<W, P> {
             freeze_logged: false,
             stop,
             error: None,
+            topics,
         })
+    }
+
+    /// One message of a JSON topic declared at the start, at `tick` · dt: `message` as
+    /// JSON. An error (not a JSON topic, not serialisable) is kept, as a write's is: the
+    /// run stops, and [`Recorder::finish`] reports it.
+    pub fn json(&mut self, topic: &str, tick: u64, message: &impl serde::Serialize) {
+        let name = match self.topics.get(topic) {
+            Some(t) if matches!(t.kind, Kind::Json(_)) => t.name.clone(),
+            _ => return self.keep(Err(RecordError::NotJson(topic.to_string()))),
+        };
+        match serde_json::to_string(message) {
+            Ok(text) => {
+                let ns = log_time(tick, self.dt_ns);
+                self.pipe.push(Entry::Json(ns, name, text));
+            }
+            Err(e) => self.keep(Err(e.into())),
+        }
     }
 
     fn event(&mut self, ns: u64, level: Level, text: String) {
