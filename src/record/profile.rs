@@ -1,4 +1,4 @@
-//! A log's profile: which topics it has and how each message is encoded.
+//! A log's profile: how each message of its topics is encoded.
 //!
 //! [`super::topic`] declares which topics a log has; the [`super::Recorder`] decides
 //! *when* something is logged (every sample, scan and event, the wheels every fourth servo
@@ -94,8 +94,9 @@ pub trait Profile: Sized + Send + 'static {
         text: String,
     ) -> Result<(), RecordError>;
 
-    /// tracksim's JSON telemetry on `topic` (`/control`, `/wheels`, `/run/summary`):
-    /// `json` is the message's JSON text. As it is, unless the profile must wrap it.
+    /// tracksim's JSON telemetry on `topic` (`/control`, `/wheels`, `/run/summary`, and
+    /// those declared at run time): `json` is the message's JSON text. As it is, unless
+    /// the profile must wrap it.
     fn telemetry(
         &mut self,
         sink: &mut Sink,
