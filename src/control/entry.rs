@@ -2,7 +2,8 @@
 //! for a world. The world loader reads and checks each tracker's `[tracker.NAME]` table
 //! through its entry, so a new tracker brings its own table without a line in `world/`.
 
-use super::{LicGains, PoseSource, Tracker, TrackerFault};
+use super::gains::LicGains;
+use super::{PoseSource, Tracker, TrackerFault};
 use crate::names::TrackerName;
 use crate::reference::Reference;
 use crate::robot::RobotSpec;

@@ -16,6 +16,7 @@
 mod diagnostics;
 mod entry;
 pub mod finish;
+mod gains;
 pub mod kanayama;
 pub mod lic;
 pub mod pointahead;
@@ -24,8 +25,9 @@ pub mod pure_pursuit;
 pub use crate::names::TrackerName;
 pub use diagnostics::{tracker_names_schema, Diagnostics};
 pub use entry::{TrackerContext, TrackerEntry, TrackerSettings};
+pub use gains::LicGains;
 pub use kanayama::{KanayamaGains, KanayamaTracker};
-pub use lic::{LicGains, LinearInterpolationTracker};
+pub use lic::LinearInterpolationTracker;
 pub use pointahead::{PointAheadGains, PointAheadTracker};
 pub use pure_pursuit::{PurePursuitGains, PurePursuitTracker};
 

@@ -1,20 +1,23 @@
 //! `replay LOG --export-ros2 OUT`: a Foxglove-profile log rewritten in the ROS 2 profile,
 //! from the log alone.
 //!
-//! Each topic is rebuilt from what the log holds: the poses, twists and commands from
-//! `/control` (the samples, logged exactly), the scans from `/scan` (already on the logged
-//! range grid, so both profiles' ranges agree), the map from `/map`, the events from
-//! `/events`, the telemetry as it is; the plan and the static transform from the world in
-//! the metadata. Every topic's messages then equal, byte for byte, those of the same run
-//! recorded with `--profile ros2`; only their interleaving in the file differs, since the
-//! samples (`/control`) are logged a control period after their time.
+//! Each topic is rebuilt from what the log holds, as its declaration in [`super::topic`]
+//! says: the poses, twists and commands from `/control` (the samples, logged exactly),
+//! the scans from `/scan` (already on the logged range grid, so both profiles' ranges
+//! agree), the map from `/map`, the events from `/events`, the telemetry as it is; the
+//! plan and the static transform from the world in the metadata. Every topic's messages
+//! then equal, byte for byte, those of the same run recorded with `--profile ros2`; only
+//! their interleaving in the file differs, since the samples (`/control`) are logged a
+//! control period after their time. A topic the table does not declare is refused, not
+//! dropped: the export would silently lose it.
 
 use super::control::{SummaryMessage, WheelsMessage};
+use super::error::RecordError;
 use super::profile::{Level, Profile};
 use super::read::{LogContents, LoggedMessage};
 use super::ros2::{self, Ros2};
 use super::sink::{LogWrite, Sink};
-use super::writer::{open_mcap, RecordError};
+use super::topic::{InRos2, Kind, Period, Topics, CONTROL, EVENTS, MAP, SCAN, SUMMARY, WHEELS};
 use crate::map::MapGrid;
 use crate::pose::Vec2;
 use crate::sim::Sample;
@@ -29,9 +32,15 @@ pub enum ExportError {
     AlreadyRos2,
     #[error("{0}; export a whole log (`--recover OUT` first keeps what is readable)")]
     Damaged(String),
-    #[error("{topic} message at {t_s} s does not decode: {reason}")]
+    #[error("topic {topic} ({encoding}) is not one tracksim declares: the export would drop it")]
+    Undeclared { topic: String, encoding: String },
+    #[error("topic {0} is the ROS 2 profile's, not a Foxglove-profile log's")]
+    NotFoxglove(String),
+    #[error("topic {topic}: its JSON Schema is refused: {reason}")]
+    BadSchema { topic: String, reason: String },
+    #[error("{topic} message at {t_s} s: {reason}")]
     BadMessage {
-        topic: &'static str,
+        topic: String,
         t_s: f64,
         reason: String,
     },
@@ -45,16 +54,17 @@ pub fn export_ros2<W: LogWrite>(
     contents: &LogContents,
     world: &World,
     out: W,
-) -> Result<(W, BTreeMap<&'static str, u64>), ExportError> {
+) -> Result<(W, BTreeMap<String, u64>), ExportError> {
     if contents.profile == Ros2::MCAP_PROFILE {
         return Err(ExportError::AlreadyRos2);
     }
     if let Some(damage) = contents.damage_text() {
         return Err(ExportError::Damaged(damage));
     }
-    let mut sink = Sink::new(open_mcap(out, Ros2::MCAP_PROFILE)?);
+    let topics = declared(contents)?;
+    let mut sink = Sink::open(out, Ros2::MCAP_PROFILE)?;
     let mut profile = Ros2::new(world);
-    profile.declare(&mut sink)?;
+    profile.declare(&mut sink, &topics)?;
     for (name, metadata) in &contents.metadata {
         let record = mcap::records::Metadata {
             name: name.clone(),
@@ -69,69 +79,44 @@ pub fn export_ros2<W: LogWrite>(
     let last_tick = (world.duration / world.dt).round() as u64;
     let clock_ticks = profile.clock_ticks();
     let mut next_clock = clock_ticks;
+    let mut export = Export {
+        sink: &mut sink,
+        profile: &mut profile,
+        world,
+    };
     for m in &contents.messages {
-        let Some(topic) = contents.topic(m.channel_id) else {
-            continue;
-        };
-        let ns = m.log_time;
-        let bad = |topic: &'static str, reason: String| ExportError::BadMessage {
-            topic,
-            t_s: ns as f64 * 1e-9,
+        let name = contents.topic(m.channel_id).unwrap_or("(no channel)");
+        let bad = |reason: String| ExportError::BadMessage {
+            topic: name.to_string(),
+            t_s: m.log_time as f64 * 1e-9,
             reason,
         };
-        if ns > last_tick * dt_ns {
-            return Err(bad("log time", "after the run's end".into()));
+        if m.log_time > last_tick * dt_ns {
+            return Err(bad("logged after the run's end".into()));
         }
         // The clock as the live recorder ticks it: every clock period up to this time.
-        while next_clock <= last_tick && next_clock * dt_ns <= ns {
-            profile.tick(&mut sink, next_clock, next_clock * dt_ns)?;
+        while next_clock <= last_tick && next_clock * dt_ns <= m.log_time {
+            let ns = next_clock * dt_ns;
+            export.profile.tick(export.sink, next_clock, ns)?;
             next_clock += clock_ticks;
         }
-        match topic {
-            "/control" => {
-                let sample: Sample = telemetry(m, "/control", &bad)?;
-                profile.sample(&mut sink, ns, &sample)?;
-                profile.telemetry(&mut sink, "/control", ns, utf8(m, "/control", &bad)?)?;
-            }
-            "/wheels" => {
-                telemetry::<WheelsMessage>(m, "/wheels", &bad)?;
-                profile.telemetry(&mut sink, "/wheels", ns, utf8(m, "/wheels", &bad)?)?;
-            }
-            "/run/summary" => {
-                telemetry::<SummaryMessage>(m, "/run/summary", &bad)?;
-                let json = utf8(m, "/run/summary", &bad)?;
-                profile.telemetry(&mut sink, "/run/summary", ns, json)?;
-            }
-            "/scan" => {
-                let scan = foxglove::messages::LaserScan::decode(m.data.as_slice())
-                    .map_err(|e| bad("/scan", e.to_string()))?;
-                // Foxglove's NaN (no return) is REP-117's +inf.
-                let ranges = scan
-                    .ranges
-                    .iter()
-                    .map(|&r| if r.is_nan() { f32::INFINITY } else { r as f32 })
-                    .collect();
-                ros2::cdr::write(&mut sink, "/scan", ns, &ros2::laser_scan(ns, world, ranges))?;
-            }
-            "/events" => {
-                let log = foxglove::messages::Log::decode(m.data.as_slice())
-                    .map_err(|e| bad("/events", e.to_string()))?;
-                let level = Level::try_from(log.level).unwrap_or(Level::Info);
-                profile.event(&mut sink, ns, level, log.message)?;
-            }
-            "/map" => {
-                let grid = foxglove::messages::Grid::decode(m.data.as_slice())
-                    .map_err(|e| bad("/map", e.to_string()))?;
-                let grid = map_of_grid(&grid).ok_or_else(|| bad("/map", "malformed".into()))?;
-                profile.map(&mut sink, ns, &grid)?;
-            }
-            // Rebuilt from the samples (/tf, poses) or Foxglove's alone (/scene).
-            _ => {}
+        let Some(topic) = topics.get(name) else {
+            return Err(bad("on a channel the log does not declare".into()));
+        };
+        match &topic.kind {
+            Kind::Json(_) => export.telemetry(name, m, &bad)?,
+            Kind::Foxglove {
+                ros2: InRos2::Direct(_) | InRos2::Renamed { .. },
+                ..
+            } => export.convert(name, m, &bad)?,
+            // Rebuilt from other topics (the samples), or left out: the table says which.
+            Kind::Foxglove { .. } => {}
+            Kind::Ros2Only { .. } => return Err(ExportError::NotFoxglove(name.to_string())),
         }
     }
     // The clock to the run's last tick, as the live recorder wrote it.
     let ticks = contents
-        .on("/run/summary")
+        .on(SUMMARY)
         .next()
         .and_then(|m| serde_json::from_slice::<SummaryMessage>(&m.data).ok())
         .map_or(0, |s| s.ticks.min(last_tick));
@@ -139,24 +124,138 @@ pub fn export_ros2<W: LogWrite>(
         profile.tick(&mut sink, next_clock, next_clock * dt_ns)?;
         next_clock += clock_ticks;
     }
-    Ok(sink.finish()?)
+    Ok(sink.finish::<W>()?)
+}
+
+/// The log's topics: the built-in ones, and the JSON topics its recorder declared at run
+/// time, which the log's channels hold (JSON with a JSON Schema), declared again in the
+/// same order. A channel of any other topic, or of one only the ROS 2 profile has, is
+/// refused: its messages would be dropped.
+fn declared(contents: &LogContents) -> Result<Topics, ExportError> {
+    let mut topics = Topics::builtin();
+    for channel in contents.channels.values() {
+        let topic = &channel.topic;
+        match topics.get(topic) {
+            Some(t) if t.in_foxglove() => continue,
+            Some(_) => return Err(ExportError::NotFoxglove(topic.clone())),
+            None => {}
+        }
+        let schema = contents.schemas.get(&channel.schema_id);
+        let Some(schema) =
+            schema.filter(|s| channel.message_encoding == "json" && s.encoding == "jsonschema")
+        else {
+            return Err(ExportError::Undeclared {
+                topic: topic.clone(),
+                encoding: channel.message_encoding.clone(),
+            });
+        };
+        let bad_schema = |reason: String| ExportError::BadSchema {
+            topic: topic.clone(),
+            reason,
+        };
+        let json = serde_json::from_slice(&schema.data).map_err(|e| bad_schema(e.to_string()))?;
+        topics
+            .declare_json(topic.clone(), schema.name.clone(), json, Period::AsRecorded)
+            .map_err(|e| bad_schema(e.to_string()))?;
+    }
+    Ok(topics)
+}
+
+/// A Foxglove topic that export converts message by message.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Conversion {
+    Scan,
+    Map,
+    Event,
+}
+
+/// How export converts the messages of `topic`, one the ROS 2 profile writes directly or
+/// under another name.
+fn conversion(topic: &str) -> Option<Conversion> {
+    match topic {
+        SCAN => Some(Conversion::Scan),
+        MAP => Some(Conversion::Map),
+        EVENTS => Some(Conversion::Event),
+        _ => None,
+    }
+}
+
+/// The ROS 2 log being written, and what its messages are made from.
+struct Export<'a> {
+    sink: &'a mut Sink,
+    profile: &'a mut Ros2,
+    world: &'a World,
+}
+
+type Bad<'a> = dyn Fn(String) -> ExportError + 'a;
+
+impl Export<'_> {
+    /// A telemetry message, checked and passed through; a sample also makes the topics
+    /// rebuilt from it.
+    fn telemetry(&mut self, name: &str, m: &LoggedMessage, bad: &Bad) -> Result<(), ExportError> {
+        match name {
+            CONTROL => {
+                let sample: Sample = telemetry(m, bad)?;
+                self.profile.sample(self.sink, m.log_time, &sample)?;
+            }
+            WHEELS => {
+                let _: WheelsMessage = telemetry(m, bad)?;
+            }
+            SUMMARY => {
+                let _: SummaryMessage = telemetry(m, bad)?;
+            }
+            _ => {
+                let _: serde_json::Value = telemetry(m, bad)?;
+            }
+        }
+        let json = utf8(m, bad)?;
+        Ok(self.profile.telemetry(self.sink, name, m.log_time, json)?)
+    }
+
+    /// A message of a topic the ROS 2 profile writes directly or renamed.
+    fn convert(&mut self, name: &str, m: &LoggedMessage, bad: &Bad) -> Result<(), ExportError> {
+        let ns = m.log_time;
+        let data = m.data.as_slice();
+        let undecodable = |e: prost::DecodeError| bad(format!("does not decode: {e}"));
+        match conversion(name) {
+            Some(Conversion::Scan) => {
+                let scan = foxglove::messages::LaserScan::decode(data).map_err(undecodable)?;
+                // Foxglove's NaN (no return) is REP-117's +inf.
+                let ranges = scan
+                    .ranges
+                    .iter()
+                    .map(|&r| if r.is_nan() { f32::INFINITY } else { r as f32 })
+                    .collect();
+                let scan = ros2::laser_scan(ns, self.world, ranges);
+                ros2::cdr::write(self.sink, SCAN, ns, &scan)?;
+            }
+            Some(Conversion::Event) => {
+                let log = foxglove::messages::Log::decode(data).map_err(undecodable)?;
+                let level = Level::try_from(log.level).unwrap_or(Level::Info);
+                self.profile.event(self.sink, ns, level, log.message)?;
+            }
+            Some(Conversion::Map) => {
+                let grid = foxglove::messages::Grid::decode(data).map_err(undecodable)?;
+                let grid = map_of_grid(&grid)
+                    .ok_or_else(|| bad("does not decode: not a grid of the obstacle map".into()))?;
+                self.profile.map(self.sink, ns, &grid)?;
+            }
+            None => return Err(bad("no conversion to ROS 2 is written for it".into())),
+        }
+        Ok(())
+    }
 }
 
 /// A telemetry message of the log decoded as a `T`, to refuse one that is not.
 fn telemetry<T: serde::de::DeserializeOwned>(
     m: &LoggedMessage,
-    topic: &'static str,
-    bad: &impl Fn(&'static str, String) -> ExportError,
+    bad: &Bad,
 ) -> Result<T, ExportError> {
-    serde_json::from_slice(&m.data).map_err(|e| bad(topic, e.to_string()))
+    serde_json::from_slice(&m.data).map_err(|e| bad(format!("does not decode: {e}")))
 }
 
-fn utf8<'a>(
-    m: &'a LoggedMessage,
-    topic: &'static str,
-    bad: &impl Fn(&'static str, String) -> ExportError,
-) -> Result<&'a str, ExportError> {
-    std::str::from_utf8(&m.data).map_err(|e| bad(topic, e.to_string()))
+fn utf8<'a>(m: &'a LoggedMessage, bad: &Bad) -> Result<&'a str, ExportError> {
+    std::str::from_utf8(&m.data).map_err(|e| bad(format!("does not decode: {e}")))
 }
 
 /// The obstacle map back from its Foxglove Grid (one UINT8 cell a byte, row-major).
@@ -177,4 +276,23 @@ fn map_of_grid(grid: &foxglove::messages::Grid) -> Option<MapGrid> {
         rows: grid.data.len() / columns,
         occupied: grid.data.iter().map(|&v| v != 0).collect(),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_topic_the_ros2_profile_writes_from_its_own_messages_is_converted() {
+        for t in Topics::builtin().iter() {
+            let converted = matches!(
+                t.kind,
+                Kind::Foxglove {
+                    ros2: InRos2::Direct(_) | InRos2::Renamed { .. },
+                    ..
+                }
+            );
+            assert_eq!(conversion(&t.name).is_some(), converted, "{}", t.name);
+        }
+    }
 }

@@ -2,18 +2,21 @@
 //! one, and read back safely.
 
 pub mod control;
+pub mod error;
 pub mod export;
 pub mod file;
 pub mod foxglove;
+pub mod logged;
 pub mod pipe;
 pub mod profile;
 pub mod read;
 pub mod ros2;
 pub mod sink;
-pub mod topics;
+pub mod topic;
 pub mod writer;
 
+pub use error::RecordError;
 pub use file::{ClaimError, LogFile};
-pub use foxglove::TOPICS;
 pub use profile::{LogProfile, Profile};
-pub use writer::{RecordError, Recorder, WHEELS_EVERY_CYCLES};
+pub use topic::WHEELS_EVERY_CYCLES;
+pub use writer::Recorder;

@@ -15,9 +15,10 @@
 //! the writing happens (tests compare them).
 
 use super::control::{SummaryMessage, WheelsMessage};
+use super::error::RecordError;
 use super::profile::{Level, Profile};
-use super::sink::{LogWrite, Sink};
-use super::writer::RecordError;
+use super::sink::Sink;
+use super::topic::{self, Name};
 use crate::map::MapGrid;
 use crate::pose::Pose;
 use crate::sensors::laser::Scan;
@@ -34,11 +35,13 @@ pub const BATCHES_QUEUED: usize = 1;
 pub enum Entry {
     /// A control sample: the profile's poses and transforms.
     Sample(u64, Box<Sample>),
-    /// A completed sample: `/control`.
+    /// A completed sample: [`topic::CONTROL`].
     Control(u64, Box<Sample>),
     Scan(u64, Box<Scan>),
     Wheels(u64, WheelsMessage),
     Summary(u64, Box<SummaryMessage>),
+    /// A message of a JSON topic declared at run time: its topic and its text.
+    Json(u64, Name, String),
     Event(u64, Level, String),
     /// Ticks `from..=to` have ended, with nothing else logged between them.
     Ticks {
@@ -57,21 +60,21 @@ pub enum Entry {
     Flush,
 }
 
-type Written<W, P> = Result<(Sink<W>, P), RecordError>;
+type Written<P> = Result<(Sink, P), RecordError>;
 
 /// The simulation's end of the writer thread.
-pub struct Pipe<W: LogWrite, P: Profile> {
+pub struct Pipe<P: Profile> {
     batch: Vec<Entry>,
     to_writer: Option<SyncSender<Vec<Entry>>>,
     /// Batches written, emptied, to fill again.
     written: Receiver<Vec<Entry>>,
-    writer: Option<JoinHandle<Written<W, P>>>,
+    writer: Option<JoinHandle<Written<P>>>,
 }
 
-impl<W: LogWrite, P: Profile> Pipe<W, P> {
+impl<P: Profile> Pipe<P> {
     /// Moves `sink` (its channels declared) and `profile` to a writer thread. `dt_ns`: the
     /// tick, to time the profile's ticks.
-    pub fn start(sink: Sink<W>, profile: P, dt_ns: u64) -> Result<Self, RecordError> {
+    pub fn start(sink: Sink, profile: P, dt_ns: u64) -> Result<Self, RecordError> {
         let (to_writer, batches) = sync_channel(BATCHES_QUEUED);
         let (give_back, written) = channel();
         let writer = std::thread::Builder::new()
@@ -122,12 +125,12 @@ impl<W: LogWrite, P: Profile> Pipe<W, P> {
 
     /// Hands over what is left and waits for the writer to write all of it; the sink and
     /// the profile come back.
-    pub fn finish(mut self) -> Written<W, P> {
+    pub fn finish(mut self) -> Written<P> {
         self.hand_over()?;
         self.join()
     }
 
-    fn join(&mut self) -> Written<W, P> {
+    fn join(&mut self) -> Written<P> {
         self.to_writer = None;
         let writer = self.writer.take().ok_or_else(closed)?;
         writer.join().unwrap_or_else(|_| {
@@ -142,13 +145,13 @@ fn closed() -> RecordError {
 
 /// The writer thread: each batch's entries in order; the batch then goes back to be
 /// emptied. Returns at the first error, which hangs up the channel; the pipe then joins it.
-fn write_batches<W: LogWrite, P: Profile>(
-    mut sink: Sink<W>,
+fn write_batches<P: Profile>(
+    mut sink: Sink,
     mut profile: P,
     dt_ns: u64,
     batches: Receiver<Vec<Entry>>,
     give_back: Sender<Vec<Entry>>,
-) -> Written<W, P> {
+) -> Written<P> {
     let mut json = Vec::with_capacity(4096);
     for batch in batches {
         for entry in &batch {
@@ -160,19 +163,22 @@ fn write_batches<W: LogWrite, P: Profile>(
     Ok((sink, profile))
 }
 
-fn write<W: LogWrite, P: Profile>(
-    sink: &mut Sink<W>,
+fn write<P: Profile>(
+    sink: &mut Sink,
     profile: &mut P,
     json: &mut Vec<u8>,
     dt_ns: u64,
     entry: &Entry,
 ) -> Result<(), RecordError> {
     match *entry {
-        Entry::Control(ns, ref sample) => telemetry(sink, profile, json, "/control", ns, sample),
-        Entry::Wheels(ns, ref wheels) => telemetry(sink, profile, json, "/wheels", ns, wheels),
-        Entry::Summary(ns, ref summary) => {
-            telemetry(sink, profile, json, "/run/summary", ns, summary)
+        Entry::Control(ns, ref sample) => {
+            telemetry(sink, profile, json, topic::CONTROL, ns, sample)
         }
+        Entry::Wheels(ns, ref wheels) => telemetry(sink, profile, json, topic::WHEELS, ns, wheels),
+        Entry::Summary(ns, ref summary) => {
+            telemetry(sink, profile, json, topic::SUMMARY, ns, summary)
+        }
+        Entry::Json(ns, ref topic, ref text) => profile.telemetry(sink, topic, ns, text),
         Entry::Sample(ns, ref sample) => profile.sample(sink, ns, sample),
         Entry::Scan(ns, ref scan) => profile.scan(sink, ns, scan),
         Entry::Event(ns, level, ref text) => profile.event(sink, ns, level, text.clone()),
@@ -194,11 +200,11 @@ fn write<W: LogWrite, P: Profile>(
 }
 
 /// tracksim's JSON telemetry: `message` as JSON, in the profile's wrapping.
-fn telemetry<W: LogWrite, P: Profile>(
-    sink: &mut Sink<W>,
+fn telemetry<P: Profile>(
+    sink: &mut Sink,
     profile: &mut P,
     json: &mut Vec<u8>,
-    topic: &'static str,
+    topic: &str,
     ns: u64,
     message: &impl serde::Serialize,
 ) -> Result<(), RecordError> {

@@ -1,8 +1,9 @@
-//! A log's profile: which topics it has and how each message is encoded.
+//! A log's profile: how each message of its topics is encoded.
 //!
-//! The [`super::Recorder`] decides *when* something is logged (every sample, scan and
-//! event, the wheels every fourth servo cycle, the scene and map every second); a profile
-//! decides *what* goes out for it. Two profiles:
+//! [`super::topic`] declares which topics a log has; the [`super::Recorder`] decides
+//! *when* something is logged (every sample, scan and event, the wheels every fourth servo
+//! cycle, the scene and map every second); a profile decides *what* goes out for it.
+//! Two profiles:
 //! - [`super::foxglove::Foxglove`] (the default): Foxglove's well-known protobuf schemas,
 //!   for the Foxglove app and the shipped layout;
 //! - [`super::ros2::Ros2`]: ROS 2 messages in CDR with `ros2msg` schemas, for `ros2 bag`.
@@ -10,8 +11,9 @@
 //! Both carry tracksim's own telemetry (`/control`, `/wheels`, `/run/summary`) as JSON, so
 //! `tracksim replay` reads either.
 
-use super::sink::{LogWrite, Sink};
-use super::writer::RecordError;
+use super::error::RecordError;
+use super::sink::Sink;
+use super::topic::Topics;
 use crate::map::MapGrid;
 use crate::pose::Pose;
 use crate::sensors::laser::Scan;
@@ -71,42 +73,34 @@ pub trait Profile: Sized + Send + 'static {
 
     fn new(world: &World) -> Self;
 
-    /// Declares every channel, the telemetry's among them.
-    fn declare<W: LogWrite>(&self, sink: &mut Sink<W>) -> Result<(), RecordError>;
+    /// Declares its channels for `topics`, the telemetry's among them, in its order
+    /// ([`Topics::foxglove`], [`Topics::ros2`]).
+    fn declare(&self, sink: &mut Sink, topics: &Topics) -> Result<(), RecordError>;
 
     /// At t = 0, before any sample.
-    fn start<W: LogWrite>(&mut self, sink: &mut Sink<W>) -> Result<(), RecordError>;
+    fn start(&mut self, sink: &mut Sink) -> Result<(), RecordError>;
 
     /// A control sample at its time `ns`.
-    fn sample<W: LogWrite>(
-        &mut self,
-        sink: &mut Sink<W>,
-        ns: u64,
-        sample: &Sample,
-    ) -> Result<(), RecordError>;
+    fn sample(&mut self, sink: &mut Sink, ns: u64, sample: &Sample) -> Result<(), RecordError>;
 
-    fn scan<W: LogWrite>(
-        &mut self,
-        sink: &mut Sink<W>,
-        ns: u64,
-        scan: &Scan,
-    ) -> Result<(), RecordError>;
+    fn scan(&mut self, sink: &mut Sink, ns: u64, scan: &Scan) -> Result<(), RecordError>;
 
     /// A line for the run's event log.
-    fn event<W: LogWrite>(
+    fn event(
         &mut self,
-        sink: &mut Sink<W>,
+        sink: &mut Sink,
         ns: u64,
         level: Level,
         text: String,
     ) -> Result<(), RecordError>;
 
-    /// tracksim's JSON telemetry on `topic` (`/control`, `/wheels`, `/run/summary`):
-    /// `json` is the message's JSON text. As it is, unless the profile must wrap it.
-    fn telemetry<W: LogWrite>(
+    /// tracksim's JSON telemetry on `topic` (`/control`, `/wheels`, `/run/summary`, and
+    /// those declared at run time): `json` is the message's JSON text. As it is, unless
+    /// the profile must wrap it.
+    fn telemetry(
         &mut self,
-        sink: &mut Sink<W>,
-        topic: &'static str,
+        sink: &mut Sink,
+        topic: &str,
         ns: u64,
         json: &str,
     ) -> Result<(), RecordError> {
@@ -114,29 +108,19 @@ pub trait Profile: Sized + Send + 'static {
     }
 
     /// The obstacle map, each second it grew and at the end if it grew since.
-    fn map<W: LogWrite>(
-        &mut self,
-        sink: &mut Sink<W>,
-        ns: u64,
-        grid: &MapGrid,
-    ) -> Result<(), RecordError>;
+    fn map(&mut self, sink: &mut Sink, ns: u64, grid: &MapGrid) -> Result<(), RecordError>;
 
     /// After tick `now` − 1, at `ns` = now · dt.
-    fn tick<W: LogWrite>(
-        &mut self,
-        _sink: &mut Sink<W>,
-        _now: u64,
-        _ns: u64,
-    ) -> Result<(), RecordError> {
+    fn tick(&mut self, _sink: &mut Sink, _now: u64, _ns: u64) -> Result<(), RecordError> {
         Ok(())
     }
 
     /// Every simulated second, and once more at the end (`last`): what changes slowly,
     /// such as a scene. `obstacles`: the movable obstacles' poses, where the world has a
     /// scene; `map_grew`: whether the obstacle map grew since the last call.
-    fn periodic<W: LogWrite>(
+    fn periodic(
         &mut self,
-        _sink: &mut Sink<W>,
+        _sink: &mut Sink,
         _ns: u64,
         _obstacles: Option<&[Pose]>,
         _last: bool,

@@ -3,14 +3,22 @@
 //! A profile declares its channels here and writes encoded messages by topic; the sink
 //! numbers them, counts them, and reuses one buffer for every encoding. During a run it
 //! lives on the writer thread ([`super::pipe`]).
+//!
+//! The sink holds what it writes to boxed, so it has no type parameter, and neither do
+//! the profiles' methods that take it; the writer comes back as itself when the log is
+//! finished ([`Sink::finish`]). Only MCAP's chunk writes go through the box, a few a
+//! second.
 
-use super::writer::RecordError;
+use super::error::RecordError;
+use super::topic::Name;
 use mcap::records::{MessageHeader, Metadata};
+use std::any::Any;
 use std::collections::BTreeMap;
 use std::io::{Seek, Write};
 
-/// What a log can be written to: a file, or memory; it moves to the writer thread.
-pub trait LogWrite: Write + Seek + Send + 'static {}
+/// What a log can be written to: a file, or memory; it moves to the writer thread, and
+/// is handed back as its own type at the end (`Any`).
+pub trait LogWrite: Write + Seek + Send + Any {}
 impl<W: Write + Seek + Send + 'static> LogWrite for W {}
 
 /// A schema as MCAP stores it: its name, its encoding (`protobuf`, `jsonschema`,
@@ -21,27 +29,38 @@ pub struct SchemaSpec<'a> {
     pub data: &'a [u8],
 }
 
-pub struct Sink<W: LogWrite> {
-    writer: Option<mcap::Writer<W>>,
-    ids: BTreeMap<&'static str, u16>,
+pub struct Sink {
+    writer: Option<mcap::Writer<Box<dyn LogWrite>>>,
+    ids: BTreeMap<Name, u16>,
     sequence: u32,
     /// Messages written per topic.
-    pub counts: BTreeMap<&'static str, u64>,
+    counts: BTreeMap<Name, u64>,
     buffer: Vec<u8>,
 }
 
-impl<W: LogWrite> Sink<W> {
-    pub fn new(writer: mcap::Writer<W>) -> Self {
-        Self {
-            writer: Some(writer),
+impl Sink {
+    /// A log on `out` with tracksim's options and the header's `profile` ("" or "ros2").
+    pub fn open<W: LogWrite>(out: W, profile: &str) -> Result<Self, RecordError> {
+        let options = mcap::WriteOptions::new()
+            .compression(Some(mcap::Compression::Zstd))
+            .chunk_size(Some(4 * 1024 * 1024))
+            // One thread: a run is one core's work, and the bytes must not depend on the
+            // machine. Level 1: the logs are small anyway, and time matters more.
+            .compression_threads(0)
+            .compression_level(1)
+            .library(format!("tracksim {}", env!("CARGO_PKG_VERSION")))
+            .profile(profile);
+        let out: Box<dyn LogWrite> = Box::new(out);
+        Ok(Self {
+            writer: Some(options.create(out)?),
             ids: BTreeMap::new(),
             sequence: 0,
             counts: BTreeMap::new(),
             buffer: Vec::with_capacity(4096),
-        }
+        })
     }
 
-    fn mcap(&mut self) -> &mut mcap::Writer<W> {
+    fn mcap(&mut self) -> &mut mcap::Writer<Box<dyn LogWrite>> {
         self.writer
             .as_mut()
             .expect("a sink is written before it is finished")
@@ -55,15 +74,15 @@ impl<W: LogWrite> Sink<W> {
     /// Declares `topic` with its schema, message encoding and channel metadata.
     pub fn add_channel(
         &mut self,
-        topic: &'static str,
+        topic: Name,
         schema: SchemaSpec<'_>,
         message_encoding: &str,
         metadata: &BTreeMap<String, String>,
     ) -> Result<(), RecordError> {
         let w = self.mcap();
         let sid = w.add_schema(schema.name, schema.encoding, schema.data)?;
-        let id = w.add_channel(sid, topic, message_encoding, metadata)?;
-        self.ids.insert(topic, id);
+        let id = w.add_channel(sid, &topic, message_encoding, metadata)?;
+        self.ids.insert(topic.clone(), id);
         self.counts.insert(topic, 0);
         Ok(())
     }
@@ -71,7 +90,7 @@ impl<W: LogWrite> Sink<W> {
     /// Declares a JSON channel whose schema is `schema` (a JSON Schema).
     pub fn add_json_channel(
         &mut self,
-        topic: &'static str,
+        topic: Name,
         title: &str,
         schema: &serde_json::Value,
     ) -> Result<(), RecordError> {
@@ -85,13 +104,11 @@ impl<W: LogWrite> Sink<W> {
     }
 
     /// Writes one message of `topic` at simulated time `time_ns` (log and publish time).
-    pub fn write_raw(
-        &mut self,
-        topic: &'static str,
-        time_ns: u64,
-        data: &[u8],
-    ) -> Result<(), RecordError> {
-        let channel_id = self.ids[topic];
+    pub fn write_raw(&mut self, topic: &str, time_ns: u64, data: &[u8]) -> Result<(), RecordError> {
+        let channel_id = *self
+            .ids
+            .get(topic)
+            .ok_or_else(|| RecordError::Undeclared(topic.to_string()))?;
         self.sequence += 1;
         let header = MessageHeader {
             channel_id,
@@ -102,14 +119,16 @@ impl<W: LogWrite> Sink<W> {
         if let Some(w) = self.writer.as_mut() {
             w.write_to_known_channel(&header, data)?;
         }
-        *self.counts.get_mut(topic).expect("declared topic") += 1;
+        if let Some(count) = self.counts.get_mut(topic) {
+            *count += 1;
+        }
         Ok(())
     }
 
     /// Encodes into the reused buffer with `encode`, then writes it.
     pub fn write_with(
         &mut self,
-        topic: &'static str,
+        topic: &str,
         time_ns: u64,
         encode: impl FnOnce(&mut Vec<u8>),
     ) -> Result<(), RecordError> {
@@ -123,7 +142,7 @@ impl<W: LogWrite> Sink<W> {
 
     pub fn write_proto(
         &mut self,
-        topic: &'static str,
+        topic: &str,
         time_ns: u64,
         message: &impl foxglove::Encode,
     ) -> Result<(), RecordError> {
@@ -140,10 +159,16 @@ impl<W: LogWrite> Sink<W> {
         Ok(())
     }
 
-    /// Ends the file: the summary section and the footer. Returns the sink's writer.
-    pub fn finish(mut self) -> Result<(W, BTreeMap<&'static str, u64>), RecordError> {
+    /// Ends the file: the summary section and the footer. Returns the writer the sink was
+    /// opened on, `W`, and the messages written per topic.
+    pub fn finish<W: LogWrite>(mut self) -> Result<(W, BTreeMap<String, u64>), RecordError> {
         let mut writer = self.writer.take().expect("finished once");
         writer.finish()?;
-        Ok((writer.into_inner(), self.counts))
+        let out: Box<dyn Any> = writer.into_inner();
+        let out = out
+            .downcast::<W>()
+            .expect("a sink is finished as the writer it was opened on");
+        let counts = self.counts.into_iter();
+        Ok((*out, counts.map(|(t, n)| (t.into_owned(), n)).collect()))
     }
 }

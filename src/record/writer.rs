@@ -8,32 +8,28 @@
 //! the same bytes. The run's wall time is therefore not in the log at all.
 
 use super::control::{SummaryMessage, WheelsMessage};
-use super::foxglove::Foxglove;
+use super::error::RecordError;
 use super::pipe::{Entry, Pipe};
 use super::profile::{Level, Profile};
 use super::sink::{LogWrite, Sink};
+use super::topic::{Kind, Topics, WHEELS_EVERY_CYCLES};
 use crate::report::RunReport;
 use crate::sensors::laser::Scan;
 use crate::sim::{Observer, Sample, SimState, Trace};
 use crate::world::World;
 use mcap::records::Metadata;
 use std::collections::BTreeMap;
+use std::marker::PhantomData;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
-/// Everything the recorder can fail at: the file system, or MCAP encoding.
-#[derive(Debug, thiserror::Error)]
-pub enum RecordError {
-    #[error("writing the log: {0}")]
-    Mcap(#[from] mcap::McapError),
-    #[error("writing the log: {0}")]
-    Io(#[from] std::io::Error),
-}
-
-/// Writes one run in profile `P` (Foxglove's unless said). Create it before the run,
-/// hand it to the loop, then [`Recorder::finish`].
-pub struct Recorder<W: LogWrite, P: Profile = Foxglove> {
-    pipe: Pipe<W, P>,
+/// Writes one run in profile `P`, which the caller names (`Recorder::<_, Foxglove>`): the
+/// schedule knows no profile. Create it before the run, hand it to the loop, then
+/// [`Recorder::finish`].
+pub struct Recorder<W: LogWrite, P: Profile> {
+    pipe: Pipe<P>,
+    /// What the log is written to, handed back by [`Recorder::finish`].
+    out: PhantomData<fn() -> W>,
     world: World,
     dt_ns: u64,
     flush_ticks: u64,
@@ -44,6 +40,8 @@ pub struct Recorder<W: LogWrite, P: Profile = Foxglove> {
     freeze_logged: bool,
     stop: Option<Arc<AtomicBool>>,
     error: Option<RecordError>,
+    /// The log's topics, to take JSON messages only for JSON topics.
+    topics: Topics,
 }
 
 /// Simulated nanoseconds of `tick`.
@@ -51,29 +49,34 @@ fn log_time(tick: u64, dt_ns: u64) -> u64 {
     tick * dt_ns
 }
 
-impl<W: LogWrite> Recorder<W> {
-    /// Starts a Foxglove-profile log of `world` on `sink`; `stop` (set by Ctrl-C) ends the
-    /// run early.
-    pub fn new(world: &World, sink: W, stop: Option<Arc<AtomicBool>>) -> Result<Self, RecordError> {
-        Self::start(world, sink, stop)
-    }
-}
-
 impl<W: LogWrite, P: Profile> Recorder<W, P> {
-    /// Starts a log of `world` in profile `P` on `sink`.
+    /// Starts a log of `world` in profile `P` on `sink`, with the built-in topics; `stop`
+    /// (set by Ctrl-C) ends the run early.
     pub fn start(
         world: &World,
         sink: W,
         stop: Option<Arc<AtomicBool>>,
     ) -> Result<Self, RecordError> {
-        let mut sink = Sink::new(open_mcap(sink, P::MCAP_PROFILE)?);
+        Self::start_with(world, Topics::builtin(), sink, stop)
+    }
+
+    /// [`Recorder::start`] with `topics`: the built-in ones and the JSON topics declared
+    /// at run time ([`Topics::declare_json`]), whose messages [`Recorder::json`] takes.
+    pub fn start_with(
+        world: &World,
+        topics: Topics,
+        sink: W,
+        stop: Option<Arc<AtomicBool>>,
+    ) -> Result<Self, RecordError> {
+        let mut sink = Sink::open(sink, P::MCAP_PROFILE)?;
         let mut profile = P::new(world);
-        profile.declare(&mut sink)?;
+        profile.declare(&mut sink, &topics)?;
         sink.write_metadata(run_metadata(world))?;
         profile.start(&mut sink)?;
         let dt_ns = (world.dt * 1e9).round() as u64;
         Ok(Self {
             pipe: Pipe::start(sink, profile, dt_ns)?,
+            out: PhantomData,
             world: world.clone(),
             dt_ns,
             // Every simulated second, or every tick where a tick is longer than that.
@@ -84,7 +87,25 @@ impl<W: LogWrite, P: Profile> Recorder<W, P> {
             freeze_logged: false,
             stop,
             error: None,
+            topics,
         })
+    }
+
+    /// One message of a JSON topic declared at the start, at `tick` · dt: `message` as
+    /// JSON. An error (not a JSON topic, not serialisable) is kept, as a write's is: the
+    /// run stops, and [`Recorder::finish`] reports it.
+    pub fn json(&mut self, topic: &str, tick: u64, message: &impl serde::Serialize) {
+        let name = match self.topics.get(topic) {
+            Some(t) if matches!(t.kind, Kind::Json(_)) => t.name.clone(),
+            _ => return self.keep(Err(RecordError::NotJson(topic.to_string()))),
+        };
+        match serde_json::to_string(message) {
+            Ok(text) => {
+                let ns = log_time(tick, self.dt_ns);
+                self.pipe.push(Entry::Json(ns, name, text));
+            }
+            Err(e) => self.keep(Err(e.into())),
+        }
     }
 
     fn event(&mut self, ns: u64, level: Level, text: String) {
@@ -179,7 +200,7 @@ impl<W: LogWrite, P: Profile> Recorder<W, P> {
         mut self,
         trace: &Trace,
         report: &RunReport,
-    ) -> Result<(W, BTreeMap<&'static str, u64>), RecordError> {
+    ) -> Result<(W, BTreeMap<String, u64>), RecordError> {
         if let Some(e) = self.error.take() {
             return Err(e);
         }
@@ -210,25 +231,8 @@ impl<W: LogWrite, P: Profile> Recorder<W, P> {
             self.event(t, level, text);
         }
         let (sink, _) = self.pipe.finish()?;
-        sink.finish()
+        sink.finish::<W>()
     }
-}
-
-/// An MCAP writer on `sink` with tracksim's options and the header's `profile`.
-pub(crate) fn open_mcap<W: LogWrite>(
-    sink: W,
-    profile: &str,
-) -> Result<mcap::Writer<W>, RecordError> {
-    let options = mcap::WriteOptions::new()
-        .compression(Some(mcap::Compression::Zstd))
-        .chunk_size(Some(4 * 1024 * 1024))
-        // One thread: a run is one core's work, and the bytes must not depend on the
-        // machine. Level 1: the logs are small anyway, and time matters more.
-        .compression_threads(0)
-        .compression_level(1)
-        .library(format!("tracksim {}", env!("CARGO_PKG_VERSION")))
-        .profile(profile);
-    Ok(options.create(sink)?)
 }
 
 /// The `tracksim` metadata record: the resolved world (all a replay or a re-run needs),
@@ -283,8 +287,3 @@ impl<W: LogWrite, P: Profile> Observer for Recorder<W, P> {
             || self.error.is_some()
     }
 }
-
-/// Servo cycles per `/wheels` message: 4, 20 ms on the Pioneer, still ten samples across
-/// the servo's 0.15–0.25 s lag. Every cycle (200 a second) was half a lab log, most of it
-/// MCAP's per-message records and index entries rather than data.
-pub const WHEELS_EVERY_CYCLES: u64 = 4;

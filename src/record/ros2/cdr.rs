@@ -4,8 +4,8 @@
 //! Fast-CDR have it; `cdr-encoding` counts from the start of its own output, so the
 //! header is written before it.
 
-use crate::record::sink::{LogWrite, Sink};
-use crate::record::RecordError;
+use crate::record::error::RecordError;
+use crate::record::sink::Sink;
 use byteorder::LittleEndian;
 
 /// CDR_LE, options 0.
@@ -26,9 +26,9 @@ pub fn decode<T: serde::de::DeserializeOwned>(payload: &[u8]) -> Option<T> {
     (used == body.len()).then_some(value)
 }
 
-pub fn write<W: LogWrite>(
-    sink: &mut Sink<W>,
-    topic: &'static str,
+pub fn write(
+    sink: &mut Sink,
+    topic: &str,
     ns: u64,
     message: &impl serde::Serialize,
 ) -> Result<(), RecordError> {
