@@ -17,6 +17,9 @@ pub enum RecordError {
     NotJson(String),
     #[error("writing the log: {0}")]
     Json(#[from] serde_json::Error),
+    /// A topic that cannot be declared (a sensor whose topic another has).
+    #[error("opening the log: {0}")]
+    Topic(#[from] TopicError),
 }
 
 /// Why a topic cannot be declared.

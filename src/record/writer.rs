@@ -44,20 +44,41 @@ pub struct Recorder<W: LogWrite, P: Profile> {
     topics: Topics,
 }
 
+/// The built-in topics and, for each `[sensors.NAME]` of `world`, its `/sensors/NAME`
+/// with the JSON Schema of its readings, from the sensor's registry entry.
+pub fn sensor_topics(world: &World) -> Result<Topics, RecordError> {
+    let mut topics = Topics::builtin();
+    for name in world.file().sensors.keys() {
+        let Some(entry) = world.registry().sensor(name) else {
+            continue;
+        };
+        topics
+            .declare_json(
+                entry.topic(),
+                format!("tracksim.sensors.{name}"),
+                entry.reading_schema(),
+                super::topic::Period::AsRecorded,
+            )
+            ?;
+    }
+    Ok(topics)
+}
+
 /// Simulated nanoseconds of `tick`.
 fn log_time(tick: u64, dt_ns: u64) -> u64 {
     tick * dt_ns
 }
 
 impl<W: LogWrite, P: Profile> Recorder<W, P> {
-    /// Starts a log of `world` in profile `P` on `sink`, with the built-in topics; `stop`
-    /// (set by Ctrl-C) ends the run early.
+    /// Starts a log of `world` in profile `P` on `sink`, with the built-in topics and one
+    /// JSON topic per sensor of the world's registry (`/sensors/NAME`); `stop` (set by
+    /// Ctrl-C) ends the run early.
     pub fn start(
         world: &World,
         sink: W,
         stop: Option<Arc<AtomicBool>>,
     ) -> Result<Self, RecordError> {
-        Self::start_with(world, Topics::builtin(), sink, stop)
+        Self::start_with(world, sensor_topics(world)?, sink, stop)
     }
 
     /// [`Recorder::start`] with `topics`: the built-in ones and the JSON topics declared
@@ -261,6 +282,16 @@ impl<W: LogWrite, P: Profile> Observer for Recorder<W, P> {
     fn on_sample_complete(&mut self, sample: &Sample) {
         let t = log_time(sample.tick, self.dt_ns);
         self.pipe.push(Entry::Control(t, Box::new(sample.clone())));
+    }
+
+    fn on_reading(
+        &mut self,
+        sensor: &crate::names::SensorName,
+        _t: f64,
+        reading: &serde_json::Value,
+        state: &SimState,
+    ) {
+        self.json(&format!("/sensors/{sensor}"), state.tick, reading);
     }
 
     fn on_scan(&mut self, scan: &Scan, _state: &SimState) {
