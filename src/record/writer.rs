@@ -52,14 +52,12 @@ pub fn sensor_topics(world: &World) -> Result<Topics, RecordError> {
         let Some(entry) = world.registry().sensor(name) else {
             continue;
         };
-        topics
-            .declare_json(
-                entry.topic(),
-                format!("tracksim.sensors.{name}"),
-                entry.reading_schema(),
-                super::topic::Period::AsRecorded,
-            )
-            ?;
+        topics.declare_json(
+            entry.topic(),
+            format!("tracksim.sensors.{name}"),
+            entry.reading_schema(),
+            super::topic::Period::AsRecorded,
+        )?;
     }
     Ok(topics)
 }

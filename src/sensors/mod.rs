@@ -15,6 +15,7 @@
 //! `mod mine;` here). It is then a `[sensors.mine]` table and a logged topic.
 
 mod entry;
+pub mod imu;
 pub mod laser;
 pub mod odometry;
 pub mod sip;
@@ -26,7 +27,7 @@ use crate::scene::Scene;
 
 /// The sensors a registry has beside the laser, in a fixed order: the registry's lines.
 pub fn builtin_sensors() -> Vec<SensorEntry> {
-    Vec::new()
+    vec![imu::entry()]
 }
 
 /// What a sensor may look at, at its instant.
