@@ -121,11 +121,35 @@ pub enum Kind {
     },
 }
 
-/// A JSON topic's schema: its title (the MCAP schema's name) and its JSON Schema.
+/// A JSON topic's schema: its title (the MCAP schema's name) and its JSON Schema; and,
+/// for a topic the recorder writes by itself, what it reads and how often.
 #[derive(Debug, Clone)]
 pub struct Json {
     pub title: Name,
     pub schema: JsonSchema,
+    /// `Some` for a probe: a topic whose messages the recorder reads off the run at its
+    /// period, with nothing else to write for it (a new one is this one declaration).
+    pub probe: Option<Probe>,
+}
+
+/// A topic the recorder writes by itself: at every multiple of its period (`Every`
+/// seconds, to the nearest whole tick, or `EveryTo`), after that tick, the JSON `read`
+/// makes of the run's state.
+#[derive(Debug, Clone, Copy)]
+pub struct Probe {
+    pub read: fn(&crate::world::World, &crate::sim::SimState) -> serde_json::Value,
+}
+
+impl Probe {
+    /// Ticks between messages of a probe written at `period`, on a world's clock; `None`
+    /// for a period a probe cannot have.
+    pub fn ticks(period: Period, world: &crate::world::World) -> Option<u64> {
+        match period {
+            Period::EveryTo => Some(world.to_ticks()),
+            Period::Every(s) => Some(((s / world.dt()).round() as u64).max(1)),
+            _ => None,
+        }
+    }
 }
 
 #[derive(Debug, Clone)]
@@ -339,6 +363,7 @@ static BUILTIN: &[Topic] = &[
         period: Period::EveryTo,
         kind: Kind::Json(Json {
             title: Cow::Borrowed("tracksim.Control"),
+            probe: None,
             schema: JsonSchema::Of(control_schema),
         }),
     },
@@ -347,6 +372,7 @@ static BUILTIN: &[Topic] = &[
         period: Period::ServoCycles(WHEELS_EVERY_CYCLES),
         kind: Kind::Json(Json {
             title: Cow::Borrowed("tracksim.Wheels"),
+            probe: None,
             schema: JsonSchema::Of(wheels_schema),
         }),
     },
@@ -355,6 +381,7 @@ static BUILTIN: &[Topic] = &[
         period: Period::AtTheEnd,
         kind: Kind::Json(Json {
             title: Cow::Borrowed("tracksim.Summary"),
+            probe: None,
             schema: JsonSchema::Of(summary_schema),
         }),
     },
@@ -506,6 +533,7 @@ impl Topics {
             kind: Kind::Json(Json {
                 title: title.into(),
                 schema: JsonSchema::Given(Arc::new(schema)),
+                probe: None,
             }),
         });
         Ok(())

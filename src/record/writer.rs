@@ -42,6 +42,8 @@ pub struct Recorder<W: LogWrite, P: Profile> {
     error: Option<RecordError>,
     /// The log's topics, to take JSON messages only for JSON topics.
     topics: Topics,
+    /// The probes among them: name, ticks between messages, what each reads.
+    probes: Vec<(super::topic::Name, u64, super::topic::Probe)>,
 }
 
 /// The built-in topics and, for each `[sensors.NAME]` of `world`, its `/sensors/NAME`
@@ -60,6 +62,27 @@ pub fn sensor_topics(world: &World) -> Result<Topics, RecordError> {
         )?;
     }
     Ok(topics)
+}
+
+/// The probe topics of `topics` with their periods in ticks of `world`'s clock.
+fn probes_of(
+    topics: &Topics,
+    world: &World,
+) -> Vec<(super::topic::Name, u64, super::topic::Probe)> {
+    topics
+        .iter()
+        .filter_map(|t| match &t.kind {
+            Kind::Json(json) => {
+                let probe = json.probe?;
+                Some((
+                    t.name.clone(),
+                    super::topic::Probe::ticks(t.period, world)?,
+                    probe,
+                ))
+            }
+            _ => None,
+        })
+        .collect()
 }
 
 /// Simulated nanoseconds of `tick`.
@@ -106,6 +129,7 @@ impl<W: LogWrite, P: Profile> Recorder<W, P> {
             freeze_logged: false,
             stop,
             error: None,
+            probes: probes_of(&topics, world),
             topics,
         })
     }
@@ -168,6 +192,12 @@ impl<W: LogWrite, P: Profile> Recorder<W, P> {
         let plant = state.plant.as_ref();
         let now = tick + 1;
         let t = log_time(now, self.dt_ns);
+        for (name, every, probe) in &self.probes {
+            if now.is_multiple_of(*every) {
+                let json = (probe.read)(&self.world, state).to_string();
+                self.pipe.push(Entry::Json(t, name.clone(), json));
+            }
+        }
         if now.is_multiple_of(self.world.pid_ticks * WHEELS_EVERY_CYCLES) {
             if let Some([right, left]) = plant.wheels() {
                 let wheels = WheelsMessage {
