@@ -699,3 +699,60 @@ fn a_run_watched_by_a_clock_records_the_same_log_and_hears_its_time() {
     assert!((heard[0] - 0.1).abs() < 1e-12 && (heard[499] - 50.0).abs() < 1e-9);
     assert!(heard.windows(2).all(|w| w[0] < w[1]));
 }
+
+/// A probe topic, declared with what it reads and how often, is written by the recorder
+/// itself: no other code for it, in either profile.
+#[test]
+fn a_probe_topic_is_one_declaration() {
+    use tracksim::record::topic::{Period, Probe, Topics};
+    let world = world::load("line").unwrap();
+    let declare = || {
+        let mut topics = Topics::builtin();
+        topics
+            .declare_probe(
+                "/distance",
+                "test.Distance",
+                serde_json::json!({"type": "object"}),
+                Period::Every(1.0),
+                Probe {
+                    read: |_, state| serde_json::json!({ "driven_m": state.distance_driven_m }),
+                },
+            )
+            .unwrap();
+        topics
+    };
+    let sink = std::io::Cursor::new(Vec::new());
+    let mut recorder = Recorder::<_, Foxglove>::start_with(&world, declare(), sink, None).unwrap();
+    let outcome = tracksim::run::run_with(&world, &mut recorder).unwrap();
+    let (sink, counts) = recorder.finish(&outcome.trace, &outcome.report).unwrap();
+    let bytes = sink.into_inner();
+    let log = tracksim::record::read::read_from(std::io::Cursor::new(&bytes), bytes.len() as u64)
+        .unwrap();
+    // One a second, after the tick that ends each second: 1 … 32 s.
+    let seconds = world.duration().floor() as u64;
+    assert_eq!(counts["/distance"], seconds);
+    let driven: Vec<f64> = log
+        .on("/distance")
+        .map(|m| {
+            serde_json::from_slice::<serde_json::Value>(&m.data).unwrap()["driven_m"]
+                .as_f64()
+                .unwrap()
+        })
+        .collect();
+    assert!(driven.windows(2).all(|w| w[1] >= w[0]), "{driven:?}");
+    assert_eq!(*driven.last().unwrap(), outcome.trace.distance_driven_m);
+    let times: Vec<u64> = log.on("/distance").map(|m| m.log_time).collect();
+    assert_eq!(times[0], 1_000_000_000);
+    // A probe needs a period the recorder can keep.
+    let mut topics = Topics::builtin();
+    let e = topics.declare_probe(
+        "/x",
+        "X",
+        serde_json::json!({}),
+        Period::AsTheyHappen,
+        Probe {
+            read: |_, _| serde_json::Value::Null,
+        },
+    );
+    assert!(e.is_err());
+}

@@ -29,4 +29,6 @@ pub enum TopicError {
     NotAbsolute(String),
     #[error("topic `{0}` is declared already")]
     Taken(String),
+    #[error("topic `{0}`: a probe is written every To or every so many seconds")]
+    Period(String),
 }

@@ -516,7 +516,33 @@ impl Topics {
         schema: serde_json::Value,
         period: Period,
     ) -> Result<(), TopicError> {
-        let name = name.into();
+        self.declare(name.into(), title.into(), schema, period, None)
+    }
+
+    /// Declares a probe: a JSON topic the recorder writes by itself, every `period`
+    /// (`EveryTo` or `Every(s)`), from what `probe` reads of the run.
+    pub fn declare_probe(
+        &mut self,
+        name: impl Into<Name>,
+        title: impl Into<Name>,
+        schema: serde_json::Value,
+        period: Period,
+        probe: Probe,
+    ) -> Result<(), TopicError> {
+        if !matches!(period, Period::EveryTo | Period::Every(_)) {
+            return Err(TopicError::Period(name.into().into_owned()));
+        }
+        self.declare(name.into(), title.into(), schema, period, Some(probe))
+    }
+
+    fn declare(
+        &mut self,
+        name: Name,
+        title: Name,
+        schema: serde_json::Value,
+        period: Period,
+        probe: Option<Probe>,
+    ) -> Result<(), TopicError> {
         if !name.starts_with('/') {
             return Err(TopicError::NotAbsolute(name.into_owned()));
         }
@@ -531,9 +557,9 @@ impl Topics {
             name,
             period,
             kind: Kind::Json(Json {
-                title: title.into(),
+                title,
                 schema: JsonSchema::Given(Arc::new(schema)),
-                probe: None,
+                probe,
             }),
         });
         Ok(())
