@@ -179,7 +179,7 @@ pub fn evaluate(world: &World, trace: &Trace) -> Metrics {
     Metrics {
         goal_distance_m,
         min_clearance_m: min_of(samples.iter().filter_map(|s| s.clearance_m)),
-        detour_length_m: trace.distance_driven_m - reference_length,
+        detour_length_m: trace.counters.distance_driven_m - reference_length,
         max_error_clear_m: max_of(settled.iter().filter(idle).map(|s| s.error_m)),
         avoider_acted: settled
             .iter()

@@ -157,16 +157,10 @@ fn from_contents(p: &str, contents: LogContents) -> Result<Replay, ReplayError> 
     }
     let trace = Trace {
         samples,
-        stats: summary.stats,
-        odometry_drift_m: summary.odometry_drift_m,
-        distance_driven_m: summary.distance_driven_m,
-        map_cells: summary.map_cells,
-        scans: summary.scans,
-        ticks: summary.ticks,
-        fault: None,
+        counters: summary,
         dt: world.dt,
         to_ticks,
-        interrupted: summary.interrupted,
+        fault: None,
     };
     let mut outcome = judge(&world, trace, 0.0);
     outcome.report.log = Some(p.to_string());

@@ -114,8 +114,8 @@ pub fn record_to_memory(world: &World, profile: LogProfile) -> Result<Vec<u8>, R
 /// The report of a finished trace: of a run just made, or of one read back from a log.
 pub fn judge(world: &World, trace: Trace, wall_time_s: f64) -> RunOutcome {
     let metrics = metrics::evaluate(world, &trace);
-    let criteria = verdicts(world, &metrics, trace.stats.collisions);
-    let status = if trace.interrupted {
+    let criteria = verdicts(world, &metrics, trace.counters.stats.collisions);
+    let status = if trace.counters.interrupted {
         Status::Interrupted
     } else if criteria.iter().all(|v| v.pass) {
         Status::Pass
@@ -133,17 +133,17 @@ pub fn judge(world: &World, trace: Trace, wall_time_s: f64) -> RunOutcome {
         vref_m_per_s: world.reference.vref(),
         to_s: world.to,
         dt_s: world.dt,
-        collisions: trace.stats.collisions,
-        peak_impulse_n_s: trace.stats.peak_impulse_n_s,
-        collision_log: trace.stats.collision_log.clone(),
-        max_slip_m_per_s: trace.stats.max_slip_m_per_s,
-        odometry_drift_m: trace.odometry_drift_m,
+        collisions: trace.counters.stats.collisions,
+        peak_impulse_n_s: trace.counters.stats.peak_impulse_n_s,
+        collision_log: trace.counters.stats.collision_log.clone(),
+        max_slip_m_per_s: trace.counters.stats.max_slip_m_per_s,
+        odometry_drift_m: trace.counters.odometry_drift_m,
         reached_goal: world
             .criteria
             .goal_tolerance_m
             .map(|tol| metrics.goal_distance_m.is_some_and(|d| d <= tol)),
-        scans: trace.scans,
-        map_cells: trace.map_cells,
+        scans: trace.counters.scans,
+        map_cells: trace.counters.map_cells,
         failure_reasons: criteria.iter().filter_map(|v| v.reason.clone()).collect(),
         criteria,
         sim_time_s: trace.sim_time(),
@@ -151,7 +151,7 @@ pub fn judge(world: &World, trace: Trace, wall_time_s: f64) -> RunOutcome {
         log: None,
         tracksim_version: env!("CARGO_PKG_VERSION"),
         steps: trace.samples.len() as u64,
-        ticks: trace.ticks,
+        ticks: trace.counters.ticks,
         metrics,
     };
     let report = report.failed_if_not_finite();

@@ -74,10 +74,11 @@ pub struct Sample {
     pub inter_sample_max_m: Option<f64>,
 }
 
-/// Everything a run produced, sample by sample.
-#[derive(Debug, Clone)]
-pub struct Trace {
-    pub samples: Vec<Sample>,
+/// A run's counters at its end: with the samples, all a report needs. A log keeps them as
+/// its `/run/summary` message, so that a replay judges the run as the run did.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize, schemars::JsonSchema)]
+#[schemars(rename = "SummaryMessage")]
+pub struct RunCounters {
     /// The plant's counters at the end of the run.
     pub stats: PlantStats,
     /// ‖odometry − truth‖ at the end, m.
@@ -86,13 +87,25 @@ pub struct Trace {
     pub distance_driven_m: f64,
     /// Occupied cells of the obstacle map at the end (what the report keeps of it).
     pub map_cells: usize,
+    /// Scans taken.
     pub scans: u64,
     /// Ticks simulated (less than the world's if an observer stopped the run).
     pub ticks: u64,
-    pub dt: f64,
-    pub to_ticks: u64,
     /// Whether an observer stopped the run early.
     pub interrupted: bool,
+}
+
+/// Everything a run produced, sample by sample.
+#[derive(Debug, Clone)]
+pub struct Trace {
+    /// Every control sample.
+    pub samples: Vec<Sample>,
+    /// The counters at the end.
+    pub counters: RunCounters,
+    /// The tick, s.
+    pub dt: f64,
+    /// Ticks per control step.
+    pub to_ticks: u64,
     /// Why the tracker stopped the run, if it did (an external controller's fault).
     pub fault: Option<TrackerFault>,
 }
@@ -100,7 +113,7 @@ pub struct Trace {
 impl Trace {
     /// Simulated time, s.
     pub fn sim_time(&self) -> f64 {
-        self.ticks as f64 * self.dt
+        self.counters.ticks as f64 * self.dt
     }
 }
 
@@ -425,16 +438,18 @@ impl SimState {
         let odometry_drift_m =
             (plant.pose_in_odom().position() - plant.pose_in_world().position()).norm();
         Trace {
-            stats: self.stats(),
+            counters: RunCounters {
+                stats: self.stats(),
+                odometry_drift_m,
+                distance_driven_m: self.distance_driven_m,
+                map_cells: self.map.len(),
+                scans: self.scans,
+                ticks: self.tick.min(self.ticks),
+                interrupted: self.interrupted,
+            },
             samples: self.samples,
-            odometry_drift_m,
-            distance_driven_m: self.distance_driven_m,
-            map_cells: self.map.len(),
-            scans: self.scans,
-            ticks: self.tick.min(self.ticks),
             dt: world.dt(),
             to_ticks: self.to_ticks,
-            interrupted: self.interrupted,
             fault: self.fault,
         }
     }

@@ -92,10 +92,10 @@ fn a_run_replays_to_the_same_report_and_counts() {
     let trace = &outcome.trace;
     assert_eq!(counts["/control"], trace.samples.len() as u64);
     assert_eq!(counts["/tf"], trace.samples.len() as u64);
-    assert_eq!(counts["/scan"], trace.scans);
+    assert_eq!(counts["/scan"], trace.counters.scans);
     assert_eq!(
         counts["/wheels"],
-        trace.ticks / (world.pid_ticks() * tracksim::record::WHEELS_EVERY_CYCLES)
+        trace.counters.ticks / (world.pid_ticks() * tracksim::record::WHEELS_EVERY_CYCLES)
     );
     assert_eq!(counts["/run/summary"], 1);
     // Verdicts (3 criteria) plus the goal event, and no collision events.
@@ -671,7 +671,7 @@ fn the_scene_is_resent_each_second_the_path_sent_once_and_the_map_is_a_grid() {
     let last = contents.on("/map").last().unwrap();
     let grid = Grid::decode(last.data.as_slice()).unwrap();
     let occupied = grid.data.iter().filter(|&&b| b == 100).count();
-    let cells = tracksim::run::run(&world).unwrap().trace.map_cells;
+    let cells = tracksim::run::run(&world).unwrap().trace.counters.map_cells;
     assert_eq!(occupied, cells, "the last grid holds every map cell");
     assert_eq!(grid.data.len() % grid.column_count as usize, 0);
     assert_eq!(grid.frame_id, "odom");
@@ -693,7 +693,7 @@ fn a_run_watched_by_a_clock_records_the_same_log_and_hears_its_time() {
         std::fs::read(&path).unwrap() == unwatched,
         "watching changed the log"
     );
-    assert_eq!(watched.trace.ticks, 50_000);
+    assert_eq!(watched.trace.counters.ticks, 50_000);
     // Every 0.1 s of the 50 s, to the end, from the tick count (no accumulated float).
     assert_eq!(heard.len(), 500);
     assert!((heard[0] - 0.1).abs() < 1e-12 && (heard[499] - 50.0).abs() < 1e-9);
@@ -740,7 +740,10 @@ fn a_probe_topic_is_one_declaration() {
         })
         .collect();
     assert!(driven.windows(2).all(|w| w[1] >= w[0]), "{driven:?}");
-    assert_eq!(*driven.last().unwrap(), outcome.trace.distance_driven_m);
+    assert_eq!(
+        *driven.last().unwrap(),
+        outcome.trace.counters.distance_driven_m
+    );
     let times: Vec<u64> = log.on("/distance").map(|m| m.log_time).collect();
     assert_eq!(times[0], 1_000_000_000);
     // A probe needs a period the recorder can keep.

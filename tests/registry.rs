@@ -337,9 +337,9 @@ fn a_registered_sensor_reads_at_its_period_from_its_own_table() {
     let driven = last["driven_m"].as_f64().unwrap();
     // Sampled once a second, the chord is within a millimetre of the path on a line.
     assert!(
-        (driven - outcome.trace.distance_driven_m).abs() < 1e-3,
+        (driven - outcome.trace.counters.distance_driven_m).abs() < 1e-3,
         "{driven} vs {}",
-        outcome.trace.distance_driven_m
+        outcome.trace.counters.distance_driven_m
     );
     // A period that is not a whole number of ticks is refused, with its position.
     let bad = text.replace("period_s = 1.0", "period_s = 0.0005");

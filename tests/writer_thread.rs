@@ -45,7 +45,7 @@ fn record<W: tracksim::record::sink::LogWrite>(world: &World, sink: W) -> (W, u6
     let mut recorder = Recorder::<_, Foxglove>::start(world, sink, None).unwrap();
     let outcome = tracksim::run::run_with(world, &mut recorder).unwrap();
     let (sink, _) = recorder.finish(&outcome.trace, &outcome.report).unwrap();
-    (sink, outcome.trace.ticks)
+    (sink, outcome.trace.counters.ticks)
 }
 
 /// A writer slower than the simulation holds it back (one batch queued at most) but
@@ -101,9 +101,9 @@ fn a_full_disk_stops_the_run_and_fails_the_finish() {
     let outcome = tracksim::run::run_with(&world, &mut recorder).unwrap();
     let all = (world.duration() / world.dt()).round() as u64;
     assert!(
-        outcome.trace.interrupted && outcome.trace.ticks < all / 2,
+        outcome.trace.counters.interrupted && outcome.trace.counters.ticks < all / 2,
         "ran {} of {all} ticks",
-        outcome.trace.ticks
+        outcome.trace.counters.ticks
     );
     let error = recorder
         .finish(&outcome.trace, &outcome.report)

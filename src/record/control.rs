@@ -7,7 +7,7 @@
 //! The types' doc comments are their JSON Schemas' descriptions, which every log carries:
 //! a word changed in one changes the bytes of every log.
 
-use crate::plant::{PlantStats, WheelTelemetry};
+use crate::plant::WheelTelemetry;
 use serde::{Deserialize, Serialize};
 
 /// One onboard servo cycle, every [`super::WHEELS_EVERY_CYCLES`]th.
@@ -44,17 +44,8 @@ impl From<WheelTelemetry> for WheelInLog {
     }
 }
 
-/// The run's counters at the end: with the `/control` samples, all a report needs.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
-pub struct SummaryMessage {
-    pub stats: PlantStats,
-    pub odometry_drift_m: f64,
-    pub distance_driven_m: f64,
-    pub map_cells: usize,
-    pub scans: u64,
-    pub ticks: u64,
-    pub interrupted: bool,
-}
+/// The run's counters at the end, as `/run/summary` carries them: the trace's own.
+pub type SummaryMessage = crate::sim::RunCounters;
 
 /// The JSON Schemas of the telemetry messages, generated from their types (schemars): what
 /// the log's JSON channels carry, and `schemas/*.schema.json` holds.

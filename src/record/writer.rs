@@ -253,16 +253,8 @@ impl<W: LogWrite, P: Profile> Recorder<W, P> {
         if let Some(e) = self.error.take() {
             return Err(e);
         }
-        let t = log_time(trace.ticks, self.dt_ns);
-        let summary = SummaryMessage {
-            stats: trace.stats.clone(),
-            odometry_drift_m: trace.odometry_drift_m,
-            distance_driven_m: trace.distance_driven_m,
-            map_cells: trace.map_cells,
-            scans: trace.scans,
-            ticks: trace.ticks,
-            interrupted: trace.interrupted,
-        };
+        let t = log_time(trace.counters.ticks, self.dt_ns);
+        let summary: SummaryMessage = trace.counters.clone();
         self.pipe.push(Entry::Summary(t, Box::new(summary)));
         for v in &report.criteria {
             let (level, verdict) = if v.pass {
