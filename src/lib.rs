@@ -1,12 +1,31 @@
 //! tracksim: a testbed for trajectory-tracking controllers of differential-drive robots,
 //! built around the linear-interpolation controller of Scaglia et al. 2010.
 //!
-//! Data flow of one run (see DESIGN.md): a world file is loaded and checked
-//! ([`world`]), the loop of [`sim`] steps a [`plant`] on an integer tick clock and a
-//! [`control::Tracker`] every To, and [`metrics`] and [`report`] turn the trace into the
-//! RunReport that CI reads.
+//! One run, as data (ARCHITECTURE.md in the repository has the whole picture): a world
+//! file is loaded and checked into a [`world::World`] through a [`registry::Registry`]
+//! of trackers, plants and sensors by name; [`sim::Sim`] steps a [`plant::Plant`] on an
+//! integer tick clock and a [`control::Tracker`] every To, the recorder
+//! ([`record`]) watching; [`metrics`] and [`report`] turn the trace into the RunReport
+//! that CI reads. The command line is [`cli`], a library function a user's crate can
+//! call with its own registry.
+//!
+//! ```
+//! use tracksim::prelude::*;
+//!
+//! // The paper's circle on the physics Pioneer, unrecorded.
+//! let world = tracksim::world::load("circle")?.with_overrides(&Overrides {
+//!     plant: Some(PlantName::PHYSICS),
+//!     ..Overrides::default()
+//! })?;
+//! let outcome = run(&world)?;
+//! assert_eq!(outcome.report.status, Status::Pass);
+//! let max_error_mm = 1e3 * outcome.report.metrics.max_error_m.unwrap();
+//! assert!(max_error_mm > 5.0 && max_error_mm < 60.0, "{max_error_mm}");
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
 pub mod avoid;
+pub mod cli;
 pub mod control;
 pub mod figure;
 pub mod map;

@@ -64,9 +64,20 @@ fn secs(ns: u64) -> f64 {
     ns as f64 * 1e-9
 }
 
-/// Reads and judges the log at `path`. Damage after the metadata still gives a replay
-/// (of what came before it); see `contents.damage`.
+/// Reads and judges the log at `path`, its world's names read through the built-in
+/// registry. Damage after the metadata still gives a replay (of what came before it);
+/// see `contents.damage`.
 pub fn load(path: &Path) -> Result<Replay, ReplayError> {
+    load_with(path, &crate::registry::Registry::shared_builtin())
+}
+
+/// [`load`], the world's names read through `registry` (a user's crate's: its trackers
+/// can then be re-run by `verify`). A name it does not have is kept: the log is still
+/// judged and summarised.
+pub fn load_with(
+    path: &Path,
+    registry: &std::sync::Arc<crate::registry::Registry>,
+) -> Result<Replay, ReplayError> {
     let p = path.display().to_string();
     // Opening a FIFO with no writer would block for ever; a device could be endless.
     if std::fs::metadata(path).is_ok_and(|m| !m.is_file()) {
@@ -76,7 +87,7 @@ pub fn load(path: &Path) -> Result<Replay, ReplayError> {
         path: p.clone(),
         source,
     })?;
-    from_contents(&p, contents)
+    from_contents(&p, contents, registry)
 }
 
 /// A telemetry message of `topic`, decoded from its JSON.
@@ -98,7 +109,11 @@ fn telemetry<T: serde::de::DeserializeOwned>(
     serde_json::from_slice(&json).map_err(|e| bad(e.to_string()))
 }
 
-fn from_contents(p: &str, contents: LogContents) -> Result<Replay, ReplayError> {
+fn from_contents(
+    p: &str,
+    contents: LogContents,
+    registry: &std::sync::Arc<crate::registry::Registry>,
+) -> Result<Replay, ReplayError> {
     let Some(meta) = contents.metadata("tracksim") else {
         return Err(match contents.damage_text() {
             Some(damage) => ReplayError::Unreadable {
@@ -113,7 +128,7 @@ fn from_contents(p: &str, contents: LogContents) -> Result<Replay, ReplayError> 
         .cloned()
         .unwrap_or_else(|| "log".into());
     let text = meta.get("world").cloned().unwrap_or_default();
-    let world = world::Loader::builtin()
+    let world = world::Loader::new(registry.clone())
         .for_logs()
         .parse(&name, &format!("{p} (metadata)"), &text)
         .map_err(|source| ReplayError::BadWorld {

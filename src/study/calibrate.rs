@@ -156,6 +156,8 @@ impl Parameter {
 pub struct Calibration<'a> {
     pub world_name: String,
     pub world_text: String,
+    /// The names the world may use.
+    pub registry: std::sync::Arc<crate::registry::Registry>,
     pub sets: Vec<Setting>,
     pub fit: Vec<Parameter>,
     pub seeds: u64,
@@ -236,7 +238,7 @@ impl Calibration<'_> {
             world_name: self.world_name.clone(),
             world_text: self.world_text.clone(),
             sets,
-            registry: crate::registry::Registry::shared_builtin(),
+            registry: self.registry.clone(),
         }
     }
 

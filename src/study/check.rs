@@ -127,12 +127,16 @@ fn once<T: PartialEq + std::fmt::Display>(
 
 /// Every case of `paths`: world by world in the order given, then seed, plant, tracker.
 /// Each world is loaded, and each case's world checked, before any run.
-pub fn suite(paths: &[String], axes: &Axes) -> Result<Vec<Case>, SuiteError> {
+pub fn suite(
+    paths: &[String],
+    axes: &Axes,
+    loader: &world::Loader,
+) -> Result<Vec<Case>, SuiteError> {
     let mut cases = Vec::new();
     let mut seen: std::collections::BTreeMap<String, String> = Default::default();
     for path in paths {
         for source in world_sources(path)? {
-            let world = world::load(&source)?;
+            let world = loader.load(&source)?;
             if let Some(first) = seen.insert(world.name.clone(), source.clone()) {
                 return Err(SuiteError::Twice {
                     name: world.name,

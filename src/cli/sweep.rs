@@ -1,14 +1,14 @@
 //! `tracksim sweep` and `sweep merge`: a grid of runs, tabulated against the paper.
 
+use super::progress;
 use super::{jobs_or_cores, BadInput, Outcome};
-use crate::progress;
+use crate::study::shard::Shard;
+use crate::study::{budget, grid, sweep};
+use crate::world;
 use anyhow::{Context, Result};
 use clap::{Args, Subcommand};
 use std::io::Write;
 use std::path::{Path, PathBuf};
-use tracksim::study::shard::Shard;
-use tracksim::study::{budget, grid, sweep};
-use tracksim::world;
 
 #[derive(Args)]
 #[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
@@ -59,7 +59,7 @@ pub(crate) struct SweepArgs {
     logs: bool,
     /// The logs' profile: foxglove (protobuf, the default) or ros2 (CDR, for ros2 bag).
     #[arg(long, value_name = "foxglove|ros2", requires = "logs")]
-    profile: Option<tracksim::record::LogProfile>,
+    profile: Option<crate::record::LogProfile>,
     /// Print the table as JSON rows instead of Markdown.
     #[arg(long)]
     json: bool,
@@ -82,17 +82,12 @@ pub(crate) struct FigureArgs {
     log_y: bool,
     /// A run whose max error is above this (mm) lost the track: the figure draws it at
     /// its top edge and leaves it out of the mean.
-    #[arg(long, value_name = "MM", default_value_t = tracksim::figure::sweep::LOST_ABOVE_MM)]
+    #[arg(long, value_name = "MM", default_value_t = crate::figure::sweep::LOST_ABOVE_MM)]
     lost_above_mm: f64,
 }
 
 impl FigureArgs {
-    fn parse(
-        &self,
-    ) -> Result<(
-        tracksim::figure::sweep::SweepStyle,
-        Vec<tracksim::figure::Format>,
-    )> {
+    fn parse(&self) -> Result<(crate::figure::sweep::SweepStyle, Vec<crate::figure::Format>)> {
         let formats = super::parse_formats(&self.format)?;
         if !(self.lost_above_mm.is_finite() && self.lost_above_mm > 0.0) {
             return Err(BadInput(format!(
@@ -101,7 +96,7 @@ impl FigureArgs {
             ))
             .into());
         }
-        let style = tracksim::figure::sweep::SweepStyle {
+        let style = crate::figure::sweep::SweepStyle {
             lost_above_mm: self.lost_above_mm,
             log_y: self.log_y,
         };
@@ -113,13 +108,13 @@ impl FigureArgs {
 fn publish(
     out: &Path,
     dirs: &[PathBuf],
-    only: Option<&[tracksim::study::grid::GridPoint]>,
+    only: Option<&[crate::study::grid::GridPoint]>,
     figures: &FigureArgs,
-) -> Result<Vec<tracksim::study::sweep::Row>> {
+    registry: &std::sync::Arc<crate::registry::Registry>,
+) -> Result<Vec<crate::study::sweep::Row>> {
     let (style, formats) = figures.parse()?;
     let results = sweep::gather(dirs, only)?;
-    let registry = tracksim::registry::Registry::shared_builtin();
-    let rows = sweep::write_tables_of(&results, out, &registry)
+    let rows = sweep::write_tables_of(&results, out, registry)
         .with_context(|| format!("writing tables in {}", out.display()))?;
     let study = sweep::StudyRecord::read(dirs);
     let world = study.as_ref().map_or_else(
@@ -129,7 +124,7 @@ fn publish(
         },
         |s| s.world.clone(),
     );
-    tracksim::page::sweep::write(
+    crate::page::sweep::write(
         out,
         &world,
         study.as_ref(),
@@ -137,7 +132,7 @@ fn publish(
         &rows,
         style,
         &formats,
-        &registry,
+        registry,
     )?;
     Ok(rows)
 }
@@ -160,17 +155,17 @@ pub(crate) enum SweepCommand {
     },
 }
 
-fn print_table(rows: &[tracksim::study::sweep::Row], json: bool) -> Result<()> {
+fn print_table(rows: &[crate::study::sweep::Row], json: bool) -> Result<()> {
     let mut out = std::io::stdout().lock();
     if json {
         writeln!(out, "{}", serde_json::to_string_pretty(rows)?)?;
     } else {
-        write!(out, "{}", tracksim::study::sweep::markdown(rows))?;
+        write!(out, "{}", crate::study::sweep::markdown(rows))?;
     }
     Ok(())
 }
 
-pub(crate) fn sweep(mut args: SweepArgs) -> Result<Outcome> {
+pub(crate) fn sweep(mut args: SweepArgs, context: &super::Context) -> Result<Outcome> {
     if let Some(SweepCommand::Merge {
         dirs,
         out,
@@ -178,9 +173,9 @@ pub(crate) fn sweep(mut args: SweepArgs) -> Result<Outcome> {
         figures,
     }) = args.command.take()
     {
-        return merge(&dirs, out, json, &figures);
+        return merge(&dirs, out, json, &figures, context);
     }
-    let plan = plan(&args)?;
+    let plan = plan(&args, context)?;
     if args.budget {
         budget(&plan)
     } else {
@@ -199,12 +194,12 @@ struct Plan {
 
 /// The plan `args` ask for, every flag checked (in the order they were always checked,
 /// so that the first bad one is the one named).
-fn plan(args: &SweepArgs) -> Result<Plan> {
+fn plan(args: &SweepArgs, context: &super::Context) -> Result<Plan> {
     let name = args
         .world
         .as_deref()
         .expect("clap requires it without a subcommand");
-    let world = world::load(name)?;
+    let world = context.loader().load(name)?;
     let sets = args
         .sets
         .iter()
@@ -256,6 +251,7 @@ fn merge(
     out: Option<PathBuf>,
     json: bool,
     figures: &FigureArgs,
+    context: &super::Context,
 ) -> Result<Outcome> {
     for dir in dirs {
         if !dir.join("points").is_dir() {
@@ -284,7 +280,7 @@ fn merge(
     if let Some(study) = sweep::StudyRecord::read(dirs) {
         study.write(&out)?;
     }
-    let rows = publish(&out, dirs, None, figures)?;
+    let rows = publish(&out, dirs, None, figures, context.registry())?;
     print_table(&rows, json)?;
     Ok(Outcome::Pass)
 }
@@ -337,7 +333,13 @@ fn run_grid(plan: &Plan, figures: &FigureArgs, json: bool) -> Result<Outcome> {
         counts.skipped,
         out.display()
     );
-    let rows = publish(out, std::slice::from_ref(out), Some(points), figures)?;
+    let rows = publish(
+        out,
+        std::slice::from_ref(out),
+        Some(points),
+        figures,
+        &study.registry,
+    )?;
     print_table(&rows, json)?;
     // The worlds were checked: a point that failed could not be run or recorded.
     Ok(if counts.failed > 0 {

@@ -1,17 +1,17 @@
 //! `tracksim run`: one world headless, recorded, judged by its criteria.
 
+use super::progress::RunBar;
 use super::{BadInput, Outcome};
-use crate::progress::RunBar;
+use crate::record::{ClaimError, LogFile};
+use crate::report::Status;
+use crate::sim::SimClock;
+use crate::world::{self, Overrides};
 use anyhow::{Context, Result};
 use clap::Args;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
-use tracksim::record::{ClaimError, LogFile};
-use tracksim::report::Status;
-use tracksim::sim::SimClock;
-use tracksim::world::{self, Overrides};
 
 #[derive(Args, Default)]
 pub(crate) struct RunArgs {
@@ -47,7 +47,7 @@ pub(crate) struct RunArgs {
     no_log: bool,
     /// The log's profile: foxglove (protobuf, the default) or ros2 (CDR, for ros2 bag).
     #[arg(long, value_name = "foxglove|ros2", conflicts_with = "no_log")]
-    profile: Option<tracksim::record::LogProfile>,
+    profile: Option<crate::record::LogProfile>,
 }
 
 impl RunArgs {
@@ -68,7 +68,7 @@ const BAR_EVERY_S: f64 = 0.1;
 /// Watches a run only to stop it on Ctrl-C (when nothing is recorded).
 struct StopOnSignal(Arc<AtomicBool>);
 
-impl tracksim::sim::Observer for StopOnSignal {
+impl crate::sim::Observer for StopOnSignal {
     fn should_stop(&self) -> bool {
         self.0.load(Ordering::Relaxed)
     }
@@ -99,15 +99,18 @@ fn claim_log(world: &str, out: Option<&Path>) -> Result<LogFile> {
     })
 }
 
-pub(crate) fn run(args: RunArgs) -> Result<Outcome> {
-    let world = world::load(&args.world)?.with_overrides(&Overrides {
-        vref: args.vref,
-        to: args.to,
-        plant: args.plant,
-        seed: args.seed,
-        pose_source: args.pose_source,
-        tracker: args.tracker,
-    })?;
+pub(crate) fn run(args: RunArgs, context: &super::Context) -> Result<Outcome> {
+    let world = context
+        .loader()
+        .load(&args.world)?
+        .with_overrides(&Overrides {
+            vref: args.vref,
+            to: args.to,
+            plant: args.plant,
+            seed: args.seed,
+            pose_source: args.pose_source,
+            tracker: args.tracker,
+        })?;
     let stop = Arc::new(AtomicBool::new(false));
     {
         let stop = stop.clone();
@@ -124,14 +127,13 @@ pub(crate) fn run(args: RunArgs) -> Result<Outcome> {
         }
     });
     let (outcome, log) = if args.no_log {
-        let outcome =
-            tracksim::run::run_with(&world, &mut (StopOnSignal(stop.clone()), &mut clock))
-                .map_err(|e| BadInput(e.to_string()))?;
+        let outcome = crate::run::run_with(&world, &mut (StopOnSignal(stop.clone()), &mut clock))
+            .map_err(|e| BadInput(e.to_string()))?;
         (outcome, None)
     } else {
         let claimed = claim_log(world.name(), args.out.as_deref())?;
         let part = claimed.part().display().to_string();
-        let outcome = tracksim::run::run_recorded_with(
+        let outcome = crate::run::run_recorded_with(
             &world,
             claimed,
             Some(stop.clone()),
@@ -139,7 +141,7 @@ pub(crate) fn run(args: RunArgs) -> Result<Outcome> {
             &mut clock,
         )
         .map_err(|e| match e {
-            tracksim::run::RunError::Sim(e) => anyhow::Error::new(BadInput(e.to_string())),
+            crate::run::RunError::Sim(e) => anyhow::Error::new(BadInput(e.to_string())),
             other => anyhow::Error::new(other).context(format!("recording {part}")),
         })?;
         let path = outcome.report.log.clone().map(PathBuf::from);

@@ -1,15 +1,15 @@
 //! `tracksim check`: a suite of worlds × seeds × plants × trackers for CI; a table on
 //! stdout (or JSON), JUnit XML for the CI's test view, exit 1 if any run failed.
 
+use super::progress;
 use super::{jobs_or_cores, BadInput, Outcome};
-use crate::progress;
+use crate::study::check;
 use anyhow::{Context, Result};
 use clap::Args;
 use std::io::Write;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
-use tracksim::study::check;
 
 #[derive(Args)]
 pub(crate) struct CheckArgs {
@@ -23,10 +23,10 @@ pub(crate) struct CheckArgs {
     seeds: Option<String>,
     /// Plants, a comma list (default: each world's [check] plants, or its own plant).
     #[arg(long, value_delimiter = ',')]
-    plant: Vec<tracksim::world::PlantName>,
+    plant: Vec<crate::world::PlantName>,
     /// Trackers, a comma list (default: each world's [check] trackers, or its own).
     #[arg(long, value_delimiter = ',')]
-    tracker: Vec<tracksim::world::TrackerName>,
+    tracker: Vec<crate::world::TrackerName>,
     /// Parallel runs (default: the machine's cores).
     #[arg(long)]
     jobs: Option<usize>,
@@ -44,12 +44,12 @@ pub(crate) struct CheckArgs {
     fail_fast: bool,
 }
 
-pub(crate) fn check(args: CheckArgs) -> Result<Outcome> {
+pub(crate) fn check(args: CheckArgs, context: &super::Context) -> Result<Outcome> {
     let paths = if args.paths.is_empty() {
         if std::path::Path::new("worlds").is_dir() {
             vec!["worlds".to_string()]
         } else {
-            tracksim::world::BUILTINS
+            crate::world::BUILTINS
                 .iter()
                 .map(|(name, _)| name.to_string())
                 .collect()
@@ -67,7 +67,7 @@ pub(crate) fn check(args: CheckArgs) -> Result<Outcome> {
         plants: (!args.plant.is_empty()).then_some(args.plant),
         trackers: (!args.tracker.is_empty()).then_some(args.tracker),
     };
-    let cases = check::suite(&paths, &axes).map_err(|e| match e {
+    let cases = check::suite(&paths, &axes, &context.loader()).map_err(|e| match e {
         check::SuiteError::World(w) => anyhow::Error::new(w),
         other => BadInput(other.to_string()).into(),
     })?;

@@ -1,12 +1,11 @@
 //! `tracksim calibrate`: named `[dynamics]` parameters fitted to Table 1.
 
+use super::progress;
 use super::{jobs_or_cores, BadInput, Outcome};
-use crate::progress;
 use anyhow::{Context, Result};
 use clap::Args;
 use std::io::Write;
 use std::path::PathBuf;
-use tracksim::world::{self};
 
 #[derive(Args)]
 pub(crate) struct CalibrateArgs {
@@ -15,7 +14,7 @@ pub(crate) struct CalibrateArgs {
     world: String,
     /// The parameters to fit, a comma list of pwm_per_unit, coulomb_friction_nm,
     /// following_error_limit_counts, viscous_friction_nm_s, rot_kv.
-    #[arg(long, value_delimiter = ',', default_values_t = tracksim::study::calibrate::DEFAULT_FIT.map(String::from))]
+    #[arg(long, value_delimiter = ',', default_values_t = crate::study::calibrate::DEFAULT_FIT.map(String::from))]
     fit: Vec<String>,
     /// Replace a world value for every run: TABLE.NAME=VALUE; repeatable.
     #[arg(long = "set", value_name = "TABLE.NAME=VALUE")]
@@ -42,9 +41,9 @@ pub(crate) struct CalibrateArgs {
     json: bool,
 }
 
-pub(crate) fn calibrate(args: CalibrateArgs) -> Result<Outcome> {
-    use tracksim::study::calibrate::{self, Calibration, Parameter};
-    let world = world::load(&args.world)?;
+pub(crate) fn calibrate(args: CalibrateArgs, context: &super::Context) -> Result<Outcome> {
+    use crate::study::calibrate::{self, Calibration, Parameter};
+    let world = context.loader().load(&args.world)?;
     let fit = args
         .fit
         .iter()
@@ -54,7 +53,7 @@ pub(crate) fn calibrate(args: CalibrateArgs) -> Result<Outcome> {
     let sets = args
         .sets
         .iter()
-        .map(|s| tracksim::study::grid::parse_set(s))
+        .map(|s| crate::study::grid::parse_set(s))
         .collect::<Result<Vec<_>, _>>()
         .map_err(|e| BadInput(e.to_string()))?;
     writable(&args.out)?;
@@ -66,6 +65,7 @@ pub(crate) fn calibrate(args: CalibrateArgs) -> Result<Outcome> {
         world_name: world.name().to_string(),
         // The resolved world: every default filled in, a CSV reference's rows inline.
         world_text: world.to_toml(),
+        registry: world.registry().clone(),
         sets,
         fit,
         seeds: args.seeds,

@@ -37,9 +37,10 @@ pub(crate) struct ReplayArgs {
     export_ros2: Option<PathBuf>,
 }
 
-pub(crate) fn replay(args: ReplayArgs) -> Result<Outcome> {
+pub(crate) fn replay(args: ReplayArgs, context: &super::Context) -> Result<Outcome> {
     // A log that cannot be read or understood is bad input, like a bad world file.
-    let loaded = tracksim::replay::load(&args.log).map_err(|e| BadInput(e.to_string()))?;
+    let loaded = crate::replay::load_with(&args.log, context.registry())
+        .map_err(|e| BadInput(e.to_string()))?;
     if args.format.is_some() && args.plots.is_none() && args.report.is_none() {
         return Err(BadInput(
             "--format: there are no figures to write without --plots or --report".into(),
@@ -59,7 +60,7 @@ pub(crate) fn replay(args: ReplayArgs) -> Result<Outcome> {
     }
     if let Some(dest) = &args.recover {
         refuse_existing("--recover", dest)?;
-        tracksim::record::read::recover(&loaded.contents, dest)
+        crate::record::read::recover(&loaded.contents, dest)
             .with_context(|| format!("writing {}", dest.display()))?;
         writeln!(
             out,
@@ -87,15 +88,15 @@ pub(crate) fn replay(args: ReplayArgs) -> Result<Outcome> {
         }
     }
     if args.plots.is_some() || args.report.is_some() {
-        let drawn = tracksim::figure::run_figures(&loaded)?;
+        let drawn = crate::figure::run_figures(&loaded)?;
         if let Some(dir) = &args.plots {
-            for f in tracksim::figure::write(&drawn, dir, &formats)? {
+            for f in crate::figure::write(&drawn, dir, &formats)? {
                 writeln!(out, "wrote {}", f.display())?;
             }
         }
         if let Some(dir) = &args.report {
             let log = args.log.display().to_string();
-            for f in tracksim::page::run::write(dir, &loaded, &log, &drawn, &formats)? {
+            for f in crate::page::run::write(dir, &loaded, &log, &drawn, &formats)? {
                 writeln!(out, "wrote {}", f.display())?;
             }
         }
@@ -119,8 +120,8 @@ pub(crate) fn replay(args: ReplayArgs) -> Result<Outcome> {
 /// `--export-ros2`: the log rewritten in the ROS 2 profile at `dest`, built in memory and
 /// written only once it is whole, under a name no log has (never over one, nor over its
 /// own input). Returns the messages written.
-fn export(loaded: &tracksim::replay::Replay, log: &Path, dest: &Path) -> Result<u64> {
-    use tracksim::record::export::{export_ros2, ExportError};
+fn export(loaded: &crate::replay::Replay, log: &Path, dest: &Path) -> Result<u64> {
+    use crate::record::export::{export_ros2, ExportError};
     refuse_existing("--export-ros2", dest)?;
     let memory = std::io::Cursor::new(Vec::new());
     let (memory, counts) = match export_ros2(&loaded.contents, &loaded.world, memory) {
@@ -128,7 +129,7 @@ fn export(loaded: &tracksim::replay::Replay, log: &Path, dest: &Path) -> Result<
         Err(e) => return Err(BadInput(format!("{}: {e}", log.display())).into()),
         Ok(done) => done,
     };
-    let claimed = tracksim::record::LogFile::claim(dest).map_err(|e| BadInput(e.to_string()))?;
+    let claimed = crate::record::LogFile::claim(dest).map_err(|e| BadInput(e.to_string()))?;
     let mut file = claimed.writer()?;
     std::io::Write::write_all(&mut file, &memory.into_inner())
         .and_then(|()| file.sync_all())
