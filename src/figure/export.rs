@@ -105,20 +105,23 @@ fn valid_names() -> String {
     Format::ALL.map(Format::name).join(", ")
 }
 
+/// A figure format that is not svg, png or pdf.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("unknown figure format {name:?}: the valid ones are {}", valid_names())]
+pub struct UnknownFormat {
+    /// What was given.
+    pub name: String,
+}
+
 impl FromStr for Format {
-    type Err = String;
+    type Err = UnknownFormat;
 
     /// `svg`, `png` or `pdf`, in any case.
     fn from_str(s: &str) -> Result<Self, Self::Err> {
         Format::ALL
             .into_iter()
             .find(|f| s.eq_ignore_ascii_case(f.name()))
-            .ok_or_else(|| {
-                format!(
-                    "unknown figure format {s:?}: the valid ones are {}",
-                    valid_names()
-                )
-            })
+            .ok_or_else(|| UnknownFormat { name: s.into() })
     }
 }
 
@@ -141,7 +144,7 @@ pub fn parse_formats(s: &str) -> Result<Vec<Format>, String> {
                 valid_names()
             ));
         }
-        let format: Format = entry.parse()?;
+        let format: Format = entry.parse().map_err(|e: UnknownFormat| e.to_string())?;
         if formats.contains(&format) {
             return Err(format!(
                 "figure format {format} given twice in {s:?}: give each once"

@@ -51,14 +51,15 @@ impl LogProfile {
 }
 
 impl std::str::FromStr for LogProfile {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
+    type Err = crate::names::UnknownName;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
         match s {
             "foxglove" => Ok(LogProfile::Foxglove),
             "ros2" => Ok(LogProfile::Ros2),
-            other => Err(format!(
-                "unknown profile `{other}` (known: {})",
-                Self::NAMES
+            other => Err(crate::names::UnknownName::new(
+                "profile",
+                other,
+                ["foxglove", "ros2"],
             )),
         }
     }
