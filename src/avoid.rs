@@ -73,8 +73,9 @@ pub struct AvoidSpec {
     /// Well above To, because a real robot's heading lags its command (the firmware ramps
     /// the turn rate at RotAcc); at To a dynamic robot overshoots and weaves.
     pub heading_time_s: f64,
-    /// Path ahead at which slowing starts, and at which V reaches zero, m.
+    /// Path ahead at which slowing starts, m.
     pub slow_m: f64,
+    /// Path ahead at which V reaches zero, m (below `slow_m`).
     pub stop_m: f64,
     /// Added to the chassis' half width for the corridor ahead, m.
     pub corridor_margin_m: f64,
@@ -132,7 +133,9 @@ impl AvoidSpec {
 /// The adjusted command and why.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct Avoidance {
+    /// V after the avoider: the forward speed sent to the robot, m/s.
     pub v: f64,
+    /// W after the avoider: the turn rate sent to the robot, rad/s.
     pub w: f64,
     /// a, in [0, 1]: 0 when nothing is within reach.
     pub activation: f64,
@@ -148,11 +151,13 @@ pub struct Avoidance {
 /// The avoider, with its one piece of state: the side it goes round an obstacle.
 #[derive(Debug, Clone)]
 pub struct Avoider {
+    /// The `[avoid]` table it was built from.
     pub spec: AvoidSpec,
     side: f64,
 }
 
 impl Avoider {
+    /// An avoider of `spec`, on no side yet.
     pub fn new(spec: AvoidSpec) -> Self {
         Self { spec, side: 0.0 }
     }

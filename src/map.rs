@@ -13,13 +13,18 @@ use std::collections::BTreeSet;
 pub struct MapGrid {
     /// The outer corner of cell (0, 0), odometry frame, m.
     pub corner: Vec2,
+    /// Side of a square cell, m.
     pub cell_m: f64,
+    /// Cells along x.
     pub columns: usize,
+    /// Cells along y.
     pub rows: usize,
     /// Row-major (y-major): cell (c, r) at `r · columns + c`.
     pub occupied: Vec<bool>,
 }
 
+/// The obstacle map: the cells of a fixed grid in the odometry frame in which a laser
+/// return has fallen, as the robot drives (the paper's Fig. 7).
 #[derive(Debug, Clone)]
 pub struct ObstacleMap {
     cell_m: f64,
@@ -27,6 +32,7 @@ pub struct ObstacleMap {
 }
 
 impl ObstacleMap {
+    /// An empty map of square cells `cell_m` (m) on a side, cell (0, 0) at odom's origin.
     pub fn new(cell_m: f64) -> Self {
         Self {
             cell_m,
@@ -93,10 +99,12 @@ impl ObstacleMap {
         self.cells.iter().map(|&c| self.centre(c)).collect()
     }
 
+    /// How many cells are occupied.
     pub fn len(&self) -> usize {
         self.cells.len()
     }
 
+    /// Whether no return has been added yet.
     pub fn is_empty(&self) -> bool {
         self.cells.is_empty()
     }

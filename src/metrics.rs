@@ -29,21 +29,30 @@ use serde::Serialize;
 /// Commands this small count as "no sign" when counting reversals of V.
 const V_SIGN_DEADBAND: f64 = 1e-6;
 
+/// The error figures of a run, from its trace (each defined in the module docs).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Metrics {
     /// Time of the first settled sample, s.
     pub settle_time_s: Option<f64>,
+    /// Max error e\[n\] over the settled samples, with the tracker's pose, m; `None` if the
+    /// run never settled.
     pub max_error_m: Option<f64>,
+    /// RMS of e\[n\] over the settled samples, m.
     pub rms_error_m: Option<f64>,
     /// Max error over the settled samples with the true pose, m.
     pub max_error_truth_m: Option<f64>,
+    /// Largest true error at the ticks between the settled samples, m (the paper's Table 2
+    /// figure).
     pub inter_sample_max_error_m: Option<f64>,
     /// When the tracking phase ends (reference stops), s; `None` if it never does.
     pub tracking_end_s: Option<f64>,
+    /// e\[n\] at the last sample, with the tracker's pose, m.
     pub final_error_m: f64,
+    /// The same with the true pose, m.
     pub final_error_truth_m: f64,
     /// θ − θref at the last sample, wrapped to (−π, π], rad.
     pub final_heading_error_rad: f64,
+    /// The run from the freeze on, if the reference froze within it.
     pub freeze: Option<FreezeMetrics>,
     /// Closest approach of the true pose to the reference's end point, m.
     pub goal_distance_m: Option<f64>,
@@ -61,11 +70,14 @@ pub struct Metrics {
     pub avoider_acted: bool,
 }
 
+/// How the robot stopped on a frozen reference (the paper's experiment 1).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct FreezeMetrics {
+    /// When the reference froze, s.
     pub at_s: f64,
     /// Error at the last sample, m.
     pub final_error_m: f64,
+    /// Sign changes of V from the freeze on (|V| ≤ 1e-6 m/s counts as no sign).
     pub v_sign_changes: u32,
     /// |V| of the last command, m/s.
     pub final_speed_m_per_s: f64,
@@ -122,6 +134,7 @@ fn settle_index(
     None
 }
 
+/// The figures of `trace`, a run of `world`.
 pub fn evaluate(world: &World, trace: &Trace) -> Metrics {
     let samples = &trace.samples;
     let tracking_end_s = world.reference.stops_at();

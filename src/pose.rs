@@ -14,16 +14,21 @@ pub type Vec2 = Vector2<f64>;
 /// variable holding it says (`pose_in_world`, `pose_in_odom`).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize, schemars::JsonSchema)]
 pub struct Pose {
+    /// x, m.
     pub x: f64,
+    /// y, m.
     pub y: f64,
+    /// Heading θ, rad, counter-clockwise from the frame's x axis (unwrapped where integrated).
     pub theta: f64,
 }
 
 impl Pose {
+    /// The pose (x, y, θ), m and rad.
     pub const fn new(x: f64, y: f64, theta: f64) -> Self {
         Self { x, y, theta }
     }
 
+    /// Its position (x, y), m.
     pub fn position(&self) -> Vec2 {
         Vec2::new(self.x, self.y)
     }

@@ -17,35 +17,68 @@ use std::collections::BTreeMap;
 use std::io::Cursor;
 use std::path::Path;
 
+/// Why a log cannot be replayed.
 #[derive(Debug, thiserror::Error)]
 pub enum ReplayError {
+    /// The log cannot be opened or read.
     #[error("{path}: cannot read: {source}")]
     Io {
+        /// The log's path.
         path: String,
+        /// What the OS said.
         source: std::io::Error,
     },
+    /// Nothing of a tracksim run survives in the log: no metadata, or no `/control` sample.
     #[error("{path}: {damage}; nothing of a tracksim run is readable")]
-    Unreadable { path: String, damage: String },
+    Unreadable {
+        /// The log's path.
+        path: String,
+        /// What is wrong with it, in one line.
+        damage: String,
+    },
+    /// The path is not a regular file (a pipe, a device, a folder).
     #[error(
         "{path}: not a regular file (a pipe, a device or a folder): a log is read from a file"
     )]
-    NotAFile { path: String },
+    NotAFile {
+        /// The path given for the log.
+        path: String,
+    },
+    /// The log has no `tracksim` metadata record.
     #[error("{path}: no `tracksim` metadata: not a tracksim log")]
-    NotTracksim { path: String },
+    NotTracksim {
+        /// The log's path.
+        path: String,
+    },
+    /// The world in the log's metadata does not load.
     #[error("{path}: the world in the log's metadata does not load: {source}")]
-    BadWorld { path: String, source: WorldError },
+    BadWorld {
+        /// The log's path.
+        path: String,
+        /// Why the world does not load.
+        source: WorldError,
+    },
+    /// A telemetry message that is not valid JSON of its type.
     #[error("{path}: {topic} message at {t_s} s is not valid JSON for it: {reason}")]
     BadMessage {
+        /// The log's path.
         path: String,
+        /// Its topic (`/control`, `/run/summary`).
         topic: &'static str,
+        /// Its log time, s of simulated time.
         t_s: f64,
+        /// What is wrong with it.
         reason: String,
     },
+    /// A file of the replay's output cannot be written.
     #[error("writing {path}: {source}")]
     Write {
+        /// The file that cannot be written.
         path: String,
+        /// What the OS said.
         source: std::io::Error,
     },
+    /// Re-recording the run for `verify` failed.
     #[error("{0}")]
     Record(#[from] crate::record::RecordError),
     /// The log's world cannot be run here (a tracker this registry does not have).
@@ -55,8 +88,11 @@ pub enum ReplayError {
 
 /// A log, read and understood.
 pub struct Replay {
+    /// Everything readable in the log.
     pub contents: LogContents,
+    /// The log's world, from its metadata.
     pub world: World,
+    /// The run judged again from the log's samples and counters (`wall_time_s` 0).
     pub outcome: RunOutcome,
 }
 
@@ -309,7 +345,7 @@ impl Replay {
         Ok(first.map(|(_, what)| what))
     }
 
-    /// The samples and wheel messages, decoded, for the figures.
+    /// The `/wheels` messages, decoded, for the figures.
     pub fn wheels(&self) -> Vec<WheelsMessage> {
         self.contents
             .on(topic::WHEELS)

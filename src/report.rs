@@ -5,10 +5,13 @@ use crate::world::World;
 use serde::Serialize;
 use std::fmt::Write as _;
 
+/// How a run is judged.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Status {
+    /// Every criterion of the world passed.
     Pass,
+    /// A criterion failed, or a figure is not a finite number.
     Fail,
     /// Stopped by Ctrl-C (SIGINT or SIGTERM) before the end; its log is complete up to then.
     Interrupted,
@@ -18,27 +21,38 @@ pub enum Status {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Bound {
+    /// The value must be at most the limit.
     AtMost,
+    /// The value must be at least the limit.
     AtLeast,
 }
 
 /// One criterion of the world file, checked.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Verdict {
+    /// The criterion's name, as the world file's `[criteria]` has it (`max_error_m`).
     pub name: &'static str,
+    /// Which side of the limit the value must be.
     pub bound: Bound,
+    /// The limit, in the criterion's unit.
     pub limit: f64,
     /// `None` when the run gave nothing to measure (e.g. no settled samples).
     pub value: Option<f64>,
+    /// Whether the value is on the limit's side (a value of `None` fails).
     pub pass: bool,
     /// Why it failed, in words, for people and CI logs.
     pub reason: Option<String>,
 }
 
+/// What a run is judged by: the world it ran, its figures, its verdicts; `tracksim run`
+/// prints it as JSON for CI, and as a summary for people.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct RunReport {
+    /// Pass, fail, or interrupted.
     pub status: Status,
+    /// The world's name.
     pub world: String,
+    /// The plant that moved the robot.
     pub plant: crate::names::PlantName,
     /// What the plant can do (which lines the summary has); not in the JSON, which
     /// names the plant.
@@ -48,29 +62,39 @@ pub struct RunReport {
     pub tracker: crate::names::TrackerName,
     /// The pose the tracker was given: "odometry" or "truth".
     pub pose_source: crate::world::PoseSource,
+    /// The seed of everything random in the run.
     pub seed: u64,
+    /// Reference speed Vref, m/s.
     pub vref_m_per_s: f64,
+    /// Sample time To of the tracker, s.
     pub to_s: f64,
+    /// Physics tick, s.
     pub dt_s: f64,
     /// The run's figures (`metrics.rs`), as top-level fields of the JSON.
     #[serde(flatten)]
     pub metrics: Metrics,
     /// Contacts started between the robot and walls or boxes.
     pub collisions: u32,
+    /// Largest contact impulse in one rigid-body step, N·s.
     pub peak_impulse_n_s: f64,
+    /// Each contact that started: when, and with which wall or box.
     pub collision_log: Vec<crate::scene::Collision>,
+    /// Largest tyre slip speed, m/s (0 on a plant without tyres).
     pub max_slip_m_per_s: f64,
     /// ‖odometry − truth‖ at the end of the run, m.
     pub odometry_drift_m: f64,
     /// Whether the robot came within `goal_tolerance_m` of the reference's end; `None`
     /// if the world sets no goal criterion.
     pub reached_goal: Option<bool>,
+    /// Laser scans taken.
     pub scans: u64,
     /// Occupied cells of the obstacle map at the end.
     pub map_cells: usize,
+    /// Each criterion of the world, checked, in the file's order.
     pub criteria: Vec<Verdict>,
     /// Why the run failed, one line per failed criterion (empty when it passed).
     pub failure_reasons: Vec<String>,
+    /// Simulated time the run covered, s.
     pub sim_time_s: f64,
     /// The only figure that differs between two runs of the same world and seed.
     pub wall_time_s: f64,
@@ -311,6 +335,7 @@ impl RunReport {
         self
     }
 
+    /// The report as pretty-printed JSON, as `--json` prints it.
     pub fn to_json(&self) -> String {
         serde_json::to_string_pretty(self).expect("a report always serialises")
     }

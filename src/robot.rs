@@ -17,6 +17,7 @@ pub const PWM_FULL_SCALE: f64 = 500.0;
 /// Standard gravity, m/s².
 pub const GRAVITY: f64 = 9.80665;
 
+/// The world file's `[robot]` table: the robot's body, the Pioneer 2DX by default.
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct RobotSpec {
@@ -29,6 +30,7 @@ pub struct RobotSpec {
     pub inertia_kg_m2: Option<f64>,
     /// Chassis footprint, m: 0.44 × 0.38 (Stage `pioneer2dx` model, from the maker).
     pub length_m: f64,
+    /// Chassis width, across base_link's y, m (see `length_m`).
     pub width_m: f64,
     /// Chassis centre ahead of base_link, m: −0.04 (Stage's `origin [-0.04 0 0 0]`).
     pub body_offset_x_m: f64,
@@ -58,6 +60,7 @@ impl Default for RobotSpec {
 }
 
 impl RobotSpec {
+    /// The Pioneer 2DX carrying the paper's SICK LMS200 (each value's source on its field).
     pub const fn pioneer_2dx() -> Self {
         Self {
             mass_kg: 13.5,
@@ -130,11 +133,13 @@ pub struct DynamicsSpec {
     /// TransAcc = TransDecel = 300 mm/s²: the AROS manual's FLASH defaults (Pioneer 2/3
     /// H8-series manual, "Updating and Reconfiguring AROS").
     pub trans_acc_m_s2: f64,
+    /// TransDecel, m/s² (see `trans_acc_m_s2`).
     pub trans_decel_m_s2: f64,
     /// RotAcc = RotDecel = 100 °/s²: the firmware default as Pioneer users' configurations
     /// report it (no vendor table at hand), and the acceleration bound of Martins'
     /// DiffSteer model of the Pioneer.
     pub rot_acc_rad_s2: f64,
+    /// RotDecel, rad/s² (see `rot_acc_rad_s2`).
     pub rot_decel_rad_s2: f64,
     /// Top speeds. RotVelMax = 100 °/s: the firmware default as Pioneer users'
     /// configurations and the ROS p2os driver report it, and the turn-rate bound of
@@ -142,6 +147,7 @@ pub struct DynamicsSpec {
     /// the same reports) is below the 800 mm/s the paper drove and the 1.2 m/s of its
     /// catch-up, so its robot had it raised (SETV); the P2DX's rated top speed is 1.6 m/s.
     pub trans_vel_max_m_s: f64,
+    /// RotVelMax, rad/s (see `trans_vel_max_m_s`).
     pub rot_vel_max_rad_s: f64,
 
     /// The onboard PID. Off: the wheels turn at exactly the speeds asked of them.
@@ -152,10 +158,15 @@ pub struct DynamicsSpec {
     /// The firmware gains (Pioneer 3 manual defaults) in firmware units; see
     /// `plant/firmware.rs` for how they map onto torques.
     pub trans_kp: f64,
+    /// TransKv: the translation PID's gain on the speed error (its D term).
     pub trans_kv: f64,
+    /// TransKi: the translation PID's gain on the accumulated position error (its I term).
     pub trans_ki: f64,
+    /// RotKp: the rotation PID's gain on the position error (its P term).
     pub rot_kp: f64,
+    /// RotKv: the rotation PID's gain on the speed error (its D term).
     pub rot_kv: f64,
+    /// RotKi: the rotation PID's gain on the accumulated position error (its I term).
     pub rot_ki: f64,
     /// PWM counts (of the 500 of full duty) per firmware output unit. Not published:
     /// fitted to Table 1 (README, "Calibration"), 0.016; see `plant/firmware.rs`.
@@ -208,6 +219,8 @@ impl Default for DynamicsSpec {
 }
 
 impl DynamicsSpec {
+    /// The Pioneer 2DX's drive train and firmware, every effect on (each value's source on
+    /// its field).
     pub const fn pioneer_2dx() -> Self {
         Self {
             torque_limit: true,

@@ -16,12 +16,15 @@ use std::collections::BTreeSet;
 /// A wall or box as a rectangle in the world: what colliders and the laser are built from.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Obstacle {
-    /// `walls[i]` or `boxes[i]`, as in the world file.
+    /// `walls[i]` or `boxes[i]`, as in the world file, or `map[i]` for a map's.
     pub name: String,
+    /// Pose of the rectangle's centre in the world frame (x, y in m, θ in rad).
     pub pose: Pose,
+    /// Half its length along its own x and half its width along its own y, m.
     pub half_extents: Vec2,
     /// `Some(mass, friction)` for a movable box.
     pub movable: Option<(f64, f64)>,
+    /// Coulomb friction coefficient of its collider against the chassis.
     pub friction: f64,
 }
 
@@ -37,9 +40,11 @@ pub struct Collision {
 /// The scene's contact counters over a run.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct ContactStats {
+    /// Contacts started between the robot and walls or boxes.
     pub collisions: u32,
     /// Largest contact impulse in one rigid-body step, N·s.
     pub peak_impulse_n_s: f64,
+    /// Each contact that started, in order.
     pub collision_log: Vec<Collision>,
 }
 
@@ -50,6 +55,7 @@ pub struct ChassisContact {
     pub pose: Pose,
     /// The velocity the contacts added to the centre of mass, m/s, and to the yaw rate.
     pub com_dv: Vec2,
+    /// The yaw rate the contacts added, rad/s.
     pub dw: f64,
 }
 
@@ -105,6 +111,8 @@ struct MovableBox {
     spin_radius: f64,
 }
 
+/// The rapier world of a run: walls and boxes as colliders, the robot's chassis as a
+/// body among them, and the contacts counted as they start.
 pub struct Scene {
     pub(crate) rigid: RigidBodies,
     pub(crate) chassis_body: RigidBodyHandle,
@@ -118,6 +126,7 @@ pub struct Scene {
     collision_log: Vec<Collision>,
 }
 
+/// A pose as rapier holds it, in single precision.
 pub fn to_rapier_pose(p: Pose) -> Pose2 {
     Pose2::new(Vector::new(p.x as f32, p.y as f32), p.theta as f32)
 }
@@ -279,6 +288,7 @@ impl Scene {
         self.in_contact = touching;
     }
 
+    /// Contacts started so far between the robot and walls or boxes.
     pub fn collision_count(&self) -> u32 {
         self.collisions
     }

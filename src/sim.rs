@@ -41,6 +41,7 @@ pub const MAP_CELL_M: f64 = 0.05;
 /// What the loop saw at sampling instant n; in a log, one `/control` message.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize, schemars::JsonSchema)]
 pub struct Sample {
+    /// The physics tick the sample was taken at (t = tick · dt).
     pub tick: u64,
     /// nTo, s.
     pub t: f64,
@@ -60,6 +61,7 @@ pub struct Sample {
     pub out: TrackerOutput,
     /// What was sent to the robot, after the avoider (= the tracker's without one).
     pub v_out: f64,
+    /// The turn rate sent to the robot, after the avoider, rad/s.
     pub w_out: f64,
     /// The avoider's view, if there is one.
     pub avoidance: Option<Avoidance>,

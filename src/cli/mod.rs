@@ -2,7 +2,7 @@
 //! `tracksim` in which its trackers, plants and sensors are names ([`main_with`]).
 //!
 //! Each subcommand is one file here: its arguments (clap derive) and the function that
-//! runs it, calling the library and returning an [`Outcome`]; errors are reported once,
+//! runs it, calling the library and returning an `Outcome`; errors are reported once,
 //! at the top ([`main_with`]), and mapped to the exit codes of the README. This is the
 //! application layer, so it reports with `anyhow`; the library below it has its own
 //! error types.

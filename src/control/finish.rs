@@ -44,8 +44,9 @@ pub struct Stop {
     pub bearing: f64,
     /// The bearing less the heading, in (−π, π].
     pub bearing_error: f64,
-    /// θf and ε of the reference.
+    /// θf of the reference: the heading to end at, rad.
     pub theta_f: f64,
+    /// ε of the reference: within this distance of the goal the robot turns to θf, m.
     pub epsilon: f64,
 }
 
@@ -82,8 +83,11 @@ pub fn turn_to(target: f64, theta: f64, w_max: f64) -> f64 {
 /// to θf: what the avoider leaves to the tracker, as for the paper's step 5).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Turn {
+    /// Forward speed: 0 (a turn in place), m/s.
     pub v: f64,
+    /// Turn rate, rad/s, within ±`w_max`.
     pub w: f64,
+    /// Whether it is the turn to θf within ε of the goal (the last phase).
     pub at_goal: bool,
 }
 

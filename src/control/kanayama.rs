@@ -71,6 +71,7 @@ impl Default for KanayamaGains {
 /// Every gain and bound finite and > 0 (the default check).
 impl TrackerSettings for KanayamaGains {}
 
+/// Kanayama et al. 1990's tracker with its gains (`[tracker.kanayama1990]`).
 #[derive(Debug, Clone)]
 pub struct KanayamaTracker {
     gains: KanayamaGains,

@@ -65,6 +65,7 @@ impl Default for PointAheadGains {
 /// Every gain and bound finite and > 0 (the default check).
 impl TrackerSettings for PointAheadGains {}
 
+/// The point-ahead (input–output linearisation) tracker with its gains (`[tracker.pointahead]`).
 #[derive(Debug, Clone)]
 pub struct PointAheadTracker {
     gains: PointAheadGains,

@@ -17,16 +17,22 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 /// What a series is drawn as.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Mark {
+    /// A line through the points, in this stroke.
     Line(Stroke),
     /// A line with a filled marker at each point: measured points, not a curve.
     MarkedLine {
+        /// The line's colour and dash.
         stroke: Stroke,
+        /// The marker at each point.
         shape: Shape,
     },
     /// A marker at each point; hollow for the paper's figures, filled for ours.
     Points {
+        /// The marker.
         shape: Shape,
+        /// Its colour.
         colour: RGBColor,
+        /// Drawn as an outline (the paper's) rather than filled (ours).
         hollow: bool,
     },
     /// Values above the panel's y range (runs that lost the track): triangles on the top
@@ -41,12 +47,16 @@ pub enum Mark {
 /// One series; in the legend when it has a name (one entry per name in a figure).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Series {
+    /// The legend's entry, if it has one.
     pub name: Option<String>,
+    /// How it is drawn.
     pub mark: Mark,
+    /// Its (x, y) points, in the panel's units.
     pub points: Vec<(f64, f64)>,
 }
 
 impl Series {
+    /// A named line through `points`, drawn in `stroke`.
     pub fn line(name: impl Into<String>, stroke: Stroke, points: Vec<(f64, f64)>) -> Self {
         Self {
             name: Some(name.into()),
@@ -59,7 +69,9 @@ impl Series {
 /// A filled band between `lo` and `hi` at each x, under the series: (x, lo, hi).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Band {
+    /// Its fill colour.
     pub colour: RGBColor,
+    /// (x, lo, hi) at each x, in the panel's units.
     pub points: Vec<(f64, f64, f64)>,
 }
 
@@ -74,19 +86,27 @@ pub enum YAxis {
     Log,
 }
 
+/// One panel of a figure: its axes, series and bands.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Panel {
+    /// Its title over the plot, if any.
     pub title: Option<String>,
+    /// The x axis' label, with its unit.
     pub x_label: String,
+    /// The y axis' label, with its unit.
     pub y_label: String,
+    /// The series, drawn in order.
     pub series: Vec<Series>,
+    /// The bands, drawn under the series.
     pub bands: Vec<Band>,
+    /// How the y axis is fitted.
     pub y_axis: YAxis,
     /// One metre is as long across as up (the xy figure).
     pub equal_axes: bool,
 }
 
 impl Panel {
+    /// An empty panel with these axis labels, its y axis fitted round the data.
     pub fn new(x_label: &str, y_label: &str) -> Self {
         Self {
             title: None,
@@ -100,14 +120,18 @@ impl Panel {
     }
 }
 
+/// A figure: panels in a grid, one legend under them, a caption.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Figure {
+    /// Its title, over the panels (none if empty).
     pub title: String,
     /// Width in SVG px; every size follows from it.
     pub width: u32,
     /// Height of one panel, px.
     pub panel_height: u32,
+    /// Panels per row of the grid (0 counts as 1).
     pub columns: usize,
+    /// The panels, row by row.
     pub panels: Vec<Panel>,
     /// Caption lines (each wrapped to the width).
     pub caption: Vec<String>,

@@ -62,8 +62,11 @@ static FONTS: LazyLock<Arc<fontdb::Database>> = LazyLock::new(|| {
 /// A figure file's format.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Format {
+    /// Scalable vector graphics, as drawn.
     Svg,
+    /// A raster image, drawn by resvg.
     Png,
+    /// A PDF, converted by svg2pdf.
     Pdf,
 }
 
@@ -160,10 +163,20 @@ pub enum ConvertError {
     Parse(String),
     /// The SVG was read but could not be drawn in this format.
     #[error("rendering the SVG as {format}: {reason}")]
-    Render { format: Format, reason: String },
+    Render {
+        /// The format asked for.
+        format: Format,
+        /// What went wrong.
+        reason: String,
+    },
     /// The drawing could not be written out as a file of this format.
     #[error("encoding the {format} file: {reason}")]
-    Encode { format: Format, reason: String },
+    Encode {
+        /// The format asked for.
+        format: Format,
+        /// What went wrong.
+        reason: String,
+    },
 }
 
 /// The parse options: the shipped font only, no file read for `<image>`.

@@ -14,21 +14,28 @@ pub mod sweep;
 pub use export::Format;
 use std::path::{Path, PathBuf};
 
+/// A figure that could not be drawn or written.
 #[derive(Debug, thiserror::Error)]
 #[error("{action} {path}: {reason}")]
 pub struct FigureError {
     /// "drawing" or "writing".
     pub action: &'static str,
+    /// The file it was for.
     pub path: String,
+    /// What went wrong.
     pub reason: String,
 }
 
 /// A figure drawn: its file stem, title, caption and SVG text.
 #[derive(Debug, Clone)]
 pub struct Drawn {
+    /// The file name without its extension (`xy`).
     pub stem: String,
+    /// The figure's title.
     pub title: String,
+    /// Its caption lines, as the figure has them.
     pub caption: Vec<String>,
+    /// The figure as SVG text.
     pub svg: String,
 }
 

@@ -21,13 +21,21 @@ pub const FONT: &str = "DejaVu Sans, sans-serif";
 /// Okabe & Ito's palette, in their order (black first).
 pub mod okabe_ito {
     use plotters::style::RGBColor;
+    /// Black, #000000: the reference.
     pub const BLACK: RGBColor = RGBColor(0, 0, 0);
+    /// Orange, #E69F00.
     pub const ORANGE: RGBColor = RGBColor(230, 159, 0);
+    /// Sky blue, #56B4E9.
     pub const SKY_BLUE: RGBColor = RGBColor(86, 180, 233);
+    /// Bluish green, #009E73.
     pub const BLUISH_GREEN: RGBColor = RGBColor(0, 158, 115);
+    /// Yellow, #F0E442 (too light on white for a thin line).
     pub const YELLOW: RGBColor = RGBColor(240, 228, 66);
+    /// Blue, #0072B2: the truth.
     pub const BLUE: RGBColor = RGBColor(0, 114, 178);
+    /// Vermillion, #D55E00: odometry.
     pub const VERMILLION: RGBColor = RGBColor(213, 94, 0);
+    /// Reddish purple, #CC79A7.
     pub const REDDISH_PURPLE: RGBColor = RGBColor(204, 121, 167);
 }
 
@@ -47,15 +55,19 @@ pub fn series_colour(n: usize) -> RGBColor {
     SERIES[n % SERIES.len()]
 }
 
-/// Grey of the obstacle map's cells and of the panels' grid.
+/// Grey of the obstacle map's cells.
 pub const GREY: RGBColor = RGBColor(150, 150, 150);
+/// Light grey of the panels' grid lines.
 pub const LIGHT_GREY: RGBColor = RGBColor(225, 225, 225);
 
 /// How a line is drawn, besides its colour.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Dash {
+    /// An unbroken line.
     Solid,
+    /// A dashed line.
     Dashed,
+    /// A dotted line.
     Dotted,
 }
 
@@ -69,11 +81,14 @@ impl Dash {
 /// A line: colour and dash.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Stroke {
+    /// The line's colour.
     pub colour: RGBColor,
+    /// Its dash.
     pub dash: Dash,
 }
 
 impl Stroke {
+    /// A line of `colour` drawn `dash`.
     pub const fn new(colour: RGBColor, dash: Dash) -> Self {
         Self { colour, dash }
     }
@@ -97,9 +112,13 @@ pub const REFERENCE: Stroke = Stroke::new(okabe_ito::BLACK, Dash::Dotted);
 /// for runs that lost the track (drawn on a panel's top edge).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Shape {
+    /// A circle.
     Circle,
+    /// A square.
     Square,
+    /// A diamond (a square on its corner).
     Diamond,
+    /// An upward triangle: runs that lost the track.
     Triangle,
 }
 
@@ -113,6 +132,7 @@ impl Shape {
 /// Sizes of one figure, in SVG px, all from its width.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Sizes {
+    /// The figure's width, px.
     pub width: u32,
     /// Tick labels, legend and caption: the smallest text, just above width / 63.
     pub text_px: f64,
@@ -120,8 +140,11 @@ pub struct Sizes {
     pub label_px: f64,
     /// The figure's title.
     pub title_px: f64,
+    /// Width of the series' lines, px.
     pub line_px: u32,
+    /// Half the size of a marker (a circle's radius), px.
     pub marker_px: u32,
+    /// Margin round each panel and the figure's blocks, px.
     pub margin_px: u32,
 }
 
@@ -129,6 +152,8 @@ pub struct Sizes {
 pub const MIN_TEXT_OF_WIDTH: f64 = 1.0 / 63.0;
 
 impl Sizes {
+    /// The sizes of a figure `width` px wide, its smallest text above [`MIN_TEXT_OF_WIDTH`]
+    /// of it.
     pub fn for_width(width: u32) -> Self {
         let w = f64::from(width);
         // A tenth above the floor, so rounding never takes a text below it.

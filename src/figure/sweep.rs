@@ -21,6 +21,7 @@ use crate::world::World;
 pub struct SweepStyle {
     /// A run whose max error is above this, mm, lost the track.
     pub lost_above_mm: f64,
+    /// The error axis on a log scale.
     pub log_y: bool,
 }
 
@@ -41,13 +42,17 @@ impl Default for SweepStyle {
 /// A run that lost the track, for the report's list.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LostRun {
+    /// The point's id.
     pub id: String,
+    /// Its error as the figure draws it (the figure the paper's table has), mm.
     pub error_mm: f64,
 }
 
 /// The figure, and the runs it clipped.
 pub struct SweepFigure {
+    /// Max error against Vref, a panel per plant (and per tracker, if several).
     pub figure: Figure,
+    /// The runs that lost the track, clipped at the panels' top edge.
     pub lost: Vec<LostRun>,
 }
 

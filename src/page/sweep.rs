@@ -12,13 +12,19 @@ use maud::{html, Markup};
 pub struct SweepPage<'a> {
     /// The world's name, as the sweep's points name it.
     pub world: &'a str,
+    /// The sweep's `study.json`, if it has one (its settings).
     pub study: Option<&'a StudyRecord>,
     /// The study's world, parsed again, if it was recorded (for its gains).
     pub parsed: Option<&'a crate::world::World>,
+    /// Every point's result.
     pub results: &'a [PointResult],
+    /// The comparison table's rows.
     pub rows: &'a [Row],
+    /// The figures drawn, shown in order.
     pub figures: &'a [Drawn],
+    /// The runs that lost the track, listed.
     pub lost: &'a [LostRun],
+    /// How the figure was drawn (its lost-track threshold).
     pub style: SweepStyle,
 }
 

@@ -125,6 +125,8 @@ struct ServoLimits {
     integral_counts: f64,
 }
 
+/// The onboard velocity controller: the speed ramps, then a PID per mode (translation,
+/// rotation) on the encoders every servo cycle, out to each wheel's PWM.
 #[derive(Debug, Clone)]
 pub struct Firmware {
     spec: DynamicsSpec,
@@ -214,6 +216,7 @@ pub struct Ramps {
 }
 
 impl Ramps {
+    /// Ramps starting from rest, under `spec`'s limits.
     pub fn new(spec: &DynamicsSpec) -> Self {
         Self {
             spec: *spec,
@@ -240,6 +243,8 @@ impl Ramps {
 }
 
 impl Firmware {
+    /// The firmware of a robot with `robot`'s wheels and encoders and `spec`'s ramps and
+    /// gains, at rest with no command yet.
     pub fn new(robot: &RobotSpec, spec: &DynamicsSpec) -> Self {
         Self {
             spec: *spec,

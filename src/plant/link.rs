@@ -56,6 +56,8 @@ pub struct LinkState {
 }
 
 impl LinkState {
+    /// The link's state at the run's start: no odometry yet, nothing in flight, its
+    /// scheduling jitter seeded by `seed`.
     pub fn new(link: Link, seed: u64) -> Self {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         rng.set_stream(JITTER_STREAM);

@@ -29,11 +29,13 @@ pub fn builtin_plants() -> Vec<PlantEntry> {
 /// What a plant counts over a run.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, serde::Deserialize, schemars::JsonSchema)]
 pub struct PlantStats {
+    /// Contacts started between the robot and walls or boxes.
     pub collisions: u32,
     /// Largest contact impulse in one rigid-body step, N·s.
     pub peak_impulse_n_s: f64,
     /// Largest tyre slip speed, m/s.
     pub max_slip_m_per_s: f64,
+    /// Each contact that started, in order: when, and with which wall or box.
     pub collision_log: Vec<Collision>,
 }
 
@@ -54,6 +56,7 @@ impl From<ContactStats> for PlantStats {
 pub struct WheelTelemetry {
     /// From the ramped setpoints, rad/s.
     pub target_omega: f64,
+    /// The wheel's spin rate, rad/s.
     pub omega: f64,
     /// Torque on the wheel, N·m: the motor's less the drivetrain's friction.
     pub torque: f64,

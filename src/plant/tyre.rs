@@ -11,8 +11,11 @@
 /// contact, in the wheel's frame (along, across), N.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct WheelStep {
+    /// The wheel's spin after the tick, rad/s.
     pub omega: f64,
+    /// The floor's force along the wheel (forward positive), N.
     pub force_along: f64,
+    /// The floor's force across the wheel (leftward positive), N.
     pub force_across: f64,
     /// |slip velocity|, m/s.
     pub slip: f64,

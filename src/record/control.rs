@@ -13,8 +13,11 @@ use serde::{Deserialize, Serialize};
 /// One onboard servo cycle, every [`super::WHEELS_EVERY_CYCLES`]th.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct WheelsMessage {
+    /// Simulated time of the servo cycle, s.
     pub t: f64,
+    /// The right wheel.
     pub right: WheelInLog,
+    /// The left wheel.
     pub left: WheelInLog,
 }
 
@@ -53,10 +56,12 @@ pub fn control_schema() -> serde_json::Value {
     crate::spec::schema::of::<crate::sim::Sample>()
 }
 
+/// The JSON Schema of a `/wheels` message ([`WheelsMessage`]).
 pub fn wheels_schema() -> serde_json::Value {
     crate::spec::schema::of::<WheelsMessage>()
 }
 
+/// The JSON Schema of the `/run/summary` message ([`SummaryMessage`]).
 pub fn summary_schema() -> serde_json::Value {
     crate::spec::schema::of::<SummaryMessage>()
 }

@@ -28,22 +28,44 @@ use std::collections::BTreeMap;
 /// Why a log cannot be exported.
 #[derive(Debug, thiserror::Error)]
 pub enum ExportError {
+    /// The log is in the ROS 2 profile already.
     #[error("already a ros2-profile log: nothing to export")]
     AlreadyRos2,
+    /// The log is damaged (what is wrong, in one line): only a whole log is exported.
     #[error("{0}; export a whole log (`--recover OUT` first keeps what is readable)")]
     Damaged(String),
+    /// A channel whose topic tracksim does not declare and that is not JSON telemetry with a
+    /// JSON Schema.
     #[error("topic {topic} ({encoding}) is not one tracksim declares: the export would drop it")]
-    Undeclared { topic: String, encoding: String },
+    Undeclared {
+        /// The channel's topic.
+        topic: String,
+        /// Its message encoding.
+        encoding: String,
+    },
+    /// A topic that only the ROS 2 profile has, in what should be a Foxglove-profile log.
     #[error("topic {0} is the ROS 2 profile's, not a Foxglove-profile log's")]
     NotFoxglove(String),
+    /// A JSON topic declared at run time whose JSON Schema does not parse, or whose name is taken.
     #[error("topic {topic}: its JSON Schema is refused: {reason}")]
-    BadSchema { topic: String, reason: String },
-    #[error("{topic} message at {t_s} s: {reason}")]
-    BadMessage {
+    BadSchema {
+        /// The topic declared at run time.
         topic: String,
-        t_s: f64,
+        /// What is wrong with its schema.
         reason: String,
     },
+    /// A message that cannot be converted: undecodable, on an undeclared channel, or logged
+    /// after the run's end.
+    #[error("{topic} message at {t_s} s: {reason}")]
+    BadMessage {
+        /// The message's topic.
+        topic: String,
+        /// Its log time, s of simulated time.
+        t_s: f64,
+        /// What is wrong with it.
+        reason: String,
+    },
+    /// Writing the ROS 2 log failed.
     #[error("{0}")]
     Record(#[from] RecordError),
 }

@@ -16,27 +16,54 @@ use std::path::{Path, PathBuf};
 /// The most suffixes tried for a default name before giving up.
 const MAX_SUFFIX: u32 = 10_000;
 
+/// Why a log's name cannot be claimed for writing.
 #[derive(Debug, thiserror::Error)]
 pub enum ClaimError {
+    /// Another live run holds the lock on the name's `.part`.
     #[error("{path}: another run is writing this log ({part})")]
-    InUse { path: String, part: String },
+    InUse {
+        /// The log's name.
+        path: String,
+        /// Its `.part`, being written.
+        part: String,
+    },
+    /// A run that was killed left the name's `.part`, which holds what it recorded.
     #[error(
         "{path}: a run that was killed left {part}; recover what it recorded with \
          `tracksim replay {part} --recover OUT`, or remove it"
     )]
-    Stale { path: String, part: String },
+    Stale {
+        /// The log's name.
+        path: String,
+        /// The `.part` the killed run left.
+        part: String,
+    },
+    /// Creating, locking or linking a file failed.
     #[error("{path}: {source}")]
     Io {
+        /// The file it failed on.
         path: String,
+        /// What the OS said.
         source: std::io::Error,
     },
+    /// Every name `stem.mcap`, `stem-2.mcap`, … up to the last suffix tried is taken.
     #[error("{dir}: no free log name for `{stem}` after {MAX_SUFFIX} tries")]
-    NoFreeName { dir: String, stem: String },
+    NoFreeName {
+        /// The folder of the logs.
+        dir: String,
+        /// The name the suffixes were tried on.
+        stem: String,
+    },
+    /// The name is not a regular file (a device, a pipe, a folder), which the finished log
+    /// would replace.
     #[error(
         "{path}: not a regular file (a device, a pipe or a folder); a log is written beside \
          it and renamed over it, which would replace it"
     )]
-    NotAFile { path: String },
+    NotAFile {
+        /// The log's name (what is there is not a file).
+        path: String,
+    },
 }
 
 /// A log claimed for writing: its `.part`, open and locked until [`LogFile::finish`].

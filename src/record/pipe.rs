@@ -37,24 +37,35 @@ pub enum Entry {
     Sample(u64, Box<Sample>),
     /// A completed sample: [`topic::CONTROL`].
     Control(u64, Box<Sample>),
+    /// A laser scan: [`topic::SCAN`].
     Scan(u64, Box<Scan>),
+    /// A `/wheels` message: [`topic::WHEELS`].
     Wheels(u64, WheelsMessage),
+    /// The run's counters at the end: [`topic::SUMMARY`].
     Summary(u64, Box<SummaryMessage>),
     /// A message of a JSON topic declared at run time: its topic and its text.
     Json(u64, Name, String),
+    /// An event of the run, at its level: `/events` (`/rosout` in ROS 2).
     Event(u64, Level, String),
     /// Ticks `from..=to` have ended, with nothing else logged between them.
     Ticks {
+        /// The first tick that ended.
         from: u64,
+        /// The last tick that ended.
         to: u64,
     },
     /// The profile's `periodic`: movable obstacles' poses, if the world has a scene.
     Periodic {
+        /// Its log time, ns.
         ns: u64,
+        /// The movable obstacles' poses in the world frame, if the world has a scene.
         obstacles: Option<Vec<Pose>>,
+        /// Whether this is the call at the end of the run.
         last: bool,
+        /// Whether the obstacle map grew since the last one.
         map_grew: bool,
     },
+    /// The obstacle map, grown: [`topic::MAP`].
     Map(u64, Box<MapGrid>),
     /// Close the chunk and write it.
     Flush,
@@ -88,6 +99,7 @@ impl<P: Profile> Pipe<P> {
         })
     }
 
+    /// Adds `entry` to the batch being filled.
     pub fn push(&mut self, entry: Entry) {
         self.batch.push(entry);
     }

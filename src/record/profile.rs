@@ -25,14 +25,18 @@ pub use foxglove::messages::log::Level;
 /// The profile a user picks: `--profile foxglove|ros2`.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub enum LogProfile {
+    /// Foxglove's well-known protobuf schemas, for the Foxglove app (`foxglove`).
     #[default]
     Foxglove,
+    /// ROS 2 messages in CDR, as `ros2 bag` writes them (`ros2`).
     Ros2,
 }
 
 impl LogProfile {
+    /// The profiles' names, as a message lists them.
     pub const NAMES: &'static str = "foxglove, ros2";
 
+    /// The profile's name on the command line: `foxglove` or `ros2`.
     pub fn name(self) -> &'static str {
         match self {
             LogProfile::Foxglove => "foxglove",
@@ -71,6 +75,7 @@ pub trait Profile: Sized + Send + 'static {
     /// The MCAP header's profile field: "" (none) or "ros2".
     const MCAP_PROFILE: &'static str;
 
+    /// The profile's state for a run of `world`.
     fn new(world: &World) -> Self;
 
     /// Declares its channels for `topics`, the telemetry's among them, in its order
@@ -83,6 +88,7 @@ pub trait Profile: Sized + Send + 'static {
     /// A control sample at its time `ns`.
     fn sample(&mut self, sink: &mut Sink, ns: u64, sample: &Sample) -> Result<(), RecordError>;
 
+    /// A laser scan at its time `ns`.
     fn scan(&mut self, sink: &mut Sink, ns: u64, scan: &Scan) -> Result<(), RecordError>;
 
     /// A line for the run's event log.

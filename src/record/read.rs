@@ -21,27 +21,42 @@ use std::path::Path;
 /// No record (or chunk, compressed or not) may be longer than this: 256 MiB.
 pub const RECORD_LENGTH_LIMIT: usize = 256 * 1024 * 1024;
 
+/// A schema record of a log, as read.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LoggedSchema {
+    /// The schema's name (`tracksim.Control`, `foxglove.LaserScan`, `nav_msgs/msg/Odometry`).
     pub name: String,
+    /// Its encoding: `protobuf`, `jsonschema` or `ros2msg`.
     pub encoding: String,
+    /// Its text or bytes.
     pub data: Vec<u8>,
 }
 
+/// A channel record of a log, as read.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LoggedChannel {
+    /// The channel's topic (`/control`).
     pub topic: String,
+    /// The id of its schema record (0 for none).
     pub schema_id: u16,
+    /// Its messages' encoding: `protobuf`, `json` or `cdr`.
     pub message_encoding: String,
+    /// The channel's metadata (a ROS 2 channel's QoS profiles, its JSON Schema).
     pub metadata: BTreeMap<String, String>,
 }
 
+/// A message record of a log, as read.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LoggedMessage {
+    /// The id of its channel record.
     pub channel_id: u16,
+    /// Its number in the log, counted across all channels from 1.
     pub sequence: u32,
+    /// When it was logged: simulated nanoseconds since the run's start.
     pub log_time: u64,
+    /// When it was published: the same simulated time as `log_time`.
     pub publish_time: u64,
+    /// Its payload, encoded as its channel says.
     pub data: Vec<u8>,
 }
 
@@ -51,12 +66,22 @@ pub enum Damage {
     /// It does not start with the MCAP magic: not an MCAP file at all.
     NotMcap,
     /// The file stops mid-record: a run killed part-way, or a partial copy.
-    Truncated { at_byte: u64 },
+    Truncated {
+        /// Where the file stops (its length), or 0 if it is only part of the magic.
+        at_byte: u64,
+    },
     /// A CRC mismatch or a malformed record; what it held is lost, what follows is kept.
-    Corrupt { at_byte: u64, reason: String },
+    Corrupt {
+        /// Where the damaged record (or section, for a section CRC) starts.
+        at_byte: u64,
+        /// What is wrong with it.
+        reason: String,
+    },
     /// Bytes after the end of the log (its footer and closing magic).
     TrailingData {
+        /// Where the trailing data starts (just after the closing magic).
         at_byte: u64,
+        /// How many bytes trail.
         bytes: u64,
         /// They start as an MCAP file does: two logs concatenated.
         another_log: bool,
@@ -92,18 +117,24 @@ impl std::fmt::Display for Damage {
 /// Everything readable in a log, in file order.
 #[derive(Debug, Clone, Default)]
 pub struct LogContents {
+    /// Schema records by id.
     pub schemas: BTreeMap<u16, LoggedSchema>,
+    /// Channel records by id.
     pub channels: BTreeMap<u16, LoggedChannel>,
+    /// Every intact message, in file order.
     pub messages: Vec<LoggedMessage>,
+    /// Every metadata record, as (name, its key–value pairs), in file order.
     pub metadata: Vec<(String, BTreeMap<String, String>)>,
     /// Everything wrong with the file, in file order; empty for a clean log.
     pub damage: Vec<Damage>,
+    /// The file's length, bytes.
     pub file_bytes: u64,
     /// The header's profile: "" for a Foxglove-profile log, "ros2".
     pub profile: String,
 }
 
 impl LogContents {
+    /// Whether anything is wrong with the file.
     pub fn is_damaged(&self) -> bool {
         !self.damage.is_empty()
     }
@@ -119,6 +150,7 @@ impl LogContents {
         })
     }
 
+    /// The topic of the channel `channel_id`, if the log declares it.
     pub fn topic(&self, channel_id: u16) -> Option<&str> {
         self.channels.get(&channel_id).map(|c| c.topic.as_str())
     }
@@ -130,6 +162,7 @@ impl LogContents {
             .filter(move |m| self.topic(m.channel_id) == Some(topic))
     }
 
+    /// The key–value pairs of the metadata record `name` (`world`), if the log has it.
     pub fn metadata(&self, name: &str) -> Option<&BTreeMap<String, String>> {
         self.metadata
             .iter()

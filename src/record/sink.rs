@@ -24,11 +24,16 @@ impl<W: Write + Seek + Send + 'static> LogWrite for W {}
 /// A schema as MCAP stores it: its name, its encoding (`protobuf`, `jsonschema`,
 /// `ros2msg`) and its text or bytes.
 pub struct SchemaSpec<'a> {
+    /// The schema's name (`tracksim.Control`, `nav_msgs/msg/Odometry`).
     pub name: &'a str,
+    /// Its encoding: `protobuf`, `jsonschema` or `ros2msg`.
     pub encoding: &'a str,
+    /// Its text (JSON Schema, `.msg` definitions) or bytes (a protobuf descriptor set).
     pub data: &'a [u8],
 }
 
+/// The open log: the MCAP writer, a channel id per topic, the message sequence and the
+/// messages written per topic.
 pub struct Sink {
     writer: Option<mcap::Writer<Box<dyn LogWrite>>>,
     ids: BTreeMap<Name, u16>,
@@ -140,6 +145,7 @@ impl Sink {
         result
     }
 
+    /// Writes a Foxglove protobuf `message` on `topic` at simulated time `time_ns`.
     pub fn write_proto(
         &mut self,
         topic: &str,

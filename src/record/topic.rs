@@ -35,6 +35,7 @@ pub const TF_STATIC: &str = "/tf_static";
 pub const ODOM: &str = "/odom";
 /// The true pose and twist (ROS 2).
 pub const GROUND_TRUTH: &str = "/ground_truth";
+/// Each laser scan, in the laser frame.
 pub const SCAN: &str = "/scan";
 /// Walls, boxes, the reference and the path driven (Foxglove).
 pub const SCENE: &str = "/scene";
@@ -48,7 +49,9 @@ pub const PLAN: &str = "/plan";
 pub const CLOCK: &str = "/clock";
 /// The control samples, as JSON: every pose, the reference, the command.
 pub const CONTROL: &str = "/control";
+/// The onboard wheel servo, every [`WHEELS_EVERY_CYCLES`] cycles, as JSON (a plant with wheels only).
 pub const WHEELS: &str = "/wheels";
+/// The run's counters at the end, as JSON.
 pub const SUMMARY: &str = "/run/summary";
 /// Collisions, the freeze, the goal, the verdicts (Foxglove).
 pub const EVENTS: &str = "/events";
@@ -70,8 +73,11 @@ pub type Name = Cow<'static, str>;
 /// One topic of the log.
 #[derive(Debug, Clone)]
 pub struct Topic {
+    /// The topic's name, as the Foxglove profile has it (`/scan`).
     pub name: Name,
+    /// How often it is written.
     pub period: Period,
+    /// What it is in each profile.
     pub kind: Kind,
 }
 
@@ -90,8 +96,11 @@ pub enum Period {
     EachSecond,
     /// Each simulated second in which it grew, and at the end if it grew since.
     WhenItGrows,
+    /// Each event, as it happens (collisions, the freeze, the goal, the verdicts).
     AsTheyHappen,
+    /// Once, at the start of the run (time 0).
     AtTheStart,
+    /// Once, at the end of the run.
     AtTheEnd,
     /// As in the log it is read from: a topic declared at run time, exported.
     AsRecorded,
@@ -109,14 +118,19 @@ pub enum Kind {
     /// A Foxglove well-known message (protobuf, its schema from the foxglove crate), and
     /// what the ROS 2 profile does with it.
     Foxglove {
+        /// The protobuf schema, from the foxglove crate.
         schema: fn() -> Option<foxglove::Schema>,
+        /// What the ROS 2 profile does with it.
         ros2: InRos2,
     },
     /// Only the ROS 2 profile has it: its type, what it is made from, and where the
     /// Foxglove profile has the same.
     Ros2Only {
+        /// Its ROS 2 type and durability.
         ty: RosType,
+        /// What its messages are made from.
         from: Source,
+        /// Where the Foxglove profile has the same (a topic's name, or a few words).
         in_foxglove: &'static str,
     },
 }
@@ -125,7 +139,9 @@ pub enum Kind {
 /// for a topic the recorder writes by itself, what it reads and how often.
 #[derive(Debug, Clone)]
 pub struct Json {
+    /// The MCAP schema's name (`tracksim.Control`).
     pub title: Name,
+    /// The messages' JSON Schema.
     pub schema: JsonSchema,
     /// `Some` for a probe: a topic whose messages the recorder reads off the run at its
     /// period, with nothing else to write for it (a new one is this one declaration).
@@ -137,6 +153,7 @@ pub struct Json {
 /// makes of the run's state.
 #[derive(Debug, Clone, Copy)]
 pub struct Probe {
+    /// Makes the topic's message from the world and the run's state after the tick.
     pub read: fn(&crate::world::World, &crate::sim::SimState) -> serde_json::Value,
 }
 
@@ -152,6 +169,7 @@ impl Probe {
     }
 }
 
+/// A JSON topic's JSON Schema: generated from a type, or given.
 #[derive(Debug, Clone)]
 pub enum JsonSchema {
     /// Generated from the message's type (schemars), as `schemas/*.schema.json` are.
@@ -161,6 +179,7 @@ pub enum JsonSchema {
 }
 
 impl JsonSchema {
+    /// The schema, generated now if it is [`JsonSchema::Of`].
     pub fn value(&self) -> Cow<'_, serde_json::Value> {
         match self {
             JsonSchema::Of(generate) => Cow::Owned(generate()),
@@ -172,6 +191,7 @@ impl JsonSchema {
 /// A ROS 2 channel's type and durability.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct RosType {
+    /// The ROS 2 type's name (`sensor_msgs/msg/LaserScan`).
     pub name: &'static str,
     /// Published once and latched (transient local), so that a late subscriber, RViz
     /// opened after `ros2 bag play` started, still gets it.
@@ -200,18 +220,33 @@ pub enum InRos2 {
     /// Written directly, under the same name, as this type: export converts each message.
     Direct(RosType),
     /// Written under another name, as this type: export converts each message.
-    Renamed { name: &'static str, ty: RosType },
+    Renamed {
+        /// The ROS 2 topic's name (`/rosout` for `/events`).
+        name: &'static str,
+        /// Its ROS 2 type and durability.
+        ty: RosType,
+    },
     /// Written under the same name, as this type, but rebuilt from `from`: export skips
     /// this topic's own messages.
-    Rebuilt { ty: RosType, from: Source },
+    Rebuilt {
+        /// Its ROS 2 type and durability.
+        ty: RosType,
+        /// What its messages are rebuilt from.
+        from: Source,
+    },
     /// No topic of its own: what it holds is in `topics`, made from `from`; export skips
     /// its messages.
     Within {
+        /// The ROS 2 topics that hold what it holds.
         topics: &'static [&'static str],
+        /// What those are made from.
         from: Source,
     },
     /// Deliberately not in the ROS 2 profile, for the reason given.
-    LeftOut { why: &'static str },
+    LeftOut {
+        /// Why the ROS 2 profile has no such topic.
+        why: &'static str,
+    },
 }
 
 /// What a rebuilt topic is made from.
@@ -427,23 +462,41 @@ impl Topic {
 pub enum FoxgloveChannel<'a> {
     /// A well-known message, protobuf.
     Proto {
+        /// The channel's topic name.
         name: Name,
+        /// The protobuf schema, from the foxglove crate.
         schema: fn() -> Option<foxglove::Schema>,
     },
     /// JSON telemetry with its JSON Schema.
-    Json { name: Name, json: &'a Json },
+    Json {
+        /// The channel's topic name.
+        name: Name,
+        /// The topic's title and JSON Schema.
+        json: &'a Json,
+    },
 }
 
 /// A channel of the ROS 2 profile.
 #[derive(Debug, Clone)]
 pub enum Ros2Channel<'a> {
     /// A ROS 2 message type.
-    Typed { name: Name, ty: RosType },
+    Typed {
+        /// The channel's topic name (a renamed topic's ROS 2 name).
+        name: Name,
+        /// Its ROS 2 type and durability.
+        ty: RosType,
+    },
     /// JSON telemetry, in std_msgs/msg/String.
-    Json { name: Name, json: &'a Json },
+    Json {
+        /// The channel's topic name.
+        name: Name,
+        /// The topic's title and JSON Schema.
+        json: &'a Json,
+    },
 }
 
 impl Ros2Channel<'_> {
+    /// The channel's topic name.
     pub fn name(&self) -> &str {
         match self {
             Ros2Channel::Typed { name, .. } | Ros2Channel::Json { name, .. } => name,

@@ -20,6 +20,7 @@ use std::f64::consts::FRAC_PI_2;
 pub enum Direction {
     /// Counter-clockwise, the paper's experiment 1.
     Ccw,
+    /// Clockwise.
     Cw,
 }
 
@@ -36,21 +37,35 @@ impl Direction {
 #[derive(Debug, Clone, PartialEq)]
 pub enum Path {
     /// From `a` to `b` at constant speed `vref`, then holding at `b`.
-    Line { a: Vec2, b: Vec2, vref: f64 },
+    Line {
+        /// Start, world frame, m.
+        a: Vec2,
+        /// End, world frame, m.
+        b: Vec2,
+        /// Speed along the line, m/s.
+        vref: f64,
+    },
     /// Round `center` at constant speed `vref` (so Wref = vref / radius), starting at
     /// polar angle `start_angle`.
     Circle {
+        /// Centre, world frame, m.
         center: Vec2,
+        /// Radius, m.
         radius: f64,
+        /// Speed along the circle, m/s.
         vref: f64,
+        /// Polar angle of the start round `center`, rad.
         start_angle: f64,
+        /// Which way round.
         direction: Direction,
     },
     /// Through `points` in turn at constant speed `vref` along the path, then holding at
     /// the last. Corners are not rounded: the reference turns on the spot at each
     /// waypoint (its heading jumps; its position is continuous), as a polyline is.
     Polyline {
+        /// The waypoints, world frame, m.
         points: Vec<Vec2>,
+        /// Speed along the path, m/s.
         vref: f64,
         /// Path length to each point from the first (0 first), m.
         lengths: Vec<f64>,
@@ -63,16 +78,21 @@ pub enum Path {
     Timed {
         /// Strictly increasing, s.
         times: Vec<f64>,
+        /// The positions at `times`, world frame, m.
         points: Vec<Vec2>,
         /// Per segment k (points\[k\] → points\[k+1\]): heading, rad, and path length to its
         /// start, m.
         headings: Vec<f64>,
+        /// Path length to each segment's start, m (see `headings`).
         lengths: Vec<f64>,
     },
     /// A fixed point to reach, then turn to `theta_f` once within `epsilon` (PAPER.md step 5).
     PoseTarget {
+        /// The point to reach, world frame, m.
         target: Vec2,
+        /// θf: the heading to turn to there, rad.
         theta_f: f64,
+        /// ε: within this distance of the target the robot turns to θf, m.
         epsilon: f64,
     },
 }
@@ -107,8 +127,10 @@ pub struct RefState {
     pub alpha: f64,
 }
 
+/// A reference trajectory: a path, traversed in simulated time, that may freeze.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Reference {
+    /// The path, and how it is traversed.
     pub path: Path,
     /// Time (s) from which (xref, yref) stay fixed.
     pub freeze_at: Option<f64>,

@@ -103,9 +103,13 @@ impl LaserSpec {
 pub struct Scan {
     /// Simulated time, s.
     pub t: f64,
+    /// The first beam's angle in the laser frame, rad (−fov/2).
     pub angle_min: f64,
+    /// The angle between consecutive beams, rad.
     pub angle_increment: f64,
+    /// The laser's maximum range, m: a beam that reads it had no return.
     pub range_max: f64,
+    /// Range of each beam, m, first to last (simulated, not rounded as the log rounds them).
     pub ranges: Vec<f64>,
 }
 
@@ -120,7 +124,9 @@ impl Scan {
     }
 }
 
+/// The simulated laser: its spec, a seeded noise stream and its scan period.
 pub struct Laser {
+    /// The `[laser]` table it was built from.
     pub spec: LaserSpec,
     rng: ChaCha8Rng,
     noise: Option<Normal<f64>>,
@@ -132,6 +138,8 @@ pub struct Laser {
 const LASER_STREAM: u64 = 1;
 
 impl Laser {
+    /// A laser of `spec` whose range noise is seeded by `seed`, scanning every tick until
+    /// [`Laser::every`] says otherwise.
     pub fn new(spec: LaserSpec, seed: u64) -> Self {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         rng.set_stream(LASER_STREAM);

@@ -10,9 +10,12 @@ use crate::pose::arc_step;
 use crate::pose::Pose;
 use std::f64::consts::TAU;
 
+/// A wheel encoder: the wheel angle in whole ticks, or exactly.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Encoder {
+    /// Ticks per wheel revolution (39 400 on the Pioneer 2DX).
     pub ticks_per_rev: u32,
+    /// Whether the reading is whole ticks (`encoder_quantisation`); off: the exact angle.
     pub quantised: bool,
 }
 
@@ -58,6 +61,7 @@ impl Odometry {
         self.pose_in_odom = arc_step(self.pose_in_odom, distance, turn, 1.0);
     }
 
+    /// The pose by odometry, in the odom frame.
     pub fn pose(&self) -> Pose {
         self.pose_in_odom
     }

@@ -49,6 +49,7 @@ impl IdentifiedSet {
         ),
     ];
 
+    /// The set's name, as `[identified] set` spells it (`pioneer2_pc`, …, `custom`).
     pub fn name(self) -> &'static str {
         Self::PUBLISHED
             .iter()
@@ -69,6 +70,7 @@ impl IdentifiedSet {
 #[derive(Debug, Clone, Copy, PartialEq, Default, Deserialize, Serialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct IdentifiedSpec {
+    /// Which of the published sets θ1…θ6 the model takes, or `custom`.
     pub set: IdentifiedSet,
     /// θ1…θ6 for `set = "custom"` (refused with a published set).
     #[serde(deserialize_with = "crate::spec::exact::option_array")]

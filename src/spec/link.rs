@@ -24,6 +24,7 @@ pub enum LinkMode {
 }
 
 impl LinkMode {
+    /// The mode's name, as `[link] mode` spells it (`chained`, `timer`, `ideal`).
     pub fn name(self) -> &'static str {
         match self {
             LinkMode::Chained => "chained",
@@ -37,6 +38,7 @@ impl LinkMode {
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct LinkSpec {
+    /// How the host's cycle is timed against the firmware's SIPs, or `ideal`.
     pub mode: LinkMode,
     /// The firmware's SIP cycle, s. Unset: To in chained mode (the firmware is configured
     /// to the controller's period), ARCOS's default 100 ms in timer mode.
@@ -113,6 +115,7 @@ pub const BAUD_RATES: [u32; 5] = [9600, 19200, 38400, 57600, 115200];
 /// A link resolved onto the tick clock (see `World`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Link {
+    /// How the host's cycle is timed against the firmware's SIPs.
     pub mode: LinkMode,
     /// The SIP cycle, ticks.
     pub sip_ticks: u64,
@@ -127,6 +130,7 @@ pub struct Link {
     pub jitter_ticks: u64,
     /// Timer mode: the host's first tick after the first SIP, s, and its clock's rate.
     pub timer_phase_s: f64,
+    /// Timer mode: the host's clock rate over the firmware's, 1 + `timer_drift_ppm`·10⁻⁶.
     pub timer_rate: f64,
     /// The physics tick, s (timer mode computes the beat in seconds).
     pub dt: f64,

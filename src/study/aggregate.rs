@@ -7,10 +7,17 @@ use serde::Serialize;
 /// (mean), with how many seeds ran and how many failed.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
 pub struct OverSeeds {
+    /// Runs in the cell, one per seed.
     pub seeds: usize,
+    /// Runs that failed: the world did not load or the run did not finish (in a
+    /// calibration, also a run that never settled and so measured no max error).
     pub failed: usize,
+    /// Mean max error by the pose the tracker used (odometry, by default), mm; `None` if no
+    /// run measured one.
     pub mean_mm: Option<f64>,
+    /// Least max error by the tracker's pose, mm.
     pub min_mm: Option<f64>,
+    /// Greatest max error by the tracker's pose, mm.
     pub max_mm: Option<f64>,
     /// Mean max error by truth, mm.
     pub truth_mm: Option<f64>,

@@ -17,11 +17,13 @@ pub const LINK_EFFECT: &str = "link";
 /// The budget's table in a sweep directory.
 pub const BUDGET_FILE: &str = "budget.md";
 
+/// Why a budget cannot run.
 #[derive(Debug, thiserror::Error)]
 pub enum BudgetError {
     /// A variant's world that does not load: bad input, found before that variant runs.
     #[error("{0}")]
     BadPoint(String),
+    /// Writing a variant's results or the table failed.
     #[error(transparent)]
     Io(#[from] std::io::Error),
 }
@@ -29,14 +31,18 @@ pub enum BudgetError {
 /// A progress display for one variant's points, told of each point as it finishes (from
 /// the sweep's threads).
 pub trait Bar: Sync {
+    /// One point finished: its progress line.
     fn step(&self, line: &str);
+    /// The variant's points are all done.
     fn finish(&self);
 }
 
 /// What a budget found: each variant's table, and how many points failed to run.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Budget {
+    /// (variant name, its table), in the order of [`variants`].
     pub tables: Vec<(String, Vec<Row>)>,
+    /// Points that failed to run, over every variant.
     pub failed: usize,
 }
 

@@ -28,8 +28,11 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 /// A fitted parameter of `[dynamics]`, with the bounds physics allows it.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Parameter {
+    /// Its field name in `[dynamics]` (`pwm_per_unit`).
     pub name: &'static str,
+    /// The lowest value the search may take.
     pub lo: f64,
+    /// The highest value the search may take.
     pub hi: f64,
     /// Searched on a log scale (a scale factor) or linearly.
     pub log: bool,
@@ -99,27 +102,37 @@ pub const DEFAULT_FIT: [&str; 3] = [
     "coulomb_friction_nm",
 ];
 
+/// Why a calibration cannot run, or failed.
 #[derive(Debug, thiserror::Error)]
 pub enum CalibrateError {
+    /// `--fit` named a parameter that is not in [`PARAMETERS`]: the name, and the known ones.
     #[error("--fit: `{0}` is not a parameter calibrate can fit (one of: {1})")]
     UnknownParameter(String, String),
+    /// The world, with the `--set` values and a grid point applied, does not load.
     #[error("the world does not load: {0}")]
     World(String),
+    /// argmin's Nelder–Mead failed.
     #[error("the optimiser failed: {0}")]
     Optimiser(String),
+    /// `--seeds` is above [`MAX_SEEDS`].
     #[error("--seeds {0}: at most {MAX_SEEDS} (each point of the search runs 8 × seeds)")]
     TooManySeeds(u64),
+    /// `--grid` levels over the fitted parameters make more than [`MAX_GRID_POINTS`] points.
     #[error(
         "--grid {levels} over {dims} parameters is {points} points; at most {MAX_GRID_POINTS}"
     )]
     GridTooLarge {
+        /// Levels per parameter asked for.
         levels: u32,
+        /// Parameters fitted.
         dims: usize,
+        /// Points that makes (levels^dims), or "too many" past u64.
         points: String,
     },
 }
 
 impl Parameter {
+    /// The parameter of this name in [`PARAMETERS`], or an error listing them.
     pub fn by_name(name: &str) -> Result<Parameter, CalibrateError> {
         PARAMETERS
             .iter()
@@ -154,17 +167,24 @@ impl Parameter {
 
 /// What a calibration runs: the circle world, fixed `--set` values, the seeds.
 pub struct Calibration<'a> {
+    /// The world's name, as the study names it (`circle`).
     pub world_name: String,
+    /// The world file's TOML text.
     pub world_text: String,
     /// The names the world may use.
     pub registry: std::sync::Arc<crate::registry::Registry>,
+    /// `--set TABLE.FIELD=VALUE` settings applied before the fitted values.
     pub sets: Vec<Setting>,
+    /// The parameters fitted (from [`PARAMETERS`]).
     pub fit: Vec<Parameter>,
+    /// Seeds per Table 1 Vref; each cost evaluation runs 8 × seeds circles.
     pub seeds: u64,
+    /// Most Nelder–Mead iterations.
     pub max_iters: u64,
     /// Levels per parameter of the coarse grid searched before Nelder–Mead (`grid`^k
     /// points for k parameters); 0: start from the world's values alone.
     pub grid: u32,
+    /// The thread pool the runs go on.
     pub pool: &'a rayon::ThreadPool,
     /// Told every evaluation of the cost: (evaluations so far, best cost so far).
     pub progress: &'a (dyn Fn(usize, f64) + Sync),
@@ -174,13 +194,18 @@ pub struct Calibration<'a> {
 /// seeds) and by truth, mm; the residual ours − paper and the ratio.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Residual {
+    /// Reference speed Vref, m/s.
     pub vref: f64,
+    /// Sample time To, s.
     pub to: f64,
+    /// The paper's maximum error at this Vref, mm (Table 1; `None` at a To it did not measure).
     pub paper_mm: Option<f64>,
     /// Ours over the seeds (the same aggregate as a sweep row's).
     #[serde(flatten)]
     pub ours: OverSeeds,
+    /// Our mean max error by odometry less the paper's, mm.
     pub residual_mm: Option<f64>,
+    /// Our mean max error by odometry over the paper's.
     pub ratio: Option<f64>,
 }
 
@@ -189,14 +214,21 @@ pub struct Residual {
 pub struct Fitted {
     /// (name, value) of each fitted parameter.
     pub values: Vec<(String, f64)>,
+    /// (name, value) of each fitted parameter in the world as given: where the fit began.
     pub start: Vec<(String, f64)>,
+    /// The cost at the world's own values.
     pub start_cost: f64,
     /// Where Nelder–Mead began: the best of the start and the grid.
     pub search_start: Vec<(String, f64)>,
+    /// Points of the coarse grid evaluated before Nelder–Mead.
     pub grid_points: usize,
+    /// The cost at the fitted values: Σ ln(ours / paper)² over Table 1.
     pub cost: f64,
+    /// Nelder–Mead iterations run.
     pub iterations: u64,
+    /// Cost evaluations made, the start's and the grid's among them.
     pub evaluations: usize,
+    /// Seeds per Vref.
     pub seeds: u64,
     /// Table 1 with the fitted values, To = 0.1 s.
     pub table_1: Vec<Residual>,

@@ -20,37 +20,55 @@ pub const MAX_RUNS: usize = 100_000;
 /// What the command line fixes for every world; `None` leaves each world's `[check]`.
 #[derive(Debug, Clone, Default)]
 pub struct Axes {
+    /// `--seeds`: the seeds of every world.
     pub seeds: Option<Vec<u64>>,
+    /// `--plants`: the plants of every world.
     pub plants: Option<Vec<PlantName>>,
+    /// `--trackers`: the trackers of every world.
     pub trackers: Option<Vec<TrackerName>>,
 }
 
 /// Why a suite cannot be built: bad input, each naming what.
 #[derive(Debug, thiserror::Error)]
 pub enum SuiteError {
+    /// A world that does not load, or whose case's world is refused.
     #[error(transparent)]
     World(#[from] WorldError),
+    /// A folder that cannot be listed.
     #[error("{path}: {source}")]
     Folder {
+        /// The folder.
         path: PathBuf,
+        /// What the OS said.
         source: std::io::Error,
     },
+    /// A folder with no `.toml` world file in it.
     #[error("{0}: a folder with no world file (.toml) in it")]
     EmptyFolder(PathBuf),
+    /// More runs than [`MAX_RUNS`] (how many).
     #[error("the suite holds {0} runs; at most {MAX_RUNS}")]
     TooLarge(usize),
+    /// No runs at all.
     #[error("the suite is empty")]
     Empty,
+    /// A seed, plant or tracker listed twice for one world.
     #[error("{world}: {what} {value} is listed twice (a case would run twice under one name)")]
     Repeated {
+        /// The world's source (file or built-in name).
         world: String,
+        /// What is listed twice: `seed`, `plant` or `tracker`.
         what: &'static str,
+        /// The value listed twice.
         value: String,
     },
+    /// Two worlds of the suite have one name.
     #[error("world `{name}` is in the suite twice ({first} and {second}): a run's name and log would be ambiguous")]
     Twice {
+        /// The world's name.
         name: String,
+        /// Where the first came from.
         first: String,
+        /// Where the second came from.
         second: String,
     },
 }
@@ -60,6 +78,7 @@ pub enum SuiteError {
 pub struct Case {
     /// Where the world came from: its file, or its built-in name.
     pub source: String,
+    /// The world to run: the source's, with the case's seed, plant and tracker.
     pub world: World,
 }
 
@@ -184,13 +203,14 @@ pub fn suite(
 pub enum Outcome {
     /// It ran: its report (and its log's path, if recorded).
     Ran(Box<RunReport>),
-    /// Its log could not be written: the run is not judged.
+    /// It could not be run (set up, or its log claimed or written): it is not judged.
     Error(String),
     /// Not run: `--fail-fast` after an earlier failure, or Ctrl-C.
     Skipped,
 }
 
 impl Outcome {
+    /// Whether it ran and its report's status is pass.
     pub fn passed(&self) -> bool {
         matches!(self, Outcome::Ran(r) if r.status == Status::Pass)
     }
@@ -199,8 +219,11 @@ impl Outcome {
 /// How the runs go: in parallel on `jobs` threads; recorded to `logs/<id>.mcap` if
 /// `logs` is given; after a failure, the runs not yet started are skipped if `fail_fast`.
 pub struct Options<'a> {
+    /// Runs at once (threads); 0 counts as 1.
     pub jobs: usize,
+    /// The folder to record each case's log in (`<id>.mcap`), if any.
     pub logs: Option<&'a Path>,
+    /// `--fail-fast`: skip the runs not yet started after a case does not pass.
     pub fail_fast: bool,
     /// Set by Ctrl-C: the runs not yet started are skipped, those running end early.
     pub stop: Option<std::sync::Arc<AtomicBool>>,

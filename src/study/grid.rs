@@ -7,14 +7,20 @@
 use crate::names::{PlantName, TrackerName};
 use serde::{Deserialize, Serialize};
 
+/// Why a sweep's grid cannot be made from the command line.
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum GridError {
+    /// A `--vref` that is neither a range nor a list of finite numbers, or a range of more
+    /// than 10 000 steps.
     #[error("--vref: `{0}` is not START:END:STEP or a comma list of numbers (m/s)")]
     Vref(String),
+    /// A `--to` that is not a list of finite numbers.
     #[error("--to: `{0}` is not a comma list of numbers (s)")]
     To(String),
+    /// A `--set` that is not `TABLE.NAME=VALUE` with TABLE one of [`SET_TABLES`].
     #[error("--set: `{0}` is not TABLE.NAME=VALUE, TABLE one of dynamics, robot, avoid, laser, link, identified")]
     Set(String),
+    /// A grid of more than [`MAX_POINTS`] points (how many).
     #[error("the grid has {0} points (tracker × plant × To × Vref × seed); at most {MAX_POINTS}")]
     TooLarge(String),
 }
@@ -46,14 +52,20 @@ const MAX_STEPS: f64 = 10_000.0;
 /// One run of the sweep.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct GridPoint {
+    /// `<world><variant>-<tracker>-<plant>-to<To>-v<Vref>-s<seed>`: its result file's and
+    /// log's name.
     pub id: String,
+    /// Reference speed Vref, m/s.
     pub vref: f64,
+    /// Sample time To, s.
     pub to: f64,
+    /// The plant it runs on.
     pub plant: PlantName,
     /// Absent in the result files of sweeps from before trackers were an axis, which
     /// `merge` then reads as the paper's (such a sweep is not resumed: its ids differ).
     #[serde(default)]
     pub tracker: TrackerName,
+    /// The run's seed.
     pub seed: u64,
 }
 
@@ -93,14 +105,16 @@ pub fn parse_vref(text: &str) -> Result<Vec<f64>, GridError> {
     }
 }
 
+/// `0.1,0.05`: a comma list of sample times To, s.
 pub fn parse_to(text: &str) -> Result<Vec<f64>, GridError> {
     numbers(text).ok_or_else(|| GridError::To(text.into()))
 }
 
-/// `TABLE.NAME=VALUE` for the tables a sweep may vary.
 /// The world tables `--set` may change.
 pub const SET_TABLES: [&str; 6] = ["dynamics", "robot", "avoid", "laser", "link", "identified"];
 
+/// `TABLE.NAME=VALUE` for the tables a sweep may vary ([`SET_TABLES`]), as (table, name,
+/// TOML value).
 pub fn parse_set(text: &str) -> Result<(String, String, String), GridError> {
     let bad = || GridError::Set(text.into());
     let (key, value) = text.split_once('=').ok_or_else(bad)?;
@@ -140,9 +154,13 @@ pub fn variant_id(resolved_world: &str, sets: &[(String, String, String)]) -> St
 /// The axes of a sweep's grid.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Axes {
+    /// The trackers.
     pub trackers: Vec<TrackerName>,
+    /// The plants.
     pub plants: Vec<PlantName>,
+    /// The sample times To, s.
     pub tos: Vec<f64>,
+    /// The reference speeds Vref, m/s.
     pub vrefs: Vec<f64>,
     /// Seeds 0 … seeds−1 (at least one).
     pub seeds: u64,

@@ -8,10 +8,14 @@
 
 use super::grid::GridPoint;
 
+/// Why the shard asked for cannot be told.
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum ShardError {
+    /// A `--shard`, or `--shards` with the job array's index, that is not `I/N` with
+    /// 0 ≤ I < N.
     #[error("--shard: `{0}` is not I/N with 0 <= I < N")]
     NotAShard(String),
+    /// `--shards N` with neither of [`INDEX_VARIABLES`] set.
     #[error("--shards: neither SLURM_ARRAY_TASK_ID nor JOB_COMPLETION_INDEX is set")]
     NoIndex,
 }
@@ -23,10 +27,13 @@ pub const INDEX_VARIABLES: [&str; 2] = ["SLURM_ARRAY_TASK_ID", "JOB_COMPLETION_I
 /// The part of the grid a process runs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Shard {
+    /// Every point.
     All,
     /// The points whose id falls in shard `index` of `count`.
     One {
+        /// The shard's index, from 0.
         index: u32,
+        /// How many shards the grid is split into.
         count: u32,
     },
 }

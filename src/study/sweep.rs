@@ -22,8 +22,11 @@ pub type Setting = (String, String, String);
 /// What a sweep runs: a world's text, where it came from, and the `--set` values.
 #[derive(Debug, Clone)]
 pub struct Study {
+    /// The world's name (`circle`), as its points' worlds are named.
     pub world_name: String,
+    /// The world file's TOML text (resolved, from [`Study::of`]).
     pub world_text: String,
+    /// The `--set` values, applied to every point's world in order.
     pub sets: Vec<Setting>,
     /// The names the study's worlds may use.
     pub registry: std::sync::Arc<crate::registry::Registry>,
@@ -32,10 +35,13 @@ pub struct Study {
 /// One point's result, as written to its file.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct PointResult {
+    /// The point run.
     pub point: GridPoint,
     /// "done" or "failed".
     pub status: String,
+    /// The run's RunReport as JSON, if it was done.
     pub report: Option<serde_json::Value>,
+    /// Why it failed, if it did.
     pub error: Option<String>,
 }
 
@@ -180,8 +186,11 @@ fn already_done(out: &Path, id: &str, logs: Option<crate::record::LogProfile>) -
 /// What a sweep did.
 #[derive(Debug, Default, Clone, PartialEq, Eq, Serialize)]
 pub struct SweepCounts {
+    /// Points run that finished.
     pub done: usize,
+    /// Points run that failed (did not load, failed or panicked).
     pub failed: usize,
+    /// Points skipped: done already (a resumed sweep).
     pub skipped: usize,
 }
 
@@ -189,7 +198,9 @@ pub struct SweepCounts {
 /// (`<out>/logs/<id>.mcap`), in which profile.
 #[derive(Debug, Clone, Copy)]
 pub struct RunOptions {
+    /// Points run at once (threads); 0 counts as 1.
     pub jobs: usize,
+    /// The log profile each point is recorded in, or `None` to keep no logs.
     pub logs: Option<crate::record::LogProfile>,
 }
 
@@ -299,12 +310,16 @@ impl Row {
 /// One row of the table: a (tracker, plant, To, Vref) cell over its seeds.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Row {
+    /// The cell's tracker.
     pub tracker: crate::names::TrackerName,
+    /// The cell's plant.
     pub plant: crate::names::PlantName,
     /// The paper's table the plant compares with.
     #[serde(skip)]
     pub paper_table: crate::plant::PaperTable,
+    /// Sample time To, s.
     pub to: f64,
+    /// Reference speed Vref, m/s.
     pub vref: f64,
     /// `max_error_m` over the seeds (mean, min, max) and by truth, mm.
     #[serde(flatten)]
@@ -314,6 +329,7 @@ pub struct Row {
     /// The paper's figure for this cell (Table 1 for physics at To = 0.1 s; Table 2,
     /// inter-sample, for the kinematic plant), mm, and ours over it.
     pub paper_mm: Option<f64>,
+    /// Our figure ([`Row::compared_mm`]) over the paper's.
     pub ratio: Option<f64>,
 }
 
@@ -431,6 +447,7 @@ fn cells(r: &Row, number: impl Fn(Option<f64>) -> String) -> Vec<String> {
     out
 }
 
+/// The table as Markdown, one row a cell, under the [`COLUMNS`] headings.
 pub fn markdown(rows: &[Row]) -> String {
     let mut s = format!(
         "| {} |\n|{}\n",
@@ -449,6 +466,7 @@ pub fn csv_number(v: Option<f64>) -> String {
     v.map_or(String::new(), |x| format!("{x}"))
 }
 
+/// The table as CSV (`table.csv`), its header the [`COLUMNS`] names.
 pub fn csv(rows: &[Row]) -> String {
     let mut s = COLUMNS.map(|c| c.0).join(",");
     s.push('\n');
@@ -500,9 +518,13 @@ pub fn write_tables_of(
 /// the resolved world and the `--set` values.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct StudyRecord {
+    /// The world's name.
     pub world: String,
+    /// The resolved world file's TOML text.
     pub world_toml: String,
+    /// The `--set` values.
     pub sets: Vec<Setting>,
+    /// The version of tracksim that ran the sweep.
     pub tracksim_version: String,
 }
 
@@ -510,6 +532,7 @@ pub struct StudyRecord {
 pub const STUDY_FILE: &str = "study.json";
 
 impl StudyRecord {
+    /// What `study` runs, and this tracksim's version.
     pub fn of(study: &Study) -> Self {
         Self {
             world: study.world_name.clone(),

@@ -15,10 +15,12 @@ pub const BUILTINS: &[(&str, &str)] = &[
 /// The world `cargo run --release` runs when given none.
 pub const DEFAULT_WORLD: &str = "lab";
 
+/// The TOML text of the built-in world `name`, if there is one.
 pub fn builtin_text(name: &str) -> Option<&'static str> {
     BUILTINS.iter().find(|(n, _)| *n == name).map(|(_, t)| *t)
 }
 
+/// The built-in worlds' names, in [`BUILTINS`] order.
 pub fn builtin_names() -> Vec<&'static str> {
     BUILTINS.iter().map(|(n, _)| *n).collect()
 }

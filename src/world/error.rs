@@ -31,17 +31,29 @@ impl fmt::Display for FieldError {
     }
 }
 
+/// Why a world cannot be loaded: every message names the file and, where it can, the
+/// place and the field.
 #[derive(Debug, thiserror::Error)]
 pub enum WorldError {
+    /// The world file cannot be read.
     #[error("{}: cannot read world file", path.display())]
     Read {
+        /// The file.
         path: PathBuf,
+        /// What the OS said.
         source: std::io::Error,
     },
+    /// A value the world was refused for, at its place.
     #[error("{0}")]
     Bad(FieldError),
+    /// A name that is neither a file nor a built-in world.
     #[error("`{name}` is neither a world file nor a built-in world (built-ins: {known})")]
-    UnknownBuiltin { name: String, known: String },
+    UnknownBuiltin {
+        /// The name given.
+        name: String,
+        /// The built-in worlds' names, listed.
+        known: String,
+    },
 }
 
 impl WorldError {

@@ -29,9 +29,13 @@ pub struct WorldFile {
     /// Seed for everything random in the run.
     #[serde(default)]
     pub seed: u64,
+    /// The robot's start pose in the world frame (the odom frame's origin).
     pub start: StartFile,
+    /// The reference trajectory to track.
     pub reference: ReferenceFile,
+    /// The tracker, its sample time To, its gains and the pose it is given.
     pub tracker: TrackerFile,
+    /// The plant the robot is; kinematic when absent.
     #[serde(default)]
     pub plant: PlantFile,
     /// The robot's body; defaults to the Pioneer 2DX.
@@ -49,8 +53,10 @@ pub struct WorldFile {
     pub identified: IdentifiedSpec,
     /// A map_server map (`world/occupancy.rs`), with walls and boxes or without.
     pub map: Option<MapFile>,
+    /// Fixed walls, `[[walls]]`: segments with a thickness.
     #[serde(default)]
     pub walls: Vec<WallSpec>,
+    /// Boxes, `[[boxes]]`: rectangles, fixed or movable.
     #[serde(default)]
     pub boxes: Vec<BoxSpec>,
     /// The LMS200, if the robot carries one.
@@ -62,10 +68,13 @@ pub struct WorldFile {
     pub sensors: BTreeMap<String, toml::Value>,
     /// The field-force avoider on the laser's scans, if on.
     pub avoid: Option<AvoidSpec>,
+    /// The simulation's tick and rapier's step.
     #[serde(default)]
     pub sim: SimFile,
+    /// What the run must meet to pass; a criterion left out is not checked.
     #[serde(default)]
     pub criteria: Criteria,
+    /// When the robot counts as having reached the path, for the error figures.
     #[serde(default)]
     pub metrics: SettleRule,
     /// The suite `tracksim check` runs of this world, when no flag says otherwise.

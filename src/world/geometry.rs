@@ -18,10 +18,13 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct WallSpec {
+    /// One end of the wall's centre line, (x, y) in the world frame, m.
     #[serde(deserialize_with = "crate::spec::exact::array")]
     pub from: [f64; 2],
+    /// The other end, (x, y) in the world frame, m.
     #[serde(deserialize_with = "crate::spec::exact::array")]
     pub to: [f64; 2],
+    /// The wall's thickness, m; each end is capped by half of it.
     #[serde(default = "default_thickness")]
     pub thickness: f64,
 }
@@ -34,13 +37,16 @@ fn default_thickness() -> f64 {
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct BoxSpec {
+    /// The box's centre, (x, y) in the world frame, m.
     #[serde(deserialize_with = "crate::spec::exact::array")]
     pub center: [f64; 2],
     /// Side lengths along the box's own x and y, m.
     #[serde(deserialize_with = "crate::spec::exact::array")]
     pub size: [f64; 2],
+    /// The box's heading: its x axis from the world's, rad.
     #[serde(default)]
     pub angle: f64,
+    /// Whether the robot can push it (a body of `mass_kg` on the floor), or it is fixed.
     #[serde(default)]
     pub movable: bool,
     /// Mass of a movable box, kg.

@@ -18,14 +18,22 @@ use std::path::Path;
 /// A map_server YAML.
 #[derive(Debug, Clone, Deserialize)]
 pub struct MapYaml {
+    /// The image (PGM or PNG), relative to the YAML.
     pub image: String,
+    /// Side of a pixel, m.
     pub resolution: f64,
+    /// [x, y, yaw] of the lower-left pixel's corner in the world, m, m, rad.
     #[serde(deserialize_with = "crate::spec::exact::array")]
     pub origin: [f64; 3],
+    /// 1: a pixel's occupancy is v/255 rather than (255 − v)/255.
     #[serde(default)]
     pub negate: u8,
+    /// Occupancy above which a pixel is occupied, in [0, 1].
     pub occupied_thresh: f64,
+    /// Occupancy below which a pixel is free, in [0, 1]; free and unknown cells are both
+    /// open floor here.
     pub free_thresh: f64,
+    /// map_server's mode: only `trinary` is read.
     #[serde(default)]
     pub mode: Option<String>,
 }
@@ -41,9 +49,12 @@ pub struct MapRects {
     /// [x_min, y_min, x_max, y_max] in the map frame, m.
     #[serde(deserialize_with = "crate::spec::exact::arrays")]
     pub rects: Vec<[f64; 4]>,
-    /// Cells and occupied cells, for the record.
+    /// Columns of the map image, cells (kept, with `height` and `occupied`, for the
+    /// record).
     pub width: u32,
+    /// Rows of the map image, cells.
     pub height: u32,
+    /// Occupied cells.
     pub occupied: u64,
 }
 
@@ -92,21 +103,37 @@ pub const MAX_MAP_PIXELS: u64 = 100_000_000;
 /// log's scene. A building's walls are hundreds; a noisy scan of one can be a million.
 pub const MAX_MAP_RECTS: usize = 20_000;
 
+/// Why a map cannot be loaded.
 #[derive(Debug, thiserror::Error)]
 pub enum MapError {
+    /// The YAML or its image cannot be read or decoded.
     #[error("{path}: {message}")]
-    Read { path: String, message: String },
-    #[error("{path}:{line}:{column}: {message}")]
-    Yaml {
+    Read {
+        /// The file.
         path: String,
-        line: u64,
-        column: u64,
+        /// What went wrong.
         message: String,
     },
+    /// The YAML does not parse as a map_server YAML.
+    #[error("{path}:{line}:{column}: {message}")]
+    Yaml {
+        /// The YAML.
+        path: String,
+        /// 1-based line of the error.
+        line: u64,
+        /// 1-based column of the error.
+        column: u64,
+        /// What is wrong.
+        message: String,
+    },
+    /// A field of the YAML has a value map_server's trinary mode cannot take.
     #[error("{path}: {field}: {message}")]
     Field {
+        /// The YAML.
         path: String,
+        /// The field (`resolution`).
         field: &'static str,
+        /// What it must be.
         message: String,
     },
 }

@@ -18,6 +18,8 @@ use crate::sim::Sample;
 use crate::world::World;
 use std::collections::BTreeMap;
 
+/// The `foxglove` profile's state through a run: the world, and the driven path drawn
+/// in `/scene` so far.
 pub struct Foxglove {
     world: World,
     /// The driven path, one point a sample.

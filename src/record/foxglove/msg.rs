@@ -15,6 +15,7 @@ use foxglove::messages::{
 
 pub use fg::log::Level;
 
+/// `ns` simulated nanoseconds since the run's start, as a Foxglove timestamp.
 pub fn timestamp(ns: u64) -> Option<Timestamp> {
     Some(Timestamp::new(
         (ns / 1_000_000_000) as u32,
@@ -71,6 +72,7 @@ pub fn transforms(ns: u64, s: &Sample, laser: Option<&LaserSpec>) -> FrameTransf
     FrameTransforms { transforms }
 }
 
+/// The pose `p` (x, y in m, θ in rad) in `frame`, at `ns` simulated nanoseconds.
 pub fn pose_in_frame(ns: u64, frame: &str, p: Pose) -> PoseInFrame {
     PoseInFrame {
         timestamp: timestamp(ns),
@@ -98,6 +100,7 @@ pub fn laser_scan(ns: u64, scan: &Scan) -> LaserScan {
     }
 }
 
+/// An event of the run as a Foxglove log message from `tracksim`, at its level.
 pub fn log(ns: u64, level: Level, message: String) -> fg::Log {
     fg::Log {
         timestamp: timestamp(ns),

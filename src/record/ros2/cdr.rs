@@ -26,6 +26,7 @@ pub fn decode<T: serde::de::DeserializeOwned>(payload: &[u8]) -> Option<T> {
     (used == body.len()).then_some(value)
 }
 
+/// Writes `message` on `topic` at `ns` simulated nanoseconds, as a ROS 2 CDR payload.
 pub fn write(
     sink: &mut Sink,
     topic: &str,

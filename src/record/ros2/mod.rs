@@ -35,6 +35,8 @@ pub const JSON_SCHEMA_KEY: &str = "json_schema";
 /// At most this many poses in `/plan`: a long run's reference is strided to fit.
 pub const PLAN_MAX_POSES: usize = 5000;
 
+/// The `ros2` profile's state through a run: the world, the `/clock` period, and the
+/// previous sample for the twists.
 pub struct Ros2 {
     world: World,
     clock_ticks: u64,
@@ -284,6 +286,8 @@ pub fn laser_scan(ns: u64, world: &World, ranges: Vec<f32>) -> msg::LaserScan {
     }
 }
 
+/// An event of the run as a `/rosout` message from node `tracksim`, its level mapped to
+/// ROS's (fatal is ERROR).
 pub fn log(ns: u64, level: Level, text: String) -> msg::Log {
     let level = match level {
         Level::Warning => msg::log_level::WARN,
