@@ -134,9 +134,36 @@ fn settle_index(
     None
 }
 
+impl Metrics {
+    /// The figures of a run that took no sample (its controller failed at the first
+    /// step): nothing measured, the final errors not numbers (null in JSON).
+    fn unmeasured(world: &World) -> Self {
+        Self {
+            settle_time_s: None,
+            max_error_m: None,
+            rms_error_m: None,
+            max_error_truth_m: None,
+            inter_sample_max_error_m: None,
+            tracking_end_s: world.reference.stops_at(),
+            final_error_m: f64::NAN,
+            final_error_truth_m: f64::NAN,
+            final_heading_error_rad: f64::NAN,
+            freeze: None,
+            goal_distance_m: None,
+            min_clearance_m: None,
+            detour_length_m: 0.0,
+            max_error_clear_m: None,
+            avoider_acted: false,
+        }
+    }
+}
+
 /// The figures of `trace`, a run of `world`.
 pub fn evaluate(world: &World, trace: &Trace) -> Metrics {
     let samples = &trace.samples;
+    if samples.is_empty() {
+        return Metrics::unmeasured(world);
+    }
     let tracking_end_s = world.reference.stops_at();
     let tracking_len = match tracking_end_s {
         Some(end) => samples.iter().take_while(|s| s.t < end).count(),

@@ -212,6 +212,7 @@ fn from_contents(
         dt: world.dt,
         to_ticks,
         fault: None,
+        controller: None,
     };
     let mut outcome = judge(&world, trace, 0.0);
     outcome.report.log = Some(p.to_string());
@@ -295,9 +296,24 @@ impl Replay {
 
     /// Re-runs the simulation from the log's metadata and compares every message, byte for
     /// byte. `Ok(None)` when identical; otherwise the first difference.
+    ///
+    /// A run whose tracker was an external controller is re-run open loop: the logged
+    /// commands are played back at their steps (`control::PlaybackTracker`), so the
+    /// controller is never started and need not be on this machine.
     pub fn verify(&self) -> Result<Option<String>, ReplayError> {
         let profile = LogProfile::of_header(&self.contents.profile);
-        let bytes = crate::run::record_to_memory(&self.world, profile)?;
+        let mut options = crate::sim::SimOptions::default();
+        if self.world.controller(self.world.tracker()).is_some() {
+            let outputs = self
+                .outcome
+                .trace
+                .samples
+                .iter()
+                .map(|s| (s.tick, s.out.clone()))
+                .collect();
+            options.tracker = Some(Box::new(crate::control::PlaybackTracker::new(outputs)));
+        }
+        let bytes = crate::run::record_to_memory_with(&self.world, options, profile)?;
         let fresh =
             read_from(Cursor::new(&bytes), bytes.len() as u64).expect("reading memory cannot fail");
         // Topic by topic, each message in order (time and bytes): what a re-run and an

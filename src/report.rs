@@ -15,6 +15,9 @@ pub enum Status {
     Fail,
     /// Stopped by Ctrl-C (SIGINT or SIGTERM) before the end; its log is complete up to then.
     Interrupted,
+    /// The tracker's fault: an external controller that would not start, exited, replied
+    /// nonsense or too late (`controller_fault` says which). Its log is complete up to then.
+    Error,
 }
 
 /// Which side of its limit a criterion's value must be.
@@ -106,6 +109,14 @@ pub struct RunReport {
     pub steps: u64,
     /// Physics ticks taken.
     pub ticks: u64,
+    /// An external controller's reply times per step (wall time); absent for a tracker
+    /// in the process.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub controller: Option<crate::control::ReplyTimes>,
+    /// What the controller did wrong, when the status is `error`: the step, what was
+    /// received, its last lines of stderr.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub controller_fault: Option<String>,
 }
 
 fn check(name: &'static str, limit: Option<f64>, value: Option<f64>) -> Option<Verdict> {
@@ -278,6 +289,7 @@ impl Status {
             Status::Pass => "PASS",
             Status::Fail => "FAIL",
             Status::Interrupted => "INTERRUPTED",
+            Status::Error => "ERROR (the controller's fault)",
         }
     }
 }
@@ -353,8 +365,23 @@ impl RunReport {
         self.write_laser(&mut s);
         self.write_tracking(&mut s);
         self.write_freeze(&mut s);
+        self.write_controller(&mut s);
         s.push_str(self.status.word());
         s
+    }
+
+    /// An external controller's reply times, and its fault.
+    fn write_controller(&self, s: &mut String) {
+        if let Some(c) = &self.controller {
+            let _ = writeln!(
+                s,
+                "controller replies: {} steps, median {:.3} ms, p99 {:.3} ms, max {:.3} ms",
+                c.steps, c.median_ms, c.p99_ms, c.max_ms
+            );
+        }
+        if let Some(fault) = &self.controller_fault {
+            let _ = writeln!(s, "controller fault: {fault}");
+        }
     }
 
     /// Which world, tracker, plant and settings ran, and what it cost: the line to quote

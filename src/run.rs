@@ -6,7 +6,7 @@ use crate::record::ros2::Ros2;
 use crate::record::sink::LogWrite;
 use crate::record::{LogProfile, Profile, Recorder};
 use crate::report::{verdicts, RunReport, Status};
-use crate::sim::{NoObserver, Observer, Sim, SimError, Trace};
+use crate::sim::{NoObserver, Observer, Sim, SimError, SimOptions, Trace};
 use crate::world::World;
 use std::time::Instant;
 
@@ -67,9 +67,14 @@ pub fn run_recorded_with(
     watch: &mut dyn Observer,
 ) -> Result<RunOutcome, RunError> {
     let file = std::io::BufWriter::new(log.writer().map_err(crate::record::RecordError::from)?);
+    // An external controller's stderr goes beside the log: <log>.stderr.
+    let options = SimOptions {
+        controller_stderr: Some(log.path().with_extension("stderr")),
+        tracker: None,
+    };
     let (mut outcome, sink) = match profile {
-        LogProfile::Foxglove => record::<Foxglove, _>(world, file, stop, watch)?,
-        LogProfile::Ros2 => record::<Ros2, _>(world, file, stop, watch)?,
+        LogProfile::Foxglove => record::<Foxglove, _>(world, options, file, stop, watch)?,
+        LogProfile::Ros2 => record::<Ros2, _>(world, options, file, stop, watch)?,
     };
     // Flush before closing: a BufWriter dropped unflushed would swallow a write error.
     let io = |e: std::io::Error| RunError::Record(e.into());
@@ -87,12 +92,13 @@ pub fn run_recorded_with(
 /// outcome and the sink.
 fn record<P: Profile, W: LogWrite>(
     world: &World,
+    options: SimOptions,
     sink: W,
     stop: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
     watch: &mut dyn Observer,
 ) -> Result<(RunOutcome, W), RunError> {
     // Built before the log is started, so a run that cannot start leaves no log.
-    let sim = Sim::new(world)?;
+    let sim = Sim::with_options(world, options)?;
     let mut recorder = Recorder::<W, P>::start(world, sink, stop)?;
     let started = Instant::now();
     let trace = sim.run(&mut (&mut recorder, watch));
@@ -103,10 +109,19 @@ fn record<P: Profile, W: LogWrite>(
 
 /// A run's log in `profile`, in memory: what `replay --verify` compares a log with.
 pub fn record_to_memory(world: &World, profile: LogProfile) -> Result<Vec<u8>, RunError> {
+    record_to_memory_with(world, SimOptions::default(), profile)
+}
+
+/// [`record_to_memory`] of a run set up by `options` (a log's commands played back).
+pub fn record_to_memory_with(
+    world: &World,
+    options: SimOptions,
+    profile: LogProfile,
+) -> Result<Vec<u8>, RunError> {
     let sink = std::io::Cursor::new(Vec::new());
     let (_, sink) = match profile {
-        LogProfile::Foxglove => record::<Foxglove, _>(world, sink, None, &mut NoObserver)?,
-        LogProfile::Ros2 => record::<Ros2, _>(world, sink, None, &mut NoObserver)?,
+        LogProfile::Foxglove => record::<Foxglove, _>(world, options, sink, None, &mut NoObserver)?,
+        LogProfile::Ros2 => record::<Ros2, _>(world, options, sink, None, &mut NoObserver)?,
     };
     Ok(sink.into_inner())
 }
@@ -115,7 +130,9 @@ pub fn record_to_memory(world: &World, profile: LogProfile) -> Result<Vec<u8>, R
 pub fn judge(world: &World, trace: Trace, wall_time_s: f64) -> RunOutcome {
     let metrics = metrics::evaluate(world, &trace);
     let criteria = verdicts(world, &metrics, trace.counters.stats.collisions);
-    let status = if trace.counters.interrupted {
+    let status = if trace.fault.is_some() {
+        Status::Error
+    } else if trace.counters.interrupted {
         Status::Interrupted
     } else if criteria.iter().all(|v| v.pass) {
         Status::Pass
@@ -153,7 +170,13 @@ pub fn judge(world: &World, trace: Trace, wall_time_s: f64) -> RunOutcome {
         steps: trace.samples.len() as u64,
         ticks: trace.counters.ticks,
         metrics,
+        controller: trace.controller.clone(),
+        controller_fault: trace.fault.as_ref().map(|f| f.message.clone()),
     };
-    let report = report.failed_if_not_finite();
+    let report = if report.status == Status::Error {
+        report
+    } else {
+        report.failed_if_not_finite()
+    };
     RunOutcome { report, trace }
 }

@@ -37,6 +37,13 @@ pub fn world_with(registry: &Registry) -> Value {
             trackers.insert(entry.name().to_string(), property);
         }
     }
+    // `[tracker.external]`: the controller named `external`, as `[controllers.external]`.
+    trackers.insert(
+        "external".into(),
+        generator
+            .subschema_for::<crate::control::ControllerSpec>()
+            .to_value(),
+    );
     let mut sensors = serde_json::Map::new();
     for entry in registry.sensors() {
         sensors.insert(
@@ -92,9 +99,21 @@ pub fn world_with(registry: &Registry) -> Value {
 pub type Generator = fn() -> Value;
 
 /// Every schema by name, as `tracksim schema NAME` and `schemas/NAME.schema.json` have it.
-pub const ALL: [(&str, Generator); 4] = [
+pub const ALL: [(&str, Generator); 7] = [
     ("world", world),
     ("control", crate::record::control::control_schema),
     ("wheels", crate::record::control::wheels_schema),
     ("summary", crate::record::control::summary_schema),
+    (
+        "controller-hello",
+        crate::control::external::protocol::hello_schema,
+    ),
+    (
+        "controller-step",
+        crate::control::external::protocol::step_schema,
+    ),
+    (
+        "controller-reply",
+        crate::control::external::protocol::reply_schema,
+    ),
 ];

@@ -21,7 +21,8 @@
 
 use crate::avoid::{Avoidance, Avoider};
 use crate::control::{
-    PoseSource, RunEnd, Tracker, TrackerContext, TrackerFault, TrackerInput, TrackerOutput,
+    ExternalTracker, PoseSource, ReplyTimes, RunEnd, Tracker, TrackerContext, TrackerFault,
+    TrackerInput, TrackerOutput,
 };
 use crate::map::ObstacleMap;
 use crate::names::{SensorName, UnknownName};
@@ -34,6 +35,7 @@ use crate::sensors::laser::{Laser, Scan};
 use crate::sensors::sip::in_sip_units;
 use crate::sensors::{AnySensor, Sensor, SensorContext, SensorView};
 use crate::world::World;
+use std::path::Path;
 
 /// Cell size of the obstacle map, m.
 pub const MAP_CELL_M: f64 = 0.05;
@@ -110,6 +112,8 @@ pub struct Trace {
     pub to_ticks: u64,
     /// Why the tracker stopped the run, if it did (an external controller's fault).
     pub fault: Option<TrackerFault>,
+    /// How long an external controller took to reply (wall time: never logged).
+    pub controller: Option<ReplyTimes>,
 }
 
 impl Trace {
@@ -275,9 +279,38 @@ pub fn build_plant(world: &World) -> Result<Box<dyn Plant>, SimError> {
     }))
 }
 
+/// How a run is set up beyond its world: where an external controller's stderr goes,
+/// or a tracker given in code in place of the world's.
+#[derive(Default)]
+pub struct SimOptions {
+    /// The file an external controller's stderr is written to (beside the run's log);
+    /// `None`: a temporary file, removed after a clean end.
+    pub controller_stderr: Option<std::path::PathBuf>,
+    /// A tracker to run in place of the one the world names (a log's commands played
+    /// back by `replay --verify`; a user's own in a test).
+    pub tracker: Option<Box<dyn Tracker>>,
+}
+
+impl std::fmt::Debug for SimOptions {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("SimOptions")
+            .field("controller_stderr", &self.controller_stderr)
+            .field("tracker", &self.tracker.is_some())
+            .finish()
+    }
+}
+
 /// The tracker of `world`, built through its registry with its resolved settings.
 pub fn build_tracker(world: &World) -> Result<Box<dyn Tracker>, SimError> {
-    let entry = world.registry().find_tracker(world.tracker())?;
+    build_tracker_with(world, None)
+}
+
+/// The tracker of `world`; an external controller started with its stderr into
+/// `controller_stderr` (a temporary file if `None`).
+pub fn build_tracker_with(
+    world: &World,
+    controller_stderr: Option<&Path>,
+) -> Result<Box<dyn Tracker>, SimError> {
     let context = TrackerContext {
         world: world.name(),
         reference: world.reference(),
@@ -289,6 +322,28 @@ pub fn build_tracker(world: &World) -> Result<Box<dyn Tracker>, SimError> {
         laser: world.laser(),
         base_dir: world.base_dir(),
     };
+    if let Some(spec) = world.controller(world.tracker()) {
+        if !world.may_start_controllers() {
+            return Err(SimError::Tracker(TrackerFault {
+                message: format!(
+                    "the world was read from a log: its controller `{}` (`{}`) is not \
+                     started (replay --verify plays back the logged commands)",
+                    world.tracker(),
+                    spec.command_line()
+                ),
+            }));
+        }
+        // A controller that will not start is a run that ends at its first step with the
+        // controller's fault: its log is written, its report says so.
+        return Ok(
+            match ExternalTracker::start(world.tracker().clone(), spec, &context, controller_stderr)
+            {
+                Ok(tracker) => Box::new(tracker),
+                Err(fault) => Box::new(crate::control::FaultedTracker(fault)),
+            },
+        );
+    }
+    let entry = world.registry().find_tracker(world.tracker())?;
     Ok(entry.build(&context, &world.tracker_settings())?)
 }
 
@@ -385,18 +440,30 @@ pub struct SimState {
 impl SimState {
     /// The state at t = 0 of a run of `world`.
     pub fn new(world: &World) -> Result<Self, SimError> {
+        Self::with_options(world, SimOptions::default())
+    }
+
+    /// The state at t = 0 of a run of `world` set up by `options`. The tracker is built
+    /// last, so that a controller is not started for a world whose plant cannot be.
+    pub fn with_options(world: &World, options: SimOptions) -> Result<Self, SimError> {
         let to_ticks = world.to_ticks();
         let ticks = world.ticks();
+        let plant = build_plant(world)?;
+        let sensors = build_sensors(world)?;
+        let tracker = match options.tracker {
+            Some(tracker) => tracker,
+            None => build_tracker_with(world, options.controller_stderr.as_deref())?,
+        };
         Ok(Self {
             tick: 0,
-            plant: build_plant(world)?,
+            plant,
             scene: build_scene(world),
-            tracker: build_tracker(world)?,
+            tracker,
             link: LinkState::new(*world.link(), world.seed()),
             laser: world
                 .laser()
                 .map(|spec| Laser::new(*spec, world.seed()).every(world.laser_ticks())),
-            sensors: build_sensors(world)?,
+            sensors,
             avoider: world.avoid().copied().map(Avoider::new),
             scan: None,
             fresh_scan: false,
@@ -453,6 +520,7 @@ impl SimState {
             dt: world.dt(),
             to_ticks: self.to_ticks,
             fault: self.fault,
+            controller: None,
         }
     }
 }
@@ -466,9 +534,14 @@ pub struct Sim<'w> {
 impl<'w> Sim<'w> {
     /// The run of `world` at t = 0.
     pub fn new(world: &'w World) -> Result<Self, SimError> {
+        Self::with_options(world, SimOptions::default())
+    }
+
+    /// The run of `world` at t = 0, set up by `options`.
+    pub fn with_options(world: &'w World, options: SimOptions) -> Result<Self, SimError> {
         Ok(Self {
             world,
-            state: SimState::new(world)?,
+            state: SimState::with_options(world, options)?,
         })
     }
 
@@ -514,7 +587,10 @@ impl<'w> Sim<'w> {
             RunEnd::Pass
         };
         self.state.tracker.end(how);
-        self.state.into_trace(self.world)
+        let controller = self.state.tracker.reply_times();
+        let mut trace = self.state.into_trace(self.world);
+        trace.controller = controller;
+        trace
     }
 }
 
@@ -637,6 +713,7 @@ fn control(
     let ref_next = reference.position((tick + state.to_ticks) as f64 * world.dt());
     let input = TrackerInput {
         step: tick / state.to_ticks,
+        tick,
         t,
         pose,
         reference: ref_state,

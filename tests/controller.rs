@@ -33,6 +33,7 @@ fn gains(k: f64, to: f64) -> G {
 fn input(pose: Pose, ref_now: Vec2, ref_next: Vec2) -> TrackerInput<'static> {
     TrackerInput {
         step: 0,
+        tick: 0,
         scan: None,
         t: 0.0,
         pose,

@@ -63,6 +63,7 @@ fn circle(center: Vec2, radius: f64, vref: f64, direction: Direction) -> Referen
 fn input(reference: &Reference, t: f64, pose: Pose, to: f64) -> TrackerInput<'static> {
     TrackerInput {
         step: (t / to).round() as u64,
+        tick: 0,
         scan: None,
         t,
         pose,

@@ -112,13 +112,16 @@ pub(crate) fn check(args: CheckArgs, context: &super::Context) -> Result<Outcome
             return Err(e.into());
         }
     }
-    let ran = |o: &&check::Outcome| matches!(o, check::Outcome::Ran(_));
+    // 1 if a case failed, else 3 if a controller faulted, else 74 if a log could not be
+    // written, else 0.
     Ok(if stop.load(Ordering::Relaxed) {
         Outcome::Interrupted
     } else if outcomes.iter().all(check::Outcome::passed) {
         Outcome::Pass
-    } else if outcomes.iter().filter(ran).any(|o| !o.passed()) {
+    } else if outcomes.iter().any(check::Outcome::failed) {
         Outcome::Fail
+    } else if outcomes.iter().any(check::Outcome::controller_faulted) {
+        Outcome::ControllerFault
     } else {
         // No run failed a criterion: a log could not be written (the rest may be skipped).
         Outcome::IoError

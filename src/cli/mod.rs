@@ -9,7 +9,7 @@
 //!
 //! Exit codes, for every command: 0 pass (or a clean replay), 1 a criterion failed (or
 //! `--verify` found a difference), 2 bad input (a world, a flag, a damaged log, an output
-//! path that must not be written), 74 an I/O error (a file that could not be written or
+//! path that must not be written), 3 an external controller's fault, 74 an I/O error (a file that could not be written or
 //! read, sysexits' EX_IOERR), 130 interrupted by Ctrl-C.
 //!
 //! ```no_run
@@ -38,6 +38,9 @@ use std::io::Write;
 use std::process::ExitCode;
 use std::sync::Arc;
 
+/// The exit code of a run ended by its external controller's fault.
+pub const CONTROLLER_FAULT: u8 = 3;
+
 /// How a command ended, for the exit code.
 pub(crate) enum Outcome {
     Pass,
@@ -47,6 +50,9 @@ pub(crate) enum Outcome {
     /// not be written): exit 74, like an I/O error.
     IoError,
     Interrupted,
+    /// An external controller's fault (exit 3): it would not start, exited, replied
+    /// nonsense or too late.
+    ControllerFault,
 }
 
 /// Bad input: a world that does not load, or a log that cannot be read.
@@ -117,6 +123,36 @@ struct Cli {
     /// With no command, runs the default built-in world.
     #[command(subcommand)]
     command: Option<Command>,
+    /// An external controller, a program of yours in the loop over protocol v1 (README,
+    /// "Your controller in the loop"): `NAME=CMD` makes NAME a tracker of every world
+    /// (`--tracker NAME`, a sweep or suite axis); a bare `CMD` is the tracker `external`.
+    /// CMD is split into words as a shell would, and run without a shell. Repeatable.
+    #[arg(long, global = true, value_name = "[NAME=]CMD")]
+    controller: Vec<String>,
+    /// Run the programs that world files name (`[tracker.external]`, `[controllers.NAME]`);
+    /// without it such a world is refused, showing the command.
+    #[arg(long, global = true)]
+    allow_controller: bool,
+}
+
+/// `--controller [NAME=]CMD`: the name (`external` if none) and its spec, relative paths
+/// from the working directory.
+fn controller_flag(text: &str) -> Result<(String, crate::control::ControllerSpec), BadInput> {
+    let (name, command) = match text.split_once('=') {
+        Some((name, command))
+            if !name.is_empty()
+                && name
+                    .chars()
+                    .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-') =>
+        {
+            (name.to_string(), command)
+        }
+        _ => ("external".to_string(), text),
+    };
+    let here = std::env::current_dir().unwrap_or_else(|_| std::path::PathBuf::from("."));
+    let spec = crate::control::ControllerSpec::from_command_line(command, &here)
+        .map_err(|e| BadInput(format!("--controller {text}: {e}")))?;
+    Ok((name, spec))
 }
 
 #[derive(Subcommand)]
@@ -140,7 +176,8 @@ enum Command {
         json: bool,
     },
     /// Print a JSON Schema: world (the world file), control, wheels or summary (a log's
-    /// JSON telemetry); the same as schemas/NAME.schema.json.
+    /// JSON telemetry), controller-hello, controller-step or controller-reply (protocol
+    /// v1); the same as schemas/NAME.schema.json.
     Schema { name: String },
     /// Print a shell completion script (bash, zsh, fish, elvish, powershell) on stdout.
     Completions { shell: clap_complete::Shell },
@@ -169,15 +206,26 @@ fn closed_pipe(err: &anyhow::Error) -> bool {
     })
 }
 
-/// What every command runs with: the registry its worlds' names are read through.
+/// What every command runs with: the registry its worlds' names are read through, and
+/// the controllers the command line gives or allows.
 pub(crate) struct Context {
     registry: Arc<Registry>,
+    controllers: Vec<(String, crate::control::ControllerSpec)>,
+    allow_controller: bool,
 }
 
 impl Context {
-    /// A loader of worlds through the registry.
+    /// A loader of worlds through the registry, with the command line's controllers.
     pub(crate) fn loader(&self) -> Loader {
-        Loader::new(self.registry.clone())
+        let mut loader =
+            Loader::new(self.registry.clone()).allow_controllers(self.allow_controller);
+        for (name, spec) in &self.controllers {
+            // Checked when the context was made.
+            if let Ok(with) = loader.clone().with_controller(name, spec.clone()) {
+                loader = with;
+            }
+        }
+        loader
     }
 
     /// The registry.
@@ -196,26 +244,52 @@ pub fn main() -> ExitCode {
 /// stderr).
 pub fn main_with(registry: Registry) -> ExitCode {
     let cli = Cli::parse();
-    let context = Context {
-        registry: Arc::new(registry),
-    };
-    let result = match cli.command {
-        None => run::run(run::RunArgs::default_world(), &context),
-        Some(Command::Run(args)) => run::run(args, &context),
-        Some(Command::Replay(args)) => replay::replay(args, &context),
-        Some(Command::Sweep(args)) => sweep::sweep(args, &context),
-        Some(Command::Calibrate(args)) => calibrate::calibrate(args, &context),
-        Some(Command::Check(args)) => check::check(args, &context),
-        Some(Command::Worlds { json }) => list_worlds(json, &context).map(|()| Outcome::Pass),
-        Some(Command::Schema { name }) => print_schema(&name, &context).map(|()| Outcome::Pass),
+    let result = context_of(&cli, registry).and_then(|context| command(cli.command, &context));
+    exit_code(result)
+}
+
+/// The context of the parsed command line: the registry, and its `--controller`s checked.
+fn context_of(cli: &Cli, registry: Registry) -> Result<Context> {
+    let registry = Arc::new(registry);
+    let mut controllers = Vec::new();
+    for text in &cli.controller {
+        let (name, spec) = controller_flag(text)?;
+        Loader::new(registry.clone())
+            .with_controller(&name, spec.clone())
+            .map_err(|e| BadInput(format!("--controller {text}: {e}")))?;
+        controllers.push((name, spec));
+    }
+    Ok(Context {
+        registry,
+        controllers,
+        allow_controller: cli.allow_controller,
+    })
+}
+
+/// Runs the command (the default world's run if none).
+fn command(command: Option<Command>, context: &Context) -> Result<Outcome> {
+    match command {
+        None => run::run(run::RunArgs::default_world(), context),
+        Some(Command::Run(args)) => run::run(args, context),
+        Some(Command::Replay(args)) => replay::replay(args, context),
+        Some(Command::Sweep(args)) => sweep::sweep(args, context),
+        Some(Command::Calibrate(args)) => calibrate::calibrate(args, context),
+        Some(Command::Check(args)) => check::check(args, context),
+        Some(Command::Worlds { json }) => list_worlds(json, context).map(|()| Outcome::Pass),
+        Some(Command::Schema { name }) => print_schema(&name, context).map(|()| Outcome::Pass),
         Some(Command::Completions { shell }) => completions(shell).map(|()| Outcome::Pass),
-    };
+    }
+}
+
+/// The exit code of a command's outcome or error (the error printed once, on stderr).
+fn exit_code(result: Result<Outcome>) -> ExitCode {
     match result {
         Ok(Outcome::Pass) => ExitCode::SUCCESS,
         Ok(Outcome::Fail) => ExitCode::from(1),
         Ok(Outcome::Damaged) => ExitCode::from(2),
         Ok(Outcome::IoError) => ExitCode::from(74),
         Ok(Outcome::Interrupted) => ExitCode::from(130),
+        Ok(Outcome::ControllerFault) => ExitCode::from(CONTROLLER_FAULT),
         Err(err) if closed_pipe(&err) => ExitCode::SUCCESS,
         Err(err) => {
             eprintln!("error: {err:#}");

@@ -163,5 +163,6 @@ pub(crate) fn run(args: RunArgs, context: &super::Context) -> Result<Outcome> {
         Status::Pass => Outcome::Pass,
         Status::Fail => Outcome::Fail,
         Status::Interrupted => Outcome::Interrupted,
+        Status::Error => Outcome::ControllerFault,
     })
 }

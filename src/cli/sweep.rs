@@ -31,8 +31,9 @@ pub(crate) struct SweepArgs {
         default_value = "kinematic,physics,identified"
     )]
     plant: Vec<world::PlantName>,
-    /// Trackers: a comma list of scaglia2010, kanayama1990, pointahead, pure_pursuit
-    /// (default: the world's own).
+    /// Trackers: a comma list of scaglia2010, kanayama1990, pointahead, pure_pursuit,
+    /// and any controller of the world or of `--controller NAME=CMD` (default: the
+    /// world's own).
     #[arg(long, value_delimiter = ',')]
     tracker: Vec<world::TrackerName>,
     /// Replace a world value for the whole sweep: TABLE.NAME=VALUE (dynamics, robot,

@@ -15,19 +15,23 @@
 
 mod diagnostics;
 mod entry;
+pub mod external;
 pub mod finish;
 mod gains;
 pub mod kanayama;
 pub mod lic;
+mod playback;
 pub mod pointahead;
 pub mod pure_pursuit;
 
 pub use crate::names::TrackerName;
 pub use diagnostics::{tracker_names_schema, Diagnostics};
 pub use entry::{TrackerContext, TrackerEntry, TrackerSettings};
+pub use external::{ControllerSpec, ExternalTracker, ReplyTimes};
 pub use gains::LicGains;
 pub use kanayama::{KanayamaGains, KanayamaTracker};
 pub use lic::LinearInterpolationTracker;
+pub use playback::{FaultedTracker, PlaybackTracker};
 pub use pointahead::{PointAheadGains, PointAheadTracker};
 pub use pure_pursuit::{PurePursuitGains, PurePursuitTracker};
 
@@ -51,6 +55,8 @@ pub fn builtin_trackers() -> Vec<TrackerEntry> {
 pub struct TrackerInput<'a> {
     /// n, the sampling instant's index.
     pub step: u64,
+    /// The physics tick of the instant (nTo / dt): what `/control`'s samples are keyed by.
+    pub tick: u64,
     /// nTo, s.
     pub t: f64,
     /// (x, y, θ)\[n\], the pose the tracker believes (odometry or truth).
@@ -113,6 +119,12 @@ pub trait Tracker {
     /// The run is over. A tracker with something outside the process (an external
     /// controller) says goodbye here; the default does nothing.
     fn end(&mut self, _how: RunEnd) {}
+
+    /// How long its replies took, for a tracker in another process (the RunReport's
+    /// `controller`); `None`, the default, for one in this process.
+    fn reply_times(&self) -> Option<ReplyTimes> {
+        None
+    }
 }
 
 /// Which pose the tracker is given.

@@ -214,6 +214,16 @@ impl Outcome {
     pub fn passed(&self) -> bool {
         matches!(self, Outcome::Ran(r) if r.status == Status::Pass)
     }
+
+    /// Whether it ran and a criterion failed (not a controller's fault, not a Ctrl-C).
+    pub fn failed(&self) -> bool {
+        matches!(self, Outcome::Ran(r) if r.status == Status::Fail)
+    }
+
+    /// Whether its external controller faulted.
+    pub fn controller_faulted(&self) -> bool {
+        matches!(self, Outcome::Ran(r) if r.status == Status::Error)
+    }
 }
 
 /// How the runs go: in parallel on `jobs` threads; recorded to `logs/<id>.mcap` if
@@ -325,6 +335,7 @@ fn status(outcome: &Outcome) -> &'static str {
             Status::Pass => "PASS",
             Status::Fail => "FAIL",
             Status::Interrupted => "INTERRUPTED",
+            Status::Error => "ERROR",
         },
         Outcome::Error(_) => "ERROR",
         Outcome::Skipped => "SKIPPED",
@@ -333,7 +344,10 @@ fn status(outcome: &Outcome) -> &'static str {
 
 fn reasons(outcome: &Outcome) -> String {
     match outcome {
-        Outcome::Ran(r) => r.failure_reasons.join("; "),
+        Outcome::Ran(r) => match &r.controller_fault {
+            Some(fault) => fault.clone(),
+            None => r.failure_reasons.join("; "),
+        },
         Outcome::Error(e) => e.clone(),
         Outcome::Skipped => String::new(),
     }
@@ -385,6 +399,13 @@ pub fn junit(cases: &[Case], outcomes: &[Outcome]) -> String {
         );
         let status = match outcome {
             Outcome::Ran(r) if r.status == Status::Pass => TestCaseStatus::success(),
+            Outcome::Ran(r) if r.status == Status::Error => {
+                // The controller's fault: the case could not be judged, an <error>.
+                let mut s = TestCaseStatus::non_success(NonSuccessKind::Error);
+                s.set_message(r.controller_fault.clone().unwrap_or_default())
+                    .set_type("controller");
+                s
+            }
             Outcome::Ran(r) => {
                 let mut s = TestCaseStatus::non_success(NonSuccessKind::Failure);
                 let why = reasons(outcome);

@@ -41,7 +41,8 @@ pub(super) fn world(
     let paper_gains = file.tracker.paper_gains();
     paper_gains.check().map_err(|e| e.under("tracker"))?;
     tracker_tables(&mut file, loader)?;
-    known_tracker(&file.tracker.kind, "tracker.kind", loader)?;
+    controllers(&mut file, loader, base)?;
+    known_tracker(&file.tracker.kind, "tracker.kind", &file, loader)?;
     file.criteria.check().map_err(|e| e.under("criteria"))?;
     file.metrics.check().map_err(|e| e.under("metrics"))?;
     let rigid_body_ticks = rigid_body_ticks(&file, dt)?;
@@ -76,7 +77,7 @@ pub(super) fn world(
         }
     }
     sensors(&mut file, loader, dt)?;
-    suite(&file.check, loader)?;
+    suite(&file, loader)?;
     if let Some(hit) = geometry::first_overlap(&file.robot, start, &obstacles) {
         return Err(SpecError::new(
             "start",
@@ -154,7 +155,44 @@ fn tracker_tables(file: &mut WorldFile, loader: &Loader) -> Result<(), SpecError
     Ok(())
 }
 
-fn known_tracker(name: &TrackerName, field: &str, loader: &Loader) -> Result<(), SpecError> {
+/// Each controller checked (its name free, its spec good) and resolved: the directory it
+/// runs in and the digest of what it runs, kept as they are in a world checked again.
+fn controllers(file: &mut WorldFile, loader: &Loader, base: &Path) -> Result<(), SpecError> {
+    for (name, spec) in file.controllers.iter_mut() {
+        let field = format!("controllers.{name}");
+        controller_name(name, loader.registry()).map_err(|e| e.under(&field))?;
+        spec.check().map_err(|e| e.under(&field))?;
+        if spec.digest.is_none() {
+            *spec = spec.clone().resolved(base);
+        }
+    }
+    Ok(())
+}
+
+/// A controller's name: a tracker name the registry does not have.
+pub(super) fn controller_name(
+    name: &str,
+    registry: &crate::registry::Registry,
+) -> Result<(), SpecError> {
+    let tracker = TrackerName::new(name).map_err(|e| SpecError::new("", e.to_string()))?;
+    if registry.tracker(&tracker).is_some() {
+        return Err(SpecError::new(
+            "",
+            format!("`{name}` is a tracker of tracksim's: name the controller otherwise"),
+        ));
+    }
+    Ok(())
+}
+
+fn known_tracker(
+    name: &TrackerName,
+    field: &str,
+    file: &WorldFile,
+    loader: &Loader,
+) -> Result<(), SpecError> {
+    if file.controllers.contains_key(name.as_str()) {
+        return Ok(());
+    }
     match loader.registry().find_tracker(name) {
         Ok(_) => Ok(()),
         Err(_) if loader.names == Names::Open => Ok(()),
@@ -177,12 +215,13 @@ fn capabilities(
 }
 
 /// `[check]`'s plants and trackers are names of the registry.
-fn suite(check: &file::CheckFile, loader: &Loader) -> Result<(), SpecError> {
+fn suite(file: &WorldFile, loader: &Loader) -> Result<(), SpecError> {
+    let check = &file.check;
     for (i, plant) in check.plants.iter().enumerate() {
         capabilities(plant, &format!("check.plants[{i}]"), loader)?;
     }
     for (i, tracker) in check.trackers.iter().enumerate() {
-        known_tracker(tracker, &format!("check.trackers[{i}]"), loader)?;
+        known_tracker(tracker, &format!("check.trackers[{i}]"), file, loader)?;
     }
     Ok(())
 }

@@ -6,6 +6,7 @@
 
 use super::geometry::{BoxSpec, WallSpec};
 use crate::avoid::AvoidSpec;
+use crate::control::ControllerSpec;
 use crate::control::PoseSource;
 use crate::names::{PlantName, TrackerName};
 use crate::reference::ReferenceFile;
@@ -80,6 +81,11 @@ pub struct WorldFile {
     /// The suite `tracksim check` runs of this world, when no flag says otherwise.
     #[serde(default, skip_serializing_if = "CheckFile::is_empty")]
     pub check: CheckFile,
+    /// External controllers, `[controllers.NAME]`: programs of the user's in the loop over
+    /// protocol v1, each then a tracker name of this world (`[tracker.external]` is the
+    /// one named `external`). Run only when the command line allows it.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub controllers: BTreeMap<String, ControllerSpec>,
 }
 
 impl WorldFile {
@@ -114,6 +120,7 @@ impl WorldFile {
             criteria: Criteria::default(),
             metrics: SettleRule::default(),
             check: CheckFile::default(),
+            controllers: BTreeMap::new(),
         }
     }
 }

@@ -7,6 +7,7 @@ use super::error::{FieldError, WorldError};
 use super::file::{MapFile, WorldFile};
 use super::span::{key_on_line, line_col, SpanIndex};
 use super::{builtin, check, occupancy, Loader, Names, World};
+use crate::control::ControllerSpec;
 use crate::names::TrackerName;
 use crate::reference::ReferenceFile;
 use crate::spec::settings::SettingsError;
@@ -155,8 +156,18 @@ pub(super) fn parse_in(
     let mut file = WorldFile::deserialize(toml::de::Deserializer::from(root))
         .map_err(|e| source.toml_error(&e))?;
     for open in tracker_tables {
+        if open.key == EXTERNAL {
+            external_controller(&mut file, &source, open)?;
+            continue;
+        }
         let table = resolve_tracker_table(loader, &source, &open)?;
         file.tracker.tables.insert(open.key, table);
+    }
+    if loader.names == Names::Registered {
+        permitted(&file, loader, &source)?;
+        for (name, spec) in &loader.controllers {
+            file.controllers.insert(name.clone(), spec.clone());
+        }
     }
     for (key, value) in sensor_tables {
         if let Some(entry) = loader.registry.sensor(&key) {
@@ -195,6 +206,63 @@ fn take_tracker_tables<'i>(root: &mut Spanned<DeTable<'i>>) -> Vec<OpenTable<'i>
             })
         })
         .collect()
+}
+
+/// `[tracker.external]`: the controller named `external`, as `[controllers.external]`.
+const EXTERNAL: &str = "external";
+
+/// `[tracker.external]` read (with its spans) into the world's controllers.
+fn external_controller(
+    file: &mut WorldFile,
+    source: &Source<'_>,
+    open: OpenTable<'_>,
+) -> Result<(), WorldError> {
+    if file.controllers.contains_key(EXTERNAL) {
+        return Err(source.bad(
+            Some(open.key_at),
+            Some("tracker.external".into()),
+            "give the controller `external` once: [tracker.external] or [controllers.external]"
+                .into(),
+        ));
+    }
+    let spec = ControllerSpec::deserialize(ValueDeserializer::from(open.value))
+        .map_err(|e| source.toml_error(&e))?;
+    if let Err(e) = spec.check() {
+        let e = e.under("tracker.external");
+        return Err(source.at_field(e.field, e.message));
+    }
+    file.controllers.insert(EXTERNAL.into(), spec);
+    Ok(())
+}
+
+/// A world file's own controllers run only when the command line says so: refused,
+/// showing the command, unless `--allow-controller` (or the same name given with
+/// `--controller`, which replaces it).
+fn permitted(file: &WorldFile, loader: &Loader, source: &Source<'_>) -> Result<(), WorldError> {
+    if loader.allow_controllers {
+        return Ok(());
+    }
+    let Some((name, spec)) = file
+        .controllers
+        .iter()
+        .find(|(name, _)| !loader.controllers.contains_key(*name))
+    else {
+        return Ok(());
+    };
+    let table = if name == EXTERNAL && source.index.offset_of("controllers.external").is_none() {
+        "tracker.external".to_string()
+    } else {
+        format!("controllers.{name}")
+    };
+    Err(source.at_field(
+        format!("{table}.command"),
+        format!(
+            "this world runs a program, `{}`; a world file's program runs only when you say \
+             so: add --allow-controller (or give it with --controller), or run another \
+             tracker",
+            spec.command_line()
+        ),
+    ))
 }
 
 /// A key of `[tracker]` that is not one of its fixed fields: where its key is, and its

@@ -29,7 +29,7 @@ pub use crate::names::{PlantName, TrackerName};
 pub use crate::spec::ticks::whole_ticks;
 
 use crate::avoid::AvoidSpec;
-use crate::control::LicGains;
+use crate::control::{ControllerSpec, LicGains};
 use crate::plant::{Clock, PlantCapabilities};
 use crate::pose::Pose;
 use crate::reference::Reference;
@@ -141,10 +141,7 @@ impl World {
         if let Some(source) = o.pose_source {
             file.tracker.pose_source = source;
         }
-        let loader = Loader {
-            registry: self.registry.clone(),
-            names: self.names,
-        };
+        let loader = Loader::again(self.registry.clone(), self.names);
         check::world(&self.name, file, &loader, &self.base_dir).map_err(|bad| {
             let flag = match bad.field.as_str() {
                 "reference.line.vref" | "reference.circle.vref" | "reference.waypoints.vref" => {
@@ -164,10 +161,7 @@ impl World {
     pub fn edited(&self, edit: impl FnOnce(&mut WorldFile)) -> Result<World, WorldError> {
         let mut file = self.file.clone();
         edit(&mut file);
-        let loader = Loader {
-            registry: self.registry.clone(),
-            names: self.names,
-        };
+        let loader = Loader::again(self.registry.clone(), self.names);
         check::world(&self.name, file, &loader, &self.base_dir).map_err(|bad| {
             WorldError::Bad(FieldError {
                 origin: format!("<world {}>", self.name),
@@ -330,6 +324,18 @@ impl World {
         &self.file
     }
 
+    /// The external controller named `name`, if the world has one (`[controllers.NAME]`,
+    /// `[tracker.external]`, `--controller`).
+    pub fn controller(&self, name: &TrackerName) -> Option<&ControllerSpec> {
+        self.file.controllers.get(name.as_str())
+    }
+
+    /// Whether a run of this world may start its controllers: not for a world read from
+    /// a log (replay never starts one).
+    pub fn may_start_controllers(&self) -> bool {
+        self.names == Names::Registered
+    }
+
     /// The registry its names are read through.
     pub fn registry(&self) -> &Arc<Registry> {
         &self.registry
@@ -380,14 +386,52 @@ pub struct Overrides {
 pub struct Loader {
     registry: Arc<Registry>,
     names: Names,
+    /// Controllers given on the command line (`--controller`), put in every world loaded.
+    controllers: std::collections::BTreeMap<String, ControllerSpec>,
+    /// Whether a world file's own controllers may run (`--allow-controller`).
+    allow_controllers: bool,
 }
 
 impl Loader {
     /// A loader whose worlds may name what `registry` has.
     pub fn new(registry: Arc<Registry>) -> Self {
+        Self::again(registry, Names::Registered)
+    }
+
+    /// A loader that checks a world again (an edit, an override): a world file's
+    /// controllers were allowed, or refused, when it was loaded.
+    fn again(registry: Arc<Registry>, names: Names) -> Self {
         Self {
             registry,
-            names: Names::Registered,
+            names,
+            controllers: Default::default(),
+            allow_controllers: false,
+        }
+    }
+
+    /// The same loader with controller `name` put in every world it loads, `[controllers.
+    /// NAME]` as the command line gives it (and so allowed to run). A name of the
+    /// registry's is refused.
+    pub fn with_controller(
+        mut self,
+        name: &str,
+        spec: ControllerSpec,
+    ) -> Result<Self, crate::spec::check::SpecError> {
+        check::controller_name(name, &self.registry)?;
+        spec.check()?;
+        let here = std::env::current_dir().unwrap_or_else(|_| PathBuf::from("."));
+        self.controllers
+            .insert(name.to_string(), spec.resolved(&here));
+        Ok(self)
+    }
+
+    /// The same loader, allowed (or not) to run the programs that world files name
+    /// (`[tracker.external]`, `[controllers.NAME]`). Without it such a world is refused,
+    /// showing the command: a world file is data, running a program the user's decision.
+    pub fn allow_controllers(self, allow: bool) -> Self {
+        Self {
+            allow_controllers: allow,
+            ..self
         }
     }
 
