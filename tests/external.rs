@@ -399,3 +399,90 @@ fn ctrl_c_and_a_killed_tracksim_leave_no_controller() {
         assert_none_left(&marker);
     }
 }
+
+#[test]
+fn a_changed_controller_file_is_a_changed_world() {
+    use tracksim::control::ControllerSpec;
+    let dir = scratch("external", "digest");
+    let law = dir.join("law.py");
+    std::fs::write(&law, "# version 1\n").unwrap();
+    let world_of = || {
+        let spec =
+            ControllerSpec::from_command_line(&format!("python3 {}", law.display()), &dir).unwrap();
+        tracksim::world::Loader::builtin()
+            .with_controller("mine", spec)
+            .unwrap()
+            .load("line")
+            .unwrap()
+            .to_toml()
+    };
+    let before = world_of();
+    assert!(
+        before.contains("[controllers.mine]") && before.contains("digest"),
+        "{before}"
+    );
+    assert_eq!(before, world_of(), "the same file, the same world");
+    std::fs::write(&law, "# version 2\n").unwrap();
+    assert_ne!(
+        before,
+        world_of(),
+        "a sweep point's identity follows the file"
+    );
+}
+
+#[test]
+fn a_controller_that_asks_for_scans_gets_them_with_no_return_as_null() {
+    let dir = scratch("external", "scans");
+    let script = dir.join("scans.py");
+    std::fs::write(
+        &script,
+        "import json, sys\n\
+         scans = nulls = 0\n\
+         for line in sys.stdin:\n\
+         \x20   msg = json.loads(line)\n\
+         \x20   if msg['type'] == 'hello':\n\
+         \x20       assert msg['laser'] is not None\n\
+         \x20       print(json.dumps({'type': 'ready'}), flush=True)\n\
+         \x20   elif msg['type'] == 'step':\n\
+         \x20       if 'scan' in msg:\n\
+         \x20           scans += 1\n\
+         \x20           nulls += sum(r is None for r in msg['scan']['ranges'])\n\
+         \x20       print(json.dumps({'v': 0.0, 'w': 0.0}), flush=True)\n\
+         \x20   else:\n\
+         \x20       print('scans', scans, 'nulls', nulls, file=sys.stderr)\n\
+         \x20       break\n",
+    )
+    .unwrap();
+    let world = dir.join("scans.toml");
+    let lab = tracksim::world::load("lab").unwrap().to_toml();
+    let lab = lab.replace("kind = \"scaglia2010\"", "kind = \"external\"");
+    std::fs::write(
+        &world,
+        format!(
+            "{lab}\n[controllers.external]\ncommand = [\"python3\", \"scans.py\"]\nscan = true\n"
+        ),
+    )
+    .unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_tracksim"))
+        .args([
+            "run",
+            world.to_str().unwrap(),
+            "--allow-controller",
+            "--out",
+        ])
+        .arg(dir.join("run.mcap"))
+        .output()
+        .unwrap();
+    // Standing still, it fails the lab's goal.
+    assert_exit(&out, 1);
+    let stderr = std::fs::read_to_string(dir.join("run.stderr")).unwrap();
+    let words: Vec<&str> = stderr.split_whitespace().collect();
+    let scans: u64 = words[1].parse().unwrap();
+    let nulls: u64 = words[3].parse().unwrap();
+    // The lab's laser scans at 5 Hz, its tracker steps at 10 Hz, for 50 s.
+    assert!(scans > 200, "{stderr}");
+    assert!(
+        nulls > 0,
+        "a 30 m laser in the lab sees nothing through the door: {stderr}"
+    );
+}

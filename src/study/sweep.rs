@@ -81,7 +81,9 @@ impl Study {
             t.insert(name.clone(), parsed["v"].clone());
         }
         let text = toml::to_string(&table).map_err(|e| e.to_string())?;
+        // The study's text is a world already loaded, its controllers allowed then.
         world::Loader::new(self.registry.clone())
+            .allow_controllers(true)
             .parse(&self.world_name, &format!("<sweep {}>", point.id), &text)
             .and_then(|w| {
                 w.with_overrides(&Overrides {
