@@ -504,13 +504,16 @@ impl RunReport {
         let _ = writeln!(
             s,
             "    final error       {}",
-            mm(Some(self.metrics.final_error_m))
+            mm(Some(self.metrics.final_error_m).filter(|e| e.is_finite()))
         );
-        let _ = writeln!(
-            s,
-            "    final heading err {:.4} deg",
-            self.metrics.final_heading_error_rad.to_degrees()
-        );
+        // Not a number only for a run that took no step (its controller never started).
+        let heading = self.metrics.final_heading_error_rad;
+        let heading = if heading.is_finite() {
+            format!("{:.4} deg", heading.to_degrees())
+        } else {
+            "—".into()
+        };
+        let _ = writeln!(s, "    final heading err {heading}");
     }
 
     /// How the robot held still once the reference froze (PAPER.md's experiment 1).

@@ -45,6 +45,13 @@ impl Child {
             .split_first()
             .ok_or_else(|| std::io::Error::other("no program to run"))?;
         let err = std::fs::File::create(stderr)?;
+        // A relative program with a slash (`./mine`) is the world's directory's, whatever
+        // the platform does with a relative path and a current_dir.
+        let program = if program.contains('/') && Path::new(program).is_relative() {
+            dir.join(program)
+        } else {
+            PathBuf::from(program)
+        };
         let mut cmd = Command::new(program);
         cmd.args(args)
             .current_dir(dir)
