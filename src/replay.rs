@@ -194,8 +194,10 @@ fn from_contents(
         scans: contents.on(topic::SCAN).count() as u64,
         ticks: samples.last().map_or(0, |s| s.tick),
         interrupted: true,
+        controller_fault: None,
     });
-    if samples.is_empty() {
+    // A run whose controller failed before its first step has no sample, and says so.
+    if samples.is_empty() && summary.controller_fault.is_none() {
         return Err(ReplayError::Unreadable {
             path: p.into(),
             damage: contents.damage_text().unwrap_or_else(|| {
@@ -211,7 +213,6 @@ fn from_contents(
         counters: summary,
         dt: world.dt,
         to_ticks,
-        fault: None,
         controller: None,
     };
     let mut outcome = judge(&world, trace, 0.0);
@@ -311,7 +312,10 @@ impl Replay {
                 .iter()
                 .map(|s| (s.tick, s.out.clone()))
                 .collect();
-            options.tracker = Some(Box::new(crate::control::PlaybackTracker::new(outputs)));
+            let fault = self.outcome.trace.counters.controller_fault.clone();
+            options.tracker = Some(Box::new(crate::control::PlaybackTracker::new(
+                outputs, fault,
+            )));
         }
         let bytes = crate::run::record_to_memory_with(&self.world, options, profile)?;
         let fresh =

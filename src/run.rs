@@ -1,5 +1,6 @@
 //! One run, end to end: world → simulation → metrics → report.
 
+use crate::control::RunEnd;
 use crate::metrics;
 use crate::record::foxglove::Foxglove;
 use crate::record::ros2::Ros2;
@@ -38,8 +39,18 @@ pub fn run(world: &World) -> Result<RunOutcome, SimError> {
 
 /// One run with an observer (the recorder) watching.
 pub fn run_with(world: &World, observer: &mut dyn Observer) -> Result<RunOutcome, SimError> {
+    run_with_options(world, SimOptions::default(), observer)
+}
+
+/// One run set up by `options` (the Ctrl-C flag, a controller's stderr), `observer`
+/// watching.
+pub fn run_with_options(
+    world: &World,
+    options: SimOptions,
+    observer: &mut dyn Observer,
+) -> Result<RunOutcome, SimError> {
     let started = Instant::now();
-    let trace = Sim::new(world)?.run(observer);
+    let trace = Sim::with_options(world, options)?.run_judged(observer, &|t| verdict(world, t));
     let wall_time_s = started.elapsed().as_secs_f64();
     Ok(judge(world, trace, wall_time_s))
 }
@@ -71,6 +82,7 @@ pub fn run_recorded_with(
     let options = SimOptions {
         controller_stderr: Some(log.path().with_extension("stderr")),
         tracker: None,
+        stop: stop.clone(),
     };
     let (mut outcome, sink) = match profile {
         LogProfile::Foxglove => record::<Foxglove, _>(world, options, file, stop, watch)?,
@@ -101,7 +113,7 @@ fn record<P: Profile, W: LogWrite>(
     let sim = Sim::with_options(world, options)?;
     let mut recorder = Recorder::<W, P>::start(world, sink, stop)?;
     let started = Instant::now();
-    let trace = sim.run(&mut (&mut recorder, watch));
+    let trace = sim.run_judged(&mut (&mut recorder, watch), &|t| verdict(world, t));
     let outcome = judge(world, trace, started.elapsed().as_secs_f64());
     let (sink, _) = recorder.finish(&outcome.trace, &outcome.report)?;
     Ok((outcome, sink))
@@ -126,11 +138,24 @@ pub fn record_to_memory_with(
     Ok(sink.into_inner())
 }
 
+/// Whether every criterion of `world` held on `trace`: what a tracker is told at the end.
+fn verdict(world: &World, trace: &Trace) -> RunEnd {
+    let metrics = metrics::evaluate(world, trace);
+    let held = verdicts(world, &metrics, trace.counters.stats.collisions)
+        .iter()
+        .all(|v| v.pass);
+    if held {
+        RunEnd::Pass
+    } else {
+        RunEnd::Fail
+    }
+}
+
 /// The report of a finished trace: of a run just made, or of one read back from a log.
 pub fn judge(world: &World, trace: Trace, wall_time_s: f64) -> RunOutcome {
     let metrics = metrics::evaluate(world, &trace);
     let criteria = verdicts(world, &metrics, trace.counters.stats.collisions);
-    let status = if trace.fault.is_some() {
+    let status = if trace.counters.controller_fault.is_some() {
         Status::Error
     } else if trace.counters.interrupted {
         Status::Interrupted
@@ -171,7 +196,7 @@ pub fn judge(world: &World, trace: Trace, wall_time_s: f64) -> RunOutcome {
         ticks: trace.counters.ticks,
         metrics,
         controller: trace.controller.clone(),
-        controller_fault: trace.fault.as_ref().map(|f| f.message.clone()),
+        controller_fault: trace.counters.controller_fault.clone(),
     };
     let report = if report.status == Status::Error {
         report

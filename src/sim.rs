@@ -35,7 +35,6 @@ use crate::sensors::laser::{Laser, Scan};
 use crate::sensors::sip::in_sip_units;
 use crate::sensors::{AnySensor, Sensor, SensorContext, SensorView};
 use crate::world::World;
-use std::path::Path;
 
 /// Cell size of the obstacle map, m.
 pub const MAP_CELL_M: f64 = 0.05;
@@ -97,6 +96,10 @@ pub struct RunCounters {
     pub ticks: u64,
     /// Whether an observer stopped the run early.
     pub interrupted: bool,
+    /// What the tracker's fault was, if it ended the run (an external controller's):
+    /// in the log too, so that a replay judges the run as an error, as the run did.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub controller_fault: Option<String>,
 }
 
 /// Everything a run produced, sample by sample.
@@ -110,8 +113,6 @@ pub struct Trace {
     pub dt: f64,
     /// Ticks per control step.
     pub to_ticks: u64,
-    /// Why the tracker stopped the run, if it did (an external controller's fault).
-    pub fault: Option<TrackerFault>,
     /// How long an external controller took to reply (wall time: never logged).
     pub controller: Option<ReplyTimes>,
 }
@@ -289,6 +290,8 @@ pub struct SimOptions {
     /// A tracker to run in place of the one the world names (a log's commands played
     /// back by `replay --verify`; a user's own in a test).
     pub tracker: Option<Box<dyn Tracker>>,
+    /// The Ctrl-C flag, for a tracker that waits on another process.
+    pub stop: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
 }
 
 impl std::fmt::Debug for SimOptions {
@@ -302,15 +305,16 @@ impl std::fmt::Debug for SimOptions {
 
 /// The tracker of `world`, built through its registry with its resolved settings.
 pub fn build_tracker(world: &World) -> Result<Box<dyn Tracker>, SimError> {
-    build_tracker_with(world, None)
+    build_tracker_with(world, &SimOptions::default())
 }
 
 /// The tracker of `world`; an external controller started with its stderr into
-/// `controller_stderr` (a temporary file if `None`).
+/// `options.controller_stderr` (a temporary file if `None`), stopped by `options.stop`.
 pub fn build_tracker_with(
     world: &World,
-    controller_stderr: Option<&Path>,
+    options: &SimOptions,
 ) -> Result<Box<dyn Tracker>, SimError> {
+    let controller_stderr = options.controller_stderr.as_deref();
     let context = TrackerContext {
         world: world.name(),
         reference: world.reference(),
@@ -321,6 +325,7 @@ pub fn build_tracker_with(
         robot: world.robot(),
         laser: world.laser(),
         base_dir: world.base_dir(),
+        stop: options.stop.as_ref(),
     };
     if let Some(spec) = world.controller(world.tracker()) {
         if !world.may_start_controllers() {
@@ -426,6 +431,8 @@ pub struct SimState {
     pub samples: Vec<Sample>,
     /// Largest true error since the last sample.
     interval_max: f64,
+    /// Whether the last sample was handed to the observer complete already.
+    last_completed: bool,
     /// Path length driven so far, by truth, m.
     pub distance_driven_m: f64,
     /// Set when an observer stopped the run.
@@ -450,9 +457,10 @@ impl SimState {
         let ticks = world.ticks();
         let plant = build_plant(world)?;
         let sensors = build_sensors(world)?;
-        let tracker = match options.tracker {
+        let mut options = options;
+        let tracker = match options.tracker.take() {
             Some(tracker) => tracker,
-            None => build_tracker_with(world, options.controller_stderr.as_deref())?,
+            None => build_tracker_with(world, &options)?,
         };
         Ok(Self {
             tick: 0,
@@ -473,6 +481,7 @@ impl SimState {
             // as it goes.
             samples: Vec::with_capacity((ticks / to_ticks + 1).min(1 << 20) as usize),
             interval_max: 0.0,
+            last_completed: false,
             distance_driven_m: 0.0,
             interrupted: false,
             fault: None,
@@ -515,11 +524,11 @@ impl SimState {
                 scans: self.scans,
                 ticks: self.tick.min(self.ticks),
                 interrupted: self.interrupted,
+                controller_fault: self.fault.map(|f| f.message),
             },
             samples: self.samples,
             dt: world.dt(),
             to_ticks: self.to_ticks,
-            fault: self.fault,
             controller: None,
         }
     }
@@ -566,30 +575,62 @@ impl<'w> Sim<'w> {
     }
 
     /// Runs to the end (or until `observer` stops it), then makes the end-of-run calls:
-    /// the last sample is completed, the observer and the tracker are told.
-    pub fn run(mut self, observer: &mut dyn Observer) -> Trace {
+    /// the last sample completed, the observer and the tracker are told. The tracker hears
+    /// `Pass` unless the run was stopped or faulted; [`Sim::run_judged`] tells it the
+    /// world's verdict.
+    pub fn run(self, observer: &mut dyn Observer) -> Trace {
+        self.run_judged(observer, &|_| RunEnd::Pass)
+    }
+
+    /// [`Sim::run`], the tracker told `verdict` of the finished trace (the world's
+    /// criteria, as `run::judge` weighs them) when the run was neither stopped nor faulted.
+    pub fn run_judged(
+        mut self,
+        observer: &mut dyn Observer,
+        verdict: &dyn Fn(&Trace) -> RunEnd,
+    ) -> Trace {
         while !self.state.done() {
             step(self.world, &mut self.state, observer);
         }
-        self.finish(observer)
+        self.finish_judged(observer, verdict)
     }
 
     /// Ends the run where it is: the last sample completed, `observer.on_end`, the
     /// tracker told. What `run` does after its last tick.
-    pub fn finish(mut self, observer: &mut dyn Observer) -> Trace {
-        if let Some(last) = self.state.samples.last() {
+    pub fn finish(self, observer: &mut dyn Observer) -> Trace {
+        self.finish_judged(observer, &|_| RunEnd::Pass)
+    }
+
+    fn finish_judged(
+        mut self,
+        observer: &mut dyn Observer,
+        verdict: &dyn Fn(&Trace) -> RunEnd,
+    ) -> Trace {
+        // Unless the run ended at a sampling instant whose tracker failed (the last
+        // sample was completed there).
+        if let Some(last) = self
+            .state
+            .samples
+            .last()
+            .filter(|_| !self.state.last_completed)
+        {
             observer.on_sample_complete(last);
         }
         observer.on_end(&self.state);
-        let how = if self.state.interrupted || self.state.fault.is_some() {
+        let cut_short = self.state.interrupted || self.state.fault.is_some();
+        // The tracker outlives the state it was in: it is told how the run was judged.
+        let placeholder = Box::new(crate::control::FaultedTracker(TrackerFault {
+            message: "the run is over".into(),
+        }));
+        let mut tracker = std::mem::replace(&mut self.state.tracker, placeholder);
+        let mut trace = self.state.into_trace(self.world);
+        let how = if cut_short {
             RunEnd::Fail
         } else {
-            RunEnd::Pass
+            verdict(&trace)
         };
-        self.state.tracker.end(how);
-        let controller = self.state.tracker.reply_times();
-        let mut trace = self.state.into_trace(self.world);
-        trace.controller = controller;
+        tracker.end(how);
+        trace.controller = tracker.reply_times();
         trace
     }
 }
@@ -694,6 +735,7 @@ fn control(
     if let Some(last) = state.samples.last_mut() {
         last.inter_sample_max_m = Some(state.interval_max);
         observer.on_sample_complete(last);
+        state.last_completed = true;
     }
     state.interval_max = 0.0;
     let pose_in_odom = state.plant.pose_in_odom();
@@ -725,7 +767,12 @@ fn control(
     let out = match state.tracker.step(&input) {
         Ok(out) => out,
         Err(fault) => {
-            state.fault = Some(fault);
+            // A wait cut short by Ctrl-C is the user's stop, not the tracker's fault.
+            if observer.should_stop() {
+                state.interrupted = true;
+            } else {
+                state.fault = Some(fault);
+            }
             return;
         }
     };
@@ -770,4 +817,5 @@ fn control(
     };
     observer.on_sample(&sample, state);
     state.samples.push(sample);
+    state.last_completed = false;
 }

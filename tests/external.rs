@@ -143,6 +143,19 @@ fn assert_fault(name: &str, fault: &str, wants: &[&str]) {
         "its stderr is kept beside the log"
     );
     assert_none_left(&marker);
+    assert_replays_as_the_fault(&log, &message);
+}
+
+/// The log of a faulted run replays as an error with the same message, and `--verify`
+/// re-runs it to the same bytes without the controller.
+fn assert_replays_as_the_fault(log: &Path, message: &str) {
+    let out = common::tracksim(&["replay", log.to_str().unwrap(), "--json"]);
+    assert_exit(&out, 0);
+    let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(report["status"], "error");
+    assert_eq!(report["controller_fault"], message);
+    let out = common::tracksim(&["replay", log.to_str().unwrap(), "--verify"]);
+    assert_exit(&out, 0);
 }
 
 #[test]
@@ -239,8 +252,9 @@ fn a_controller_that_cannot_start_is_its_fault() {
         "{message}"
     );
     assert_eq!(report["steps"], 0);
-    // The log holds the run's metadata: it is finished and valid.
+    // The log holds the run's metadata and summary: it is finished and valid.
     python_mcap_count(&dir.join("run.mcap"));
+    assert_replays_as_the_fault(&dir.join("run.mcap"), message);
 }
 
 /// A world whose controller, if it ever ran, would leave a file behind.
@@ -449,7 +463,7 @@ fn a_controller_that_asks_for_scans_gets_them_with_no_return_as_null() {
          \x20           nulls += sum(r is None for r in msg['scan']['ranges'])\n\
          \x20       print(json.dumps({'v': 0.0, 'w': 0.0}), flush=True)\n\
          \x20   else:\n\
-         \x20       print('scans', scans, 'nulls', nulls, file=sys.stderr)\n\
+         \x20       print('scans', scans, 'nulls', nulls, msg['status'], file=sys.stderr)\n\
          \x20       break\n",
     )
     .unwrap();
@@ -484,5 +498,106 @@ fn a_controller_that_asks_for_scans_gets_them_with_no_return_as_null() {
     assert!(
         nulls > 0,
         "a 30 m laser in the lab sees nothing through the door: {stderr}"
+    );
+    assert_eq!(
+        words[4], "fail",
+        "the controller is told the run failed its criteria"
+    );
+}
+
+#[test]
+fn a_controller_may_not_be_named_like_a_field_of_control() {
+    // Every field of a /control sample is reserved, and nothing else is.
+    let world = tracksim::world::load("lab").unwrap();
+    let trace = tracksim::sim::simulate(&world).unwrap();
+    let sample = serde_json::to_value(&trace.samples[0]).unwrap();
+    let mut fields: Vec<&str> = sample
+        .as_object()
+        .unwrap()
+        .keys()
+        .map(String::as_str)
+        .filter(|k| *k != "scaglia2010")
+        .collect();
+    fields.sort_unstable();
+    let mut reserved = tracksim::control::SAMPLE_FIELDS.to_vec();
+    reserved.sort_unstable();
+    assert_eq!(fields, reserved);
+    let dir = scratch("external", "reserved");
+    for name in ["pose", "tick", "tracker", "v_out"] {
+        let out = Command::new(env!("CARGO_BIN_EXE_tracksim"))
+            .args(["run", "line", "--no-log", "--controller"])
+            .arg(format!("{name}=python3 law.py"))
+            .current_dir(&dir)
+            .output()
+            .unwrap();
+        assert_exit(&out, 2);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains("a field of /control"), "{err}");
+    }
+}
+
+#[test]
+fn ctrl_c_stops_a_wait_for_a_hung_controller_at_once() {
+    let dir = scratch("external", "hung");
+    let marker = format!("marker-hung-{}", std::process::id());
+    let script = faulty_controller(&dir, "time.sleep(3600)", 2);
+    let world = dir.join("hung.toml");
+    std::fs::write(
+        &world,
+        format!(
+            "duration = 5.0\n[start]\nx = 0.0\ny = 0.0\ntheta = 0.0\n\
+             [reference.line]\na = [0.0, 0.0]\nb = [1.0, 0.0]\nvref = 0.2\n\
+             [tracker]\nkind = \"external\"\nkx = 0.9\nky = 0.9\nktheta = 0.9\nto = 0.1\n\
+             [tracker.external]\ncommand = [\"python3\", \"{}\", \"{marker}\"]\n\
+             reply_timeout_s = 600\n",
+            script.display()
+        ),
+    )
+    .unwrap();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_tracksim"))
+        .args([
+            "run",
+            world.to_str().unwrap(),
+            "--allow-controller",
+            "--out",
+        ])
+        .arg(dir.join("run.mcap"))
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    // Wait until it hangs: its stderr says so.
+    let stderr = dir.join("run.stderr");
+    for _ in 0..500 {
+        if std::fs::read_to_string(&stderr).is_ok_and(|s| s.contains("misbehave")) {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let signalled = std::time::Instant::now();
+    // SAFETY: kill(2) on our own child's pid.
+    unsafe {
+        libc::kill(child.id() as i32, libc::SIGINT);
+    }
+    let status = child.wait().unwrap();
+    assert!(
+        signalled.elapsed().as_secs() < 5,
+        "Ctrl-C waited for the reply"
+    );
+    assert_eq!(
+        status.code(),
+        Some(130),
+        "interrupted, not the controller's fault"
+    );
+    python_mcap_count(&dir.join("run.mcap"));
+    assert_none_left(&marker);
+}
+
+#[test]
+fn a_line_before_it_is_asked_for_is_its_fault() {
+    assert_fault(
+        "early",
+        "print(json.dumps({'v': 0.2, 'w': 0.0}), flush=True); time.sleep(0.2)",
+        &["wrote a line before it was asked for one"],
     );
 }

@@ -248,3 +248,55 @@ fn check_exits_1_on_a_failure_before_3_on_a_controller_fault() {
     let out = run(&["line", "closed_room"], "scaglia2010,crash");
     assert_exit(&out, 1);
 }
+
+#[test]
+fn a_sweep_point_whose_controller_faults_is_an_error_run_again_on_resume() {
+    let dir = scratch("python-port", "sweep-fault");
+    let crash = dir.join("crash.py");
+    std::fs::write(&crash, "import sys\nsys.exit(1)\n").unwrap();
+    let flag = format!("crash=python3 {}", crash.display());
+    let out_dir = dir.join("sweep");
+    let sweep = || {
+        Command::new(env!("CARGO_BIN_EXE_tracksim"))
+            .args([
+                "sweep",
+                "line",
+                "--plant",
+                "kinematic",
+                "--vref",
+                "0.2",
+                "--to",
+                "0.1",
+            ])
+            .args([
+                "--controller",
+                &flag,
+                "--tracker",
+                "scaglia2010,crash",
+                "--out",
+            ])
+            .arg(&out_dir)
+            .output()
+            .unwrap()
+    };
+    let out = sweep();
+    assert_exit(&out, 3);
+    let points: Vec<serde_json::Value> = std::fs::read_dir(out_dir.join("points"))
+        .unwrap()
+        .map(|e| serde_json::from_slice(&std::fs::read(e.unwrap().path()).unwrap()).unwrap())
+        .collect();
+    let status_of = |tracker: &str| {
+        points
+            .iter()
+            .find(|p| p["point"]["tracker"] == tracker)
+            .map(|p| p["status"].as_str().unwrap().to_string())
+            .unwrap()
+    };
+    assert_eq!(status_of("scaglia2010"), "done");
+    assert_eq!(status_of("crash"), "error");
+    // Resumed, the faulted point is run again (and faults again); the done one is not.
+    let out = sweep();
+    assert_exit(&out, 3);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("1 controller faults, 1 already done"), "{err}");
+}

@@ -845,6 +845,7 @@ fn build(kind: &TrackerName, reference: &Reference) -> Box<dyn Tracker> {
         robot: &robot,
         laser: None,
         base_dir: std::path::Path::new("."),
+        stop: None,
     };
     let settings = entry
         .default_settings()

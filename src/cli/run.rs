@@ -127,7 +127,12 @@ pub(crate) fn run(args: RunArgs, context: &super::Context) -> Result<Outcome> {
         }
     });
     let (outcome, log) = if args.no_log {
-        let outcome = crate::run::run_with(&world, &mut (StopOnSignal(stop.clone()), &mut clock))
+        let options = crate::sim::SimOptions {
+            stop: Some(stop.clone()),
+            ..Default::default()
+        };
+        let watch = &mut (StopOnSignal(stop.clone()), &mut clock);
+        let outcome = crate::run::run_with_options(&world, options, watch)
             .map_err(|e| BadInput(e.to_string()))?;
         (outcome, None)
     } else {

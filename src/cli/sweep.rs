@@ -327,8 +327,12 @@ fn run_grid(plan: &Plan, figures: &FigureArgs, json: bool) -> Result<Outcome> {
     let counts = sweep::run(study, points, out, *options, &|line: &str| bar.step(line))
         .with_context(|| format!("writing results in {}", out.display()))?;
     bar.finish();
+    let faults = match counts.errored {
+        0 => String::new(),
+        n => format!(", {n} controller faults"),
+    };
     eprintln!(
-        "sweep: {} done, {} failed, {} already done; results in {}",
+        "sweep: {} done, {} failed{faults}, {} already done; results in {}",
         counts.done,
         counts.failed,
         counts.skipped,
@@ -345,6 +349,8 @@ fn run_grid(plan: &Plan, figures: &FigureArgs, json: bool) -> Result<Outcome> {
     // The worlds were checked: a point that failed could not be run or recorded.
     Ok(if counts.failed > 0 {
         Outcome::IoError
+    } else if counts.errored > 0 {
+        Outcome::ControllerFault
     } else {
         Outcome::Pass
     })

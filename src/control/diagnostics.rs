@@ -5,6 +5,31 @@
 //! JSON is read back in its own order rather than into a fixed struct.
 
 use crate::names::TrackerName;
+
+/// The fields of a `/control` sample beside a tracker's quantities: a tracker named like
+/// one would make its quantities a second field of that name (a log no reader could
+/// read), so no controller may be (a test holds this list to the sample's fields).
+pub const SAMPLE_FIELDS: [&str; 19] = [
+    "tick",
+    "t",
+    "pose",
+    "pose_in_world",
+    "pose_in_odom",
+    "reference",
+    "ref_next",
+    "v",
+    "w",
+    "aim",
+    "finishing",
+    "tracker",
+    "v_out",
+    "w_out",
+    "avoidance",
+    "clearance_m",
+    "error_m",
+    "error_truth_m",
+    "inter_sample_max_m",
+];
 use serde::{Deserialize, Serialize};
 use std::borrow::Cow;
 

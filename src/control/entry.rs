@@ -75,6 +75,9 @@ pub struct TrackerContext<'a> {
     /// The directory relative paths in the tracker's settings are taken from (the world
     /// file's).
     pub base_dir: &'a Path,
+    /// Set by Ctrl-C: a tracker that waits on something outside the process (an external
+    /// controller's reply) stops waiting.
+    pub stop: Option<&'a Arc<std::sync::atomic::AtomicBool>>,
 }
 
 type Build = dyn Fn(&TrackerContext<'_>, &toml::Value) -> Result<Box<dyn Tracker>, TrackerFault>

@@ -25,7 +25,7 @@ pub mod pointahead;
 pub mod pure_pursuit;
 
 pub use crate::names::TrackerName;
-pub use diagnostics::{tracker_names_schema, Diagnostics};
+pub use diagnostics::{tracker_names_schema, Diagnostics, SAMPLE_FIELDS};
 pub use entry::{TrackerContext, TrackerEntry, TrackerSettings};
 pub use external::{ControllerSpec, ExternalTracker, ReplyTimes};
 pub use gains::LicGains;

@@ -10,12 +10,19 @@ pub struct PlaybackTracker {
     /// (tick, output) of every logged step, in order.
     outputs: Vec<(u64, TrackerOutput)>,
     next: usize,
+    /// The fault that ended the logged run, if one did: given again where its commands end.
+    fault: Option<String>,
 }
 
 impl PlaybackTracker {
-    /// The tracker that replays `outputs`, each at the physics tick it was logged at.
-    pub fn new(outputs: Vec<(u64, TrackerOutput)>) -> Self {
-        Self { outputs, next: 0 }
+    /// The tracker that replays `outputs`, each at the physics tick it was logged at, and
+    /// then `fault` (the logged run's controller fault), if any.
+    pub fn new(outputs: Vec<(u64, TrackerOutput)>, fault: Option<String>) -> Self {
+        Self {
+            outputs,
+            next: 0,
+            fault,
+        }
     }
 }
 
@@ -33,10 +40,12 @@ impl Tracker for PlaybackTracker {
                 ),
             }),
             None => Err(TrackerFault {
-                message: format!(
-                    "the log has no command for step {} (t = {} s): its run ended here",
-                    input.step, input.t
-                ),
+                message: self.fault.clone().unwrap_or_else(|| {
+                    format!(
+                        "the log has no command for step {} (t = {} s): its run ended here",
+                        input.step, input.t
+                    )
+                }),
             }),
         }
     }

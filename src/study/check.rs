@@ -279,7 +279,11 @@ fn run_case(case: &Case, options: &Options<'_>) -> Outcome {
     let world = &case.world;
     let Some(dir) = options.logs else {
         let mut observer = StopFlag(options.stop.clone());
-        return match crate::run::run_with(world, &mut observer) {
+        let sim = crate::sim::SimOptions {
+            stop: options.stop.clone(),
+            ..Default::default()
+        };
+        return match crate::run::run_with_options(world, sim, &mut observer) {
             Ok(outcome) => Outcome::Ran(Box::new(outcome.report)),
             Err(e) => Outcome::Error(e.to_string()),
         };

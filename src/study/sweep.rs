@@ -37,7 +37,8 @@ pub struct Study {
 pub struct PointResult {
     /// The point run.
     pub point: GridPoint,
-    /// "done" or "failed".
+    /// "done", "failed" (it could not be run or recorded) or "error" (its external
+    /// controller faulted: its report is kept, and a resumed sweep runs it again).
     pub status: String,
     /// The run's RunReport as JSON, if it was done.
     pub report: Option<serde_json::Value>,
@@ -134,6 +135,10 @@ impl Study {
             serde_json::to_value(&report).map_err(|e| e.to_string())
         });
         let (status, report, error) = match outcome {
+            Ok(Ok(report)) if report["status"] == "error" => {
+                let fault = report["controller_fault"].as_str().map(String::from);
+                ("error", Some(report), fault)
+            }
             Ok(Ok(report)) => ("done", Some(report), None),
             Ok(Err(e)) => ("failed", None, Some(e)),
             Err(panic) => {
@@ -192,6 +197,8 @@ pub struct SweepCounts {
     pub done: usize,
     /// Points run that failed (did not load, failed or panicked).
     pub failed: usize,
+    /// Points whose external controller faulted.
+    pub errored: usize,
     /// Points skipped: done already (a resumed sweep).
     pub skipped: usize,
 }
@@ -230,14 +237,13 @@ pub fn run(
         .map_err(std::io::Error::other)?;
     let total = todo.len();
     let finished = std::sync::atomic::AtomicUsize::new(0);
-    let results: Vec<std::io::Result<bool>> = pool.install(|| {
+    let results: Vec<std::io::Result<String>> = pool.install(|| {
         todo.par_iter()
             .map(|p| {
                 let log = options
                     .logs
                     .map(|profile| (out.join("logs").join(format!("{}.mcap", p.id)), profile));
                 let r = study.run_point(p, log.as_ref().map(|(path, pr)| (path.as_path(), *pr)));
-                let ok = r.status == "done";
                 let json = serde_json::to_vec_pretty(&r).expect("a result serialises");
                 // Write then rename, so a killed sweep never leaves a half-written result.
                 let path = point_path(out, &p.id);
@@ -250,7 +256,7 @@ pub fn run(
                     .as_deref()
                     .map_or(String::new(), |e| format!(": {e}"));
                 progress(&format!("[{k}/{total}] {} {}{note}", p.id, r.status));
-                Ok(ok)
+                Ok(r.status)
             })
             .collect()
     });
@@ -259,10 +265,10 @@ pub fn run(
         ..SweepCounts::default()
     };
     for r in results {
-        if r? {
-            counts.done += 1;
-        } else {
-            counts.failed += 1;
+        match r?.as_str() {
+            "done" => counts.done += 1,
+            "error" => counts.errored += 1,
+            _ => counts.failed += 1,
         }
     }
     Ok(counts)

@@ -156,13 +156,15 @@ fn tracker_tables(file: &mut WorldFile, loader: &Loader) -> Result<(), SpecError
 }
 
 /// Each controller checked (its name free, its spec good) and resolved: the directory it
-/// runs in and the digest of what it runs, kept as they are in a world checked again.
+/// runs in and the digest of what it runs.
 fn controllers(file: &mut WorldFile, loader: &Loader, base: &Path) -> Result<(), SpecError> {
     for (name, spec) in file.controllers.iter_mut() {
         let field = format!("controllers.{name}");
         controller_name(name, loader.registry()).map_err(|e| e.under(&field))?;
         spec.check().map_err(|e| e.under(&field))?;
-        if spec.digest.is_none() {
+        // A world read to be run is digested afresh (a digest copied from a log's world
+        // must not vouch for a changed file); a log's world keeps the one it ran with.
+        if spec.digest.is_none() || loader.names == Names::Registered {
             *spec = spec.clone().resolved(base);
         }
     }
@@ -175,6 +177,15 @@ pub(super) fn controller_name(
     registry: &crate::registry::Registry,
 ) -> Result<(), SpecError> {
     let tracker = TrackerName::new(name).map_err(|e| SpecError::new("", e.to_string()))?;
+    if crate::control::SAMPLE_FIELDS.contains(&name) {
+        return Err(SpecError::new(
+            "",
+            format!(
+                "`{name}` is a field of /control's samples, where the controller's \
+                 quantities are logged under its name: name the controller otherwise"
+            ),
+        ));
+    }
     if registry.tracker(&tracker).is_some() {
         return Err(SpecError::new(
             "",

@@ -155,16 +155,18 @@ pub(super) fn parse_in(
     let sensor_tables = sensor_tables(&root);
     let mut file = WorldFile::deserialize(toml::de::Deserializer::from(root))
         .map_err(|e| source.toml_error(&e))?;
+    let mut external_in_tracker = false;
     for open in tracker_tables {
         if open.key == EXTERNAL {
             external_controller(&mut file, &source, open)?;
+            external_in_tracker = true;
             continue;
         }
         let table = resolve_tracker_table(loader, &source, &open)?;
         file.tracker.tables.insert(open.key, table);
     }
     if loader.names == Names::Registered {
-        permitted(&file, loader, &source)?;
+        permitted(&file, loader, &source, external_in_tracker)?;
         for (name, spec) in &loader.controllers {
             file.controllers.insert(name.clone(), spec.clone());
         }
@@ -238,7 +240,12 @@ fn external_controller(
 /// A world file's own controllers run only when the command line says so: refused,
 /// showing the command, unless `--allow-controller` (or the same name given with
 /// `--controller`, which replaces it).
-fn permitted(file: &WorldFile, loader: &Loader, source: &Source<'_>) -> Result<(), WorldError> {
+fn permitted(
+    file: &WorldFile,
+    loader: &Loader,
+    source: &Source<'_>,
+    external_in_tracker: bool,
+) -> Result<(), WorldError> {
     if loader.allow_controllers {
         return Ok(());
     }
@@ -249,7 +256,7 @@ fn permitted(file: &WorldFile, loader: &Loader, source: &Source<'_>) -> Result<(
     else {
         return Ok(());
     };
-    let table = if name == EXTERNAL && source.index.offset_of("controllers.external").is_none() {
+    let table = if name == EXTERNAL && external_in_tracker {
         "tracker.external".to_string()
     } else {
         format!("controllers.{name}")
@@ -258,8 +265,7 @@ fn permitted(file: &WorldFile, loader: &Loader, source: &Source<'_>) -> Result<(
         format!("{table}.command"),
         format!(
             "this world runs a program, `{}`; a world file's program runs only when you say \
-             so: add --allow-controller (or give it with --controller), or run another \
-             tracker",
+             so: add --allow-controller (or give the same name with --controller)",
             spec.command_line()
         ),
     ))

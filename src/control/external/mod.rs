@@ -23,13 +23,15 @@ use super::{
 };
 use crate::names::TrackerName;
 use crate::pose::Vec2;
-use process::{Child, Received};
+use process::{Child, Received, StderrFile};
 use protocol::{
     FinalHeadingMsg, GainsMsg, Hello, Point, PoseMsg, Ready, ReferenceMsg, Reply, RobotMsg,
     ScanMsg, Step, PROTOCOL,
 };
 use std::borrow::Cow;
 use std::path::Path;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 /// How long a controller has to exit after `end` before it is killed.
@@ -83,6 +85,8 @@ pub struct ExternalTracker {
     ended: bool,
     /// Remove the stderr file at a clean end (a temporary one, for a run with no log).
     temporary_stderr: bool,
+    /// Ctrl-C: a wait for a reply gives up when it is set.
+    stop: Option<Arc<AtomicBool>>,
 }
 
 impl ExternalTracker {
@@ -96,9 +100,9 @@ impl ExternalTracker {
     ) -> Result<Self, TrackerFault> {
         let dir = spec.working_dir(context.base_dir);
         let temporary_stderr = stderr.is_none();
-        let stderr = stderr.map_or_else(temporary_stderr_path, Path::to_owned);
+        let stderr = stderr.map_or(StderrFile::Temporary, StderrFile::At);
         let command_line = spec.command_line();
-        let child = Child::spawn(&spec.command, &dir, &stderr).map_err(|e| TrackerFault {
+        let child = Child::spawn(&spec.command, &dir, stderr).map_err(|e| TrackerFault {
             message: format!(
                 "controller `{name}` could not start `{command_line}` in {}: {e}",
                 dir.display()
@@ -114,6 +118,7 @@ impl ExternalTracker {
             says_it_is: None,
             ended: false,
             temporary_stderr,
+            stop: context.stop.cloned(),
         };
         tracker.hello(spec, context)?;
         Ok(tracker)
@@ -159,28 +164,49 @@ impl ExternalTracker {
         at: &str,
     ) -> Result<String, TrackerFault> {
         let text = serde_json::to_string(message).expect("protocol messages serialise");
+        // A reply answers its own step: a line written before it was asked is a fault
+        // (its replies would lag a step behind).
+        if let Some(early) = self.child.unasked() {
+            return Err(self.received_fault(at, early, true));
+        }
         if let Err(e) = self.child.send(&text) {
             return Err(self.fault(at, &format!("could not be written to ({e})"), ""));
         }
-        match self.child.receive(self.timeout) {
+        let stop = self.stop.clone();
+        let stopped = move || stop.as_ref().is_some_and(|s| s.load(Ordering::Relaxed));
+        match self.child.receive(self.timeout, stopped) {
             Received::Line(line) => Ok(line),
+            other => Err(self.received_fault(at, other, false)),
+        }
+    }
+
+    /// The fault of what was received instead of a reply (`early`: before it was asked).
+    fn received_fault(&mut self, at: &str, received: Received, early: bool) -> TrackerFault {
+        match received {
+            Received::Line(line) if early => {
+                self.fault(at, "wrote a line before it was asked for one", &line)
+            }
+            Received::Line(line) => self.fault(at, "replied", &line),
+            Received::Stopped => TrackerFault {
+                message: format!("controller `{}` at {at}: interrupted", self.name),
+            },
             Received::Closed => {
                 // Its stdout closes as it exits: give it a moment to be reaped, to say how.
                 let how = match self.child.wait_exit(Duration::from_secs(1)) {
                     Some(status) => format!("exited ({status}) without answering"),
                     None => "closed its stdout without answering".into(),
                 };
-                Err(self.fault(at, &how, ""))
+                self.fault(at, &how, "")
             }
-            Received::TimedOut => Err(self.fault(
+            Received::TimedOut => self.fault(
                 at,
                 &format!(
                     "did not answer within reply_timeout_s = {} s",
                     self.timeout.as_secs_f64()
                 ),
                 "",
-            )),
-            Received::Bad(why) => Err(self.fault(at, &format!("wrote {why}"), "")),
+            ),
+            Received::Bad(why) => self.fault(at, &format!("wrote {why}"), ""),
         }
     }
 
@@ -339,15 +365,4 @@ impl Tracker for ExternalTracker {
     fn reply_times(&self) -> Option<ReplyTimes> {
         ReplyTimes::of(&self.reply_s)
     }
-}
-
-/// A fresh path in the temporary directory for a controller's stderr.
-fn temporary_stderr_path() -> std::path::PathBuf {
-    use std::sync::atomic::{AtomicU64, Ordering};
-    static NEXT: AtomicU64 = AtomicU64::new(0);
-    let n = NEXT.fetch_add(1, Ordering::Relaxed);
-    std::env::temp_dir().join(format!(
-        "tracksim-controller-{}-{n}.stderr",
-        std::process::id()
-    ))
 }
