@@ -314,19 +314,33 @@ impl Scene {
 
     /// The smallest distance between the chassis and any obstacle, m (0 when touching);
     /// `None` with no obstacle.
+    ///
+    /// The exact distance (parry's, in f32) is computed only for an obstacle whose
+    /// bounding box could be nearer than the nearest found so far: the gap between two
+    /// boxes is a lower bound of the distance between what they hold, so an obstacle
+    /// whose box gap exceeds the best distance by more than f32's round-off (kept as
+    /// [`PRUNE_MARGIN_M`]) cannot be the minimum, and the minimum is the same number as
+    /// over every obstacle. A world of 10 000 boxes that nothing comes near then costs a
+    /// box test each, not a shape distance each.
     pub fn clearance(&self) -> Option<f64> {
         let chassis = &self.rigid.colliders[self.chassis_collider];
+        let chassis_box = chassis.compute_aabb();
         // None in a world with nothing to clear (it was +inf, which JSON writes as null,
         // and a replay then read as not measured).
-        self.obstacles
-            .iter()
-            .filter_map(|(handle, _)| {
-                let o = &self.rigid.colliders[*handle];
-                distance(chassis.position(), chassis.shape(), o.position(), o.shape())
-                    .ok()
-                    .map(|d| f64::from(d.distance))
-            })
-            .reduce(f64::min)
+        let mut best: Option<f64> = None;
+        for (handle, _) in &self.obstacles {
+            let o = &self.rigid.colliders[*handle];
+            if let Some(b) = best {
+                if boxes_farther_than(&chassis_box, &o.compute_aabb(), b + PRUNE_MARGIN_M) {
+                    continue;
+                }
+            }
+            if let Ok(d) = distance(chassis.position(), chassis.shape(), o.position(), o.shape()) {
+                let d = f64::from(d.distance);
+                best = Some(best.map_or(d, |b| b.min(d)));
+            }
+        }
+        best
     }
 
     /// Every obstacle's current pose (movable boxes move), in the world file's order.
@@ -403,4 +417,99 @@ impl Scene {
 /// rectangle's points from its centre, roughly (a + b)/3 for half sides a, b.
 fn spin_radius(o: &Obstacle) -> f64 {
     (o.half_extents.x + o.half_extents.y) / 3.0
+}
+
+/// How much farther than the nearest obstacle a box gap must be for `Scene::clearance` to
+/// skip the obstacle, m: far above f32's round-off of a distance in a room (10⁻⁶ m at
+/// 10 m), far below any distance that matters.
+const PRUNE_MARGIN_M: f64 = 1e-4;
+
+/// Whether two axis-aligned boxes are farther apart than `limit`, m (compared squared:
+/// this runs for every obstacle at every sample).
+fn boxes_farther_than(
+    a: &rapier2d::parry::bounding_volume::Aabb,
+    b: &rapier2d::parry::bounding_volume::Aabb,
+    limit: f64,
+) -> bool {
+    let gap = |a_min: f32, a_max: f32, b_min: f32, b_max: f32| {
+        f64::from((b_min - a_max).max(a_min - b_max).max(0.0))
+    };
+    let (gx, gy) = (
+        gap(a.mins.x, a.maxs.x, b.mins.x, b.maxs.x),
+        gap(a.mins.y, a.maxs.y, b.mins.y, b.maxs.y),
+    );
+    gx * gx + gy * gy > limit * limit
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The clearance over every obstacle, with no pruning: what `clearance` must equal.
+    fn brute_force(scene: &Scene) -> Option<f64> {
+        let chassis = &scene.rigid.colliders[scene.chassis_collider];
+        scene
+            .obstacles
+            .iter()
+            .filter_map(|(handle, _)| {
+                let o = &scene.rigid.colliders[*handle];
+                distance(chassis.position(), chassis.shape(), o.position(), o.shape())
+                    .ok()
+                    .map(|d| f64::from(d.distance))
+            })
+            .reduce(f64::min)
+    }
+
+    #[test]
+    fn the_pruned_clearance_is_the_minimum_over_every_obstacle() {
+        use rand_chacha::rand_core::SeedableRng;
+        use rand_distr::{Distribution, Uniform};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let mut uniform = |a: f64, b: f64| Uniform::new(a, b).unwrap().sample(&mut rng);
+        let robot = RobotSpec::default();
+        // Boxes of every size and angle, some near each other at equal distances
+        // (a grid), some anywhere; the chassis at many poses among them.
+        let mut obstacles = Vec::new();
+        for i in 0..400 {
+            let (x, y) = if i < 100 {
+                (f64::from(i % 10) - 4.5, f64::from(i / 10) - 4.5)
+            } else {
+                (uniform(-20.0, 20.0), uniform(-20.0, 20.0))
+            };
+            obstacles.push(Obstacle {
+                name: format!("boxes[{i}]"),
+                pose: Pose::new(x * 2.0, y * 2.0, uniform(-3.0, 3.0)),
+                half_extents: Vec2::new(uniform(0.05, 0.6), uniform(0.05, 0.6)),
+                movable: None,
+                friction: 0.5,
+            });
+        }
+        let mut scene = Scene::new(
+            &robot,
+            Pose::new(0.3, 0.7, 0.0),
+            &obstacles,
+            ChassisBody::Kinematic,
+            0.005,
+        );
+        let mut distinct = std::collections::BTreeSet::new();
+        for k in 0..500 {
+            let pose = Pose::new(
+                uniform(-25.0, 25.0),
+                uniform(-25.0, 25.0),
+                uniform(-3.2, 3.2),
+            );
+            // A kinematic chassis goes where it is placed at the next step.
+            scene.place_chassis(pose);
+            scene.step(f64::from(k) * 0.005);
+            let (pruned, all) = (scene.clearance(), brute_force(&scene));
+            assert_eq!(
+                pruned.map(f64::to_bits),
+                all.map(f64::to_bits),
+                "at {pose:?}"
+            );
+            distinct.insert(all.map(f64::to_bits));
+        }
+        // The chassis really moved among them: the clearance took many values.
+        assert!(distinct.len() > 400, "{} clearances", distinct.len());
+    }
 }
