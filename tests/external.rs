@@ -601,3 +601,20 @@ fn a_line_before_it_is_asked_for_is_its_fault() {
         &["wrote a line before it was asked for one"],
     );
 }
+
+#[test]
+fn run_with_a_bare_controller_runs_it() {
+    let port = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/controllers/scaglia2010.py");
+    let out = common::tracksim(&[
+        "run",
+        "line",
+        "--no-log",
+        "--json",
+        "--controller",
+        &format!("python3 {}", port.display()),
+    ]);
+    assert_exit(&out, 0);
+    let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(report["tracker"], "external");
+    assert!(report["controller"]["steps"].as_u64().unwrap() > 0);
+}

@@ -228,6 +228,15 @@ impl Context {
         loader
     }
 
+    /// `external`, when the command line gave one controller and did not name it: the
+    /// tracker `run` then runs, with no `--tracker` needed.
+    pub(crate) fn bare_controller(&self) -> Option<world::TrackerName> {
+        match self.controllers.as_slice() {
+            [(name, _)] if name == "external" => world::TrackerName::new(name).ok(),
+            _ => None,
+        }
+    }
+
     /// The registry.
     pub(crate) fn registry(&self) -> &Arc<Registry> {
         &self.registry

@@ -109,7 +109,8 @@ pub(crate) fn run(args: RunArgs, context: &super::Context) -> Result<Outcome> {
             plant: args.plant,
             seed: args.seed,
             pose_source: args.pose_source,
-            tracker: args.tracker,
+            // `--controller CMD` alone runs it: the tracker `external`, unless named.
+            tracker: args.tracker.or_else(|| context.bare_controller()),
         })?;
     let stop = Arc::new(AtomicBool::new(false));
     {
