@@ -195,13 +195,21 @@ fn a_non_finite_reply_is_its_fault() {
     );
 }
 
-#[test]
-fn a_reply_too_late_is_its_fault() {
-    let dir = scratch("external", "late");
-    let marker = format!("marker-late-{}", std::process::id());
-    let script = faulty_controller(&dir, "time.sleep(60)", 3);
-    // The world's own controller, with a short timeout, allowed from the command line.
-    let world = dir.join("late.toml");
+/// `tracksim run WORLD --allow-controller --out DIR/run.mcap`.
+fn run_allowed(world: &Path, dir: &Path) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_tracksim"))
+        .arg("run")
+        .arg(world)
+        .args(["--allow-controller", "--out"])
+        .arg(dir.join("run.mcap"))
+        .output()
+        .unwrap()
+}
+
+/// A world of the straight line whose tracker is the world's own controller,
+/// `python3 SCRIPT MARKER`, with `reply_timeout_s`.
+fn external_world(dir: &Path, name: &str, script: &Path, marker: &str, timeout_s: f64) -> PathBuf {
+    let world = dir.join(format!("{name}.toml"));
     std::fs::write(
         &world,
         format!(
@@ -209,22 +217,23 @@ fn a_reply_too_late_is_its_fault() {
              [reference.line]\na = [0.0, 0.0]\nb = [1.0, 0.0]\nvref = 0.2\n\
              [tracker]\nkind = \"external\"\nkx = 0.9\nky = 0.9\nktheta = 0.9\nto = 0.1\n\
              [tracker.external]\ncommand = [\"python3\", \"{}\", \"{marker}\"]\n\
-             reply_timeout_s = 0.3\n",
+             reply_timeout_s = {timeout_s:?}\n",
             script.display()
         ),
     )
     .unwrap();
+    world
+}
+
+#[test]
+fn a_reply_too_late_is_its_fault() {
+    let dir = scratch("external", "late");
+    let marker = format!("marker-late-{}", std::process::id());
+    let script = faulty_controller(&dir, "time.sleep(60)", 3);
+    // The world's own controller, with a short timeout, allowed from the command line.
+    let world = external_world(&dir, "late", &script, &marker, 0.3);
     let started = std::time::Instant::now();
-    let out = Command::new(env!("CARGO_BIN_EXE_tracksim"))
-        .args([
-            "run",
-            world.to_str().unwrap(),
-            "--allow-controller",
-            "--out",
-        ])
-        .arg(dir.join("run.mcap"))
-        .output()
-        .unwrap();
+    let out = run_allowed(&world, &dir);
     assert_exit(&out, CONTROLLER_FAULT);
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(
@@ -477,16 +486,7 @@ fn a_controller_that_asks_for_scans_gets_them_with_no_return_as_null() {
         ),
     )
     .unwrap();
-    let out = Command::new(env!("CARGO_BIN_EXE_tracksim"))
-        .args([
-            "run",
-            world.to_str().unwrap(),
-            "--allow-controller",
-            "--out",
-        ])
-        .arg(dir.join("run.mcap"))
-        .output()
-        .unwrap();
+    let out = run_allowed(&world, &dir);
     // Standing still, it fails the lab's goal.
     assert_exit(&out, 1);
     let stderr = std::fs::read_to_string(dir.join("run.stderr")).unwrap();
@@ -541,19 +541,7 @@ fn ctrl_c_stops_a_wait_for_a_hung_controller_at_once() {
     let dir = scratch("external", "hung");
     let marker = format!("marker-hung-{}", std::process::id());
     let script = faulty_controller(&dir, "time.sleep(3600)", 2);
-    let world = dir.join("hung.toml");
-    std::fs::write(
-        &world,
-        format!(
-            "duration = 5.0\n[start]\nx = 0.0\ny = 0.0\ntheta = 0.0\n\
-             [reference.line]\na = [0.0, 0.0]\nb = [1.0, 0.0]\nvref = 0.2\n\
-             [tracker]\nkind = \"external\"\nkx = 0.9\nky = 0.9\nktheta = 0.9\nto = 0.1\n\
-             [tracker.external]\ncommand = [\"python3\", \"{}\", \"{marker}\"]\n\
-             reply_timeout_s = 600\n",
-            script.display()
-        ),
-    )
-    .unwrap();
+    let world = external_world(&dir, "hung", &script, &marker, 600.0);
     let mut child = Command::new(env!("CARGO_BIN_EXE_tracksim"))
         .args([
             "run",
