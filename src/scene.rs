@@ -319,7 +319,7 @@ impl Scene {
     /// bounding box could be nearer than the nearest found so far: the gap between two
     /// boxes is a lower bound of the distance between what they hold, so an obstacle
     /// whose box gap exceeds the best distance by more than f32's round-off (kept as
-    /// [`PRUNE_MARGIN_M`]) cannot be the minimum, and the minimum is the same number as
+    /// `PRUNE_MARGIN_M`) cannot be the minimum, and the minimum is the same number as
     /// over every obstacle. A world of 10 000 boxes that nothing comes near then costs a
     /// box test each, not a shape distance each.
     pub fn clearance(&self) -> Option<f64> {
