@@ -392,3 +392,55 @@ fn trackers_are_an_axis_of_the_grid_each_row_the_number_of_its_run() {
     let csv = std::fs::read_to_string(dir.join("table.csv")).unwrap();
     assert!(csv.starts_with("tracker,plant,"), "{csv}");
 }
+
+/// A point file with its wall time taken out: the only figure that may differ.
+fn without_wall_time(path: &Path) -> serde_json::Value {
+    let mut point: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(path).unwrap()).unwrap();
+    if let Some(report) = point.get_mut("report").and_then(|r| r.as_object_mut()) {
+        report.remove("wall_time_s");
+    }
+    point
+}
+
+#[test]
+fn one_job_and_two_give_the_same_tables_and_points() {
+    let (one, two) = (scratch("jobs1"), scratch("jobs2"));
+    let args = [
+        &["--tracker", "scaglia2010,pure_pursuit", "--seeds", "2"],
+        GRID,
+    ]
+    .concat();
+    assert_exit(
+        &sweep_of("lab", &one, &[&["--jobs", "1"], &args[..]].concat()),
+        0,
+    );
+    assert_exit(
+        &sweep_of("lab", &two, &[&["--jobs", "2"], &args[..]].concat()),
+        0,
+    );
+    for table in ["table.csv", "table.md"] {
+        assert_eq!(
+            std::fs::read(one.join(table)).unwrap(),
+            std::fs::read(two.join(table)).unwrap(),
+            "{table}"
+        );
+    }
+    let mut names: Vec<_> = std::fs::read_dir(one.join("points"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    names.sort();
+    assert_eq!(
+        names.len(),
+        2 * 2 * 2 * 2 * 2,
+        "trackers × plants × To × Vref × seeds"
+    );
+    for name in names {
+        assert_eq!(
+            without_wall_time(&one.join("points").join(&name)),
+            without_wall_time(&two.join("points").join(&name)),
+            "{name:?}"
+        );
+    }
+}
