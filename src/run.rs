@@ -50,9 +50,10 @@ pub fn run_with_options(
     observer: &mut dyn Observer,
 ) -> Result<RunOutcome, SimError> {
     let started = Instant::now();
-    let trace = Sim::with_options(world, options)?.run_judged(observer, &|t| verdict(world, t));
+    let ending = Ending::of(world);
+    let trace = Sim::with_options(world, options)?.run_judged(observer, &|t| ending.verdict(t));
     let wall_time_s = started.elapsed().as_secs_f64();
-    Ok(judge(world, trace, wall_time_s))
+    Ok(ending.judge(trace, wall_time_s))
 }
 
 /// One run recorded to a claimed log (`record::LogFile`) in `profile`: written to its
@@ -113,8 +114,9 @@ fn record<P: Profile, W: LogWrite>(
     let sim = Sim::with_options(world, options)?;
     let mut recorder = Recorder::<W, P>::start(world, sink, stop)?;
     let started = Instant::now();
-    let trace = sim.run_judged(&mut (&mut recorder, watch), &|t| verdict(world, t));
-    let outcome = judge(world, trace, started.elapsed().as_secs_f64());
+    let ending = Ending::of(world);
+    let trace = sim.run_judged(&mut (&mut recorder, watch), &|t| ending.verdict(t));
+    let outcome = ending.judge(trace, started.elapsed().as_secs_f64());
     let (sink, _) = recorder.finish(&outcome.trace, &outcome.report)?;
     Ok((outcome, sink))
 }
@@ -138,22 +140,55 @@ pub fn record_to_memory_with(
     Ok(sink.into_inner())
 }
 
-/// Whether every criterion of `world` held on `trace`: what a tracker is told at the end.
-fn verdict(world: &World, trace: &Trace) -> RunEnd {
-    let metrics = metrics::evaluate(world, trace);
-    let held = verdicts(world, &metrics, trace.counters.stats.collisions)
-        .iter()
-        .all(|v| v.pass);
-    if held {
-        RunEnd::Pass
-    } else {
-        RunEnd::Fail
+/// The end of a run of `world`: the verdict the tracker is told, and the report, from
+/// one evaluation of the figures.
+struct Ending<'w> {
+    world: &'w World,
+    /// The figures of the trace the verdict was given on (none if the run was cut short).
+    metrics: std::cell::RefCell<Option<metrics::Metrics>>,
+}
+
+impl<'w> Ending<'w> {
+    fn of(world: &'w World) -> Self {
+        Self {
+            world,
+            metrics: Default::default(),
+        }
+    }
+
+    /// Whether every criterion held on `trace`: what a tracker is told at the end.
+    fn verdict(&self, trace: &Trace) -> RunEnd {
+        let metrics = metrics::evaluate(self.world, trace);
+        let held = verdicts(self.world, &metrics, trace.counters.stats.collisions)
+            .iter()
+            .all(|v| v.pass);
+        *self.metrics.borrow_mut() = Some(metrics);
+        if held {
+            RunEnd::Pass
+        } else {
+            RunEnd::Fail
+        }
+    }
+
+    /// The report of the finished `trace`, with the figures of the verdict.
+    fn judge(self, trace: Trace, wall_time_s: f64) -> RunOutcome {
+        judge_measured(self.world, trace, wall_time_s, self.metrics.into_inner())
     }
 }
 
 /// The report of a finished trace: of a run just made, or of one read back from a log.
 pub fn judge(world: &World, trace: Trace, wall_time_s: f64) -> RunOutcome {
-    let metrics = metrics::evaluate(world, &trace);
+    judge_measured(world, trace, wall_time_s, None)
+}
+
+/// [`judge`], with the trace's figures if they were evaluated already.
+fn judge_measured(
+    world: &World,
+    trace: Trace,
+    wall_time_s: f64,
+    metrics: Option<metrics::Metrics>,
+) -> RunOutcome {
+    let metrics = metrics.unwrap_or_else(|| metrics::evaluate(world, &trace));
     let criteria = verdicts(world, &metrics, trace.counters.stats.collisions);
     let status = if trace.counters.controller_fault.is_some() {
         Status::Error

@@ -210,31 +210,23 @@ fn closed_pipe(err: &anyhow::Error) -> bool {
 /// the controllers the command line gives or allows.
 pub(crate) struct Context {
     registry: Arc<Registry>,
-    controllers: Vec<(String, crate::control::ControllerSpec)>,
-    allow_controller: bool,
+    /// Worlds are read through the registry, with the command line's controllers.
+    loader: Loader,
+    /// The one controller the command line gave without a name, if that is all it gave.
+    bare_controller: bool,
 }
 
 impl Context {
     /// A loader of worlds through the registry, with the command line's controllers.
     pub(crate) fn loader(&self) -> Loader {
-        let mut loader =
-            Loader::new(self.registry.clone()).allow_controllers(self.allow_controller);
-        for (name, spec) in &self.controllers {
-            // Checked when the context was made.
-            if let Ok(with) = loader.clone().with_controller(name, spec.clone()) {
-                loader = with;
-            }
-        }
-        loader
+        self.loader.clone()
     }
 
     /// `external`, when the command line gave one controller and did not name it: the
     /// tracker `run` then runs, with no `--tracker` needed.
     pub(crate) fn bare_controller(&self) -> Option<world::TrackerName> {
-        match self.controllers.as_slice() {
-            [(name, _)] if name == "external" => world::TrackerName::new(name).ok(),
-            _ => None,
-        }
+        self.bare_controller
+            .then(|| world::TrackerName::of_static("external"))
     }
 
     /// The registry.
@@ -260,18 +252,19 @@ pub fn main_with(registry: Registry) -> ExitCode {
 /// The context of the parsed command line: the registry, and its `--controller`s checked.
 fn context_of(cli: &Cli, registry: Registry) -> Result<Context> {
     let registry = Arc::new(registry);
-    let mut controllers = Vec::new();
+    let mut loader = Loader::new(registry.clone()).allow_controllers(cli.allow_controller);
+    let mut names = Vec::new();
     for text in &cli.controller {
         let (name, spec) = controller_flag(text)?;
-        Loader::new(registry.clone())
-            .with_controller(&name, spec.clone())
+        loader = loader
+            .with_controller(&name, spec)
             .map_err(|e| BadInput(format!("--controller {text}: {e}")))?;
-        controllers.push((name, spec));
+        names.push(name);
     }
     Ok(Context {
         registry,
-        controllers,
-        allow_controller: cli.allow_controller,
+        loader,
+        bare_controller: names == ["external"],
     })
 }
 

@@ -419,9 +419,8 @@ impl Loader {
     ) -> Result<Self, crate::spec::check::SpecError> {
         check::controller_name(name, &self.registry)?;
         spec.check()?;
-        let here = std::env::current_dir().unwrap_or_else(|_| PathBuf::from("."));
-        self.controllers
-            .insert(name.to_string(), spec.resolved(&here));
+        // Its directory and digest are filled in when a world is loaded with it.
+        self.controllers.insert(name.to_string(), spec);
         Ok(self)
     }
 

@@ -80,8 +80,6 @@ pub struct ExternalTracker {
     command_line: String,
     /// Each reply's wall time, s.
     reply_s: Vec<f64>,
-    /// The controller's own name for itself, from `ready`.
-    pub says_it_is: Option<String>,
     ended: bool,
     /// Remove the stderr file at a clean end (a temporary one, for a run with no log).
     temporary_stderr: bool,
@@ -115,7 +113,6 @@ impl ExternalTracker {
             scan: spec.scan,
             command_line,
             reply_s: Vec::new(),
-            says_it_is: None,
             ended: false,
             temporary_stderr,
             stop: context.stop.cloned(),
@@ -149,11 +146,10 @@ impl ExternalTracker {
             laser: context.laser.copied(),
         };
         let line = self.exchange(&hello, "hello")?;
-        let ready: Ready = serde_json::from_str(&line)
+        serde_json::from_str::<Ready>(&line)
             .ok()
             .filter(|r: &Ready| r.kind == "ready")
             .ok_or_else(|| self.fault("hello", "did not answer {\"type\": \"ready\"}", &line))?;
-        self.says_it_is = ready.name;
         Ok(())
     }
 
@@ -167,7 +163,7 @@ impl ExternalTracker {
         // A reply answers its own step: a line written before it was asked is a fault
         // (its replies would lag a step behind).
         if let Some(early) = self.child.unasked() {
-            return Err(self.received_fault(at, early, true));
+            return Err(self.received_fault(at, early));
         }
         if let Err(e) = self.child.send(&text) {
             return Err(self.fault(at, &format!("could not be written to ({e})"), ""));
@@ -176,17 +172,17 @@ impl ExternalTracker {
         let stopped = move || stop.as_ref().is_some_and(|s| s.load(Ordering::Relaxed));
         match self.child.receive(self.timeout, stopped) {
             Received::Line(line) => Ok(line),
-            other => Err(self.received_fault(at, other, false)),
+            other => Err(self.received_fault(at, other)),
         }
     }
 
-    /// The fault of what was received instead of a reply (`early`: before it was asked).
-    fn received_fault(&mut self, at: &str, received: Received, early: bool) -> TrackerFault {
+    /// The fault of what was received instead of a reply: a line is one that came before
+    /// its step was sent.
+    fn received_fault(&mut self, at: &str, received: Received) -> TrackerFault {
         match received {
-            Received::Line(line) if early => {
+            Received::Line(line) => {
                 self.fault(at, "wrote a line before it was asked for one", &line)
             }
-            Received::Line(line) => self.fault(at, "replied", &line),
             Received::Stopped => TrackerFault {
                 message: format!("controller `{}` at {at}: interrupted", self.name),
             },
