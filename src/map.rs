@@ -2,11 +2,17 @@
 //! the map as they are detected"): scan returns in the odometry frame, one point per
 //! occupied cell of a fixed grid.
 //!
-//! A `BTreeSet` of cells keeps the map's order (and so every log of it) deterministic.
+//! The cells are held as bits in square tiles of 64 × 64 cells, found by a
+//! tile index (a `BTreeMap`, so that every order the map is read in is deterministic)
+//! with the last tile kept at hand: a scan's returns fall in one or two tiles, so adding
+//! one is a few integer operations, not a search.
 
 use crate::pose::{Pose, Vec2};
 use crate::sensors::laser::{LaserSpec, Scan};
-use std::collections::BTreeSet;
+use std::collections::BTreeMap;
+
+/// Cells along a tile's side: one `u64` of bits per row.
+const TILE: i64 = 64;
 
 /// The obstacle map as a dense grid, rows along y.
 #[derive(Debug, Clone, PartialEq)]
@@ -28,7 +34,16 @@ pub struct MapGrid {
 #[derive(Debug, Clone)]
 pub struct ObstacleMap {
     cell_m: f64,
-    cells: BTreeSet<(i64, i64)>,
+    /// Each tile's 64 rows of 64 cells (bit `i` of row `j`: cell (i, j) of the tile).
+    tiles: Vec<[u64; TILE as usize]>,
+    /// Tile coordinates → index in `tiles`.
+    index: BTreeMap<(i64, i64), usize>,
+    /// The tile the last cell fell in, and its index.
+    last: Option<((i64, i64), usize)>,
+    /// Occupied cells.
+    count: usize,
+    /// The occupied cells' bounds: (i min, i max, j min, j max).
+    bounds: Option<(i64, i64, i64, i64)>,
 }
 
 impl ObstacleMap {
@@ -36,7 +51,11 @@ impl ObstacleMap {
     pub fn new(cell_m: f64) -> Self {
         Self {
             cell_m,
-            cells: BTreeSet::new(),
+            tiles: Vec::new(),
+            index: BTreeMap::new(),
+            last: None,
+            count: 0,
+            bounds: None,
         }
     }
 
@@ -52,22 +71,62 @@ impl ObstacleMap {
                 (p.x / self.cell_m).floor() as i64,
                 (p.y / self.cell_m).floor() as i64,
             );
-            if self.cells.insert(cell) {
+            if self.insert(cell) {
                 new += 1;
             }
         }
         new
     }
 
+    /// Marks cell (i, j) occupied; whether it was not before.
+    fn insert(&mut self, (i, j): (i64, i64)) -> bool {
+        let key = (i.div_euclid(TILE), j.div_euclid(TILE));
+        let tile = match self.last {
+            Some((k, t)) if k == key => t,
+            _ => {
+                let fresh = self.tiles.len();
+                let t = *self.index.entry(key).or_insert(fresh);
+                if t == fresh {
+                    self.tiles.push([0; TILE as usize]);
+                }
+                self.last = Some((key, t));
+                t
+            }
+        };
+        let (col, row) = (i.rem_euclid(TILE), j.rem_euclid(TILE) as usize);
+        let bit = 1u64 << col;
+        let word = &mut self.tiles[tile][row];
+        if *word & bit != 0 {
+            return false;
+        }
+        *word |= bit;
+        self.count += 1;
+        self.bounds = Some(match self.bounds {
+            None => (i, i, j, j),
+            Some((i0, i1, j0, j1)) => (i0.min(i), i1.max(i), j0.min(j), j1.max(j)),
+        });
+        true
+    }
+
+    /// Every occupied cell, in no particular order.
+    fn cells(&self) -> impl Iterator<Item = (i64, i64)> + '_ {
+        self.index.iter().flat_map(move |(&(ti, tj), &t)| {
+            self.tiles[t]
+                .iter()
+                .enumerate()
+                .flat_map(move |(row, &word)| {
+                    (0..TILE)
+                        .filter(move |col| word & (1u64 << col) != 0)
+                        .map(move |col| (ti * TILE + col, tj * TILE + row as i64))
+                })
+        })
+    }
+
     /// The map as a dense grid over the occupied cells' bounding box (odometry frame), or
     /// `None` while it is empty, or when its box passes `MAX_GRID_CELLS`: what Foxglove's
     /// Grid and ROS's OccupancyGrid draw.
     pub fn grid(&self) -> Option<MapGrid> {
-        // The set is ordered by (i, j): the first and last cells bound i; j takes a pass.
-        let (i0, i1) = (self.cells.first()?.0, self.cells.last()?.0);
-        let (j0, j1) = self.cells.iter().fold((i64::MAX, i64::MIN), |(lo, hi), c| {
-            (lo.min(c.1), hi.max(c.1))
-        });
+        let (i0, i1, j0, j1) = self.bounds?;
         let (columns, rows) = ((i1 - i0 + 1) as usize, (j1 - j0 + 1) as usize);
         // A map spread over more than a log should hold (cells far apart on a long run)
         // is not gridded: its bounding box would be mostly empty, and huge.
@@ -75,7 +134,7 @@ impl ObstacleMap {
             return None;
         }
         let mut occupied = vec![false; columns * rows];
-        for &(i, j) in &self.cells {
+        for (i, j) in self.cells() {
             occupied[(j - j0) as usize * columns + (i - i0) as usize] = true;
         }
         Some(MapGrid {
@@ -94,19 +153,21 @@ impl ObstacleMap {
         )
     }
 
-    /// Centres of the occupied cells, in the odometry frame.
+    /// Centres of the occupied cells, in the odometry frame, ordered by cell (i, then j).
     pub fn points(&self) -> Vec<Vec2> {
-        self.cells.iter().map(|&c| self.centre(c)).collect()
+        let mut cells: Vec<(i64, i64)> = self.cells().collect();
+        cells.sort_unstable();
+        cells.into_iter().map(|c| self.centre(c)).collect()
     }
 
     /// How many cells are occupied.
     pub fn len(&self) -> usize {
-        self.cells.len()
+        self.count
     }
 
     /// Whether no return has been added yet.
     pub fn is_empty(&self) -> bool {
-        self.cells.is_empty()
+        self.count == 0
     }
 }
 
@@ -115,10 +176,36 @@ mod tests {
     use super::*;
 
     #[test]
+    fn the_tiles_hold_the_same_cells_as_a_set() {
+        use rand_chacha::rand_core::SeedableRng;
+        use rand_distr::{Distribution, Uniform};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let mut map = ObstacleMap::new(0.05);
+        let mut set = std::collections::BTreeSet::new();
+        // Cells on both sides of every tile edge, near and far from the origin.
+        for k in 0..20_000 {
+            let spread = if k % 2 == 0 { 70.0 } else { 5000.0 };
+            let u = Uniform::new(-spread, spread).unwrap();
+            let cell = (u.sample(&mut rng) as i64, u.sample(&mut rng) as i64);
+            assert_eq!(map.insert(cell), set.insert(cell), "{cell:?}");
+        }
+        assert_eq!(map.len(), set.len());
+        let expected: Vec<Vec2> = set.iter().map(|&c| map.centre(c)).collect();
+        assert_eq!(map.points(), expected);
+        let (i0, i1) = (set.first().unwrap().0, set.last().unwrap().0);
+        let j0 = set.iter().map(|c| c.1).min().unwrap();
+        let j1 = set.iter().map(|c| c.1).max().unwrap();
+        assert_eq!(map.bounds, Some((i0, i1, j0, j1)));
+    }
+
+    #[test]
     fn the_grid_holds_exactly_the_cells_in_their_places() {
         let mut map = ObstacleMap::new(0.5);
         assert!(map.grid().is_none());
-        map.cells.extend([(-2, 1), (1, 3), (0, 1)]);
+        for cell in [(-2, 1), (1, 3), (0, 1)] {
+            assert!(map.insert(cell));
+        }
+        assert!(!map.insert((1, 3)));
         let g = map.grid().unwrap();
         assert_eq!((g.columns, g.rows), (4, 3));
         assert_eq!(g.corner, Vec2::new(-1.0, 0.5));

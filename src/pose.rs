@@ -73,6 +73,28 @@ pub fn rotate(theta: f64, v: Vec2) -> Vec2 {
     Vec2::new(c * v.x - s * v.y, s * v.x + c * v.y)
 }
 
+/// A turn by an angle, its sine and cosine computed once: [`rotate`] for one angle used
+/// many times (the same arithmetic, so the same bits).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Rotation {
+    sin: f64,
+    cos: f64,
+}
+
+impl Rotation {
+    /// The turn by `theta`, rad.
+    pub fn of(theta: f64) -> Self {
+        let (sin, cos) = theta.sin_cos();
+        Self { sin, cos }
+    }
+
+    /// `v` turned: `rotate(theta, v)`.
+    pub fn apply(&self, v: Vec2) -> Vec2 {
+        let (s, c) = (self.sin, self.cos);
+        Vec2::new(c * v.x - s * v.y, s * v.x + c * v.y)
+    }
+}
+
 /// The unit vector at heading `theta`.
 pub fn unit(theta: f64) -> Vec2 {
     Vec2::new(theta.cos(), theta.sin())
@@ -122,6 +144,15 @@ pub fn arc_step(pose: Pose, v: f64, w: f64, h: f64) -> Pose {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_rotation_turns_as_rotate_does_bit_for_bit() {
+        for k in -50..50 {
+            let theta = f64::from(k) * 0.377;
+            let v = Vec2::new(0.3 * f64::from(k), -1.7);
+            assert_eq!(Rotation::of(theta).apply(v), rotate(theta, v));
+        }
+    }
 
     #[test]
     fn a_transform_and_its_inverse_undo_each_other() {

@@ -24,7 +24,7 @@ use super::firmware::{drivetrain_friction, motor_torque, wheel_speeds, Firmware,
 use super::tyre::Tyre;
 use super::{Clock, Plant, PlantCapabilities, PlantContext, PlantEntry, WheelTelemetry};
 use crate::names::PlantName;
-use crate::pose::{arc_step, cross, rotate, Pose, Vec2};
+use crate::pose::{arc_step, cross, rotate, Pose, Rotation, Vec2};
 use crate::robot::{DynamicsSpec, RobotSpec};
 use crate::scene::Scene;
 use crate::sensors::odometry::{Encoder, Odometry};
@@ -184,12 +184,14 @@ impl PhysicsPlant {
         let dt = self.dt;
         let c = self.chassis;
         let theta = c.pose.theta;
-        let (along, across) = (rotate(theta, Vec2::x()), rotate(theta, Vec2::y()));
-        let com = self.com_offset(theta);
+        // Every vector of this tick turns by the same θ: one sine and cosine.
+        let turn = Rotation::of(theta);
+        let (along, across) = (turn.apply(Vec2::x()), turn.apply(Vec2::y()));
+        let com = turn.apply(Vec2::new(self.robot.com_x_m, 0.0));
         let mut force = Vec2::zeros();
         let mut torque = 0.0;
         for (i, offset) in self.wheel_offsets().into_iter().enumerate() {
-            let from_com = rotate(theta, offset) - com;
+            let from_com = turn.apply(offset) - com;
             let ground = c.com_velocity + cross(c.omega, from_com);
             let (g_along, g_across) = (ground.dot(&along), ground.dot(&across));
             let wheel = &mut self.wheels[i];
@@ -208,7 +210,7 @@ impl PhysicsPlant {
             force += f;
             torque += from_com.perp(&f);
         }
-        let caster_from_com = rotate(theta, Vec2::new(self.robot.caster_x_m, 0.0)) - com;
+        let caster_from_com = turn.apply(Vec2::new(self.robot.caster_x_m, 0.0)) - com;
         let caster_v = c.com_velocity + cross(c.omega, caster_from_com);
         let f = self.caster_force(caster_v);
         force += f;
@@ -237,7 +239,9 @@ impl PhysicsPlant {
         let h = self.robot.track_m / 2.0;
         let c = self.chassis;
         let theta = c.pose.theta;
-        let along = rotate(theta, Vec2::x());
+        let turn = Rotation::of(theta);
+        let along = turn.apply(Vec2::x());
+        let caster_offset = turn.apply(Vec2::new(self.robot.caster_x_m, 0.0));
         // Forward speed of base_link and yaw rate.
         let mut v = self.forward_speed(&c);
         let mut omega = c.omega;
@@ -255,12 +259,10 @@ impl PhysicsPlant {
                     0.0
                 };
                 // The caster's drag along the heading, and its moment about the axle.
-                let caster_v =
-                    v * along + cross(omega, rotate(theta, Vec2::new(self.robot.caster_x_m, 0.0)));
+                let caster_v = v * along + cross(omega, caster_offset);
                 let caster = self.caster_force(caster_v);
                 let force = (torques[0] + torques[1]) / r + caster.dot(&along);
-                let moment = (torques[0] - torques[1]) * h / r
-                    + rotate(theta, Vec2::new(self.robot.caster_x_m, 0.0)).perp(&caster);
+                let moment = (torques[0] - torques[1]) * h / r + caster_offset.perp(&caster);
                 let mass = m + 2.0 * j / (r * r);
                 let inertia = self.robot.inertia() + m * d * d + 2.0 * j * h * h / (r * r);
                 v += dt * (force + m * d * omega * omega) / mass;
@@ -268,8 +270,9 @@ impl PhysicsPlant {
             }
         }
         let pose = arc_step(c.pose, v, omega, dt);
-        let com_velocity =
-            v * rotate(pose.theta, Vec2::x()) + cross(omega, self.com_offset(pose.theta));
+        let turned = Rotation::of(pose.theta);
+        let com_velocity = v * turned.apply(Vec2::x())
+            + cross(omega, turned.apply(Vec2::new(self.robot.com_x_m, 0.0)));
         self.chassis = Chassis {
             pose,
             com_velocity,
