@@ -84,6 +84,7 @@ pub fn run_recorded_with(
         controller_stderr: Some(log.path().with_extension("stderr")),
         tracker: None,
         stop: stop.clone(),
+        ..SimOptions::default()
     };
     let (mut outcome, sink) = match profile {
         LogProfile::Foxglove => record::<Foxglove, _>(world, options, file, stop, watch)?,

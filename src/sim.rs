@@ -292,6 +292,10 @@ pub struct SimOptions {
     pub tracker: Option<Box<dyn Tracker>>,
     /// The Ctrl-C flag, for a tracker that waits on another process.
     pub stop: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
+    /// Take every rapier step, skipping none that could change nothing (scene/free_step.rs):
+    /// what tests/free_steps.rs compares the skipping scene with.
+    #[doc(hidden)]
+    pub every_rigid_body_step: bool,
 }
 
 impl std::fmt::Debug for SimOptions {
@@ -465,7 +469,12 @@ impl SimState {
         Ok(Self {
             tick: 0,
             plant,
-            scene: build_scene(world),
+            scene: build_scene(world).map(|mut scene| {
+                if options.every_rigid_body_step {
+                    scene.step_every_time();
+                }
+                scene
+            }),
             tracker,
             link: LinkState::new(*world.link(), world.seed()),
             laser: world
@@ -810,7 +819,7 @@ fn control(
         v_out,
         w_out,
         avoidance,
-        clearance_m: state.scene().and_then(|s| s.clearance()),
+        clearance_m: state.scene.as_mut().and_then(Scene::clearance),
         error_m: (ref_state.position - pose.position()).norm(),
         error_truth_m,
         inter_sample_max_m: None,

@@ -452,7 +452,7 @@ fn a_long_run_off_a_terminal_prints_no_progress() {
     // stderr is a pipe, as in CI, so nothing at all may appear on it.
     let p = world_file("long", "lab", |t| {
         assert!(t.contains("duration = 50.0"), "lab's duration moved");
-        t.replace("duration = 50.0", "duration = 4000.0")
+        t.replace("duration = 50.0", "duration = 10000.0")
     });
     let o = tracksim(&["run", p.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));

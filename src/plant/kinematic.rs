@@ -58,8 +58,7 @@ impl Plant for KinematicPlant {
         self.tick += 1;
         if let Some(scene) = scene {
             if self.tick.is_multiple_of(self.rigid_body_ticks) {
-                scene.place_chassis(self.pose);
-                scene.step(self.tick as f64 * self.dt);
+                scene.carry_kinematic(self.pose, self.tick as f64 * self.dt);
             }
         }
     }

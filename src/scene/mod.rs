@@ -7,6 +7,8 @@
 //! pushed back. The laser casts its rays here, and
 //! the clearance to the nearest obstacle is measured here.
 
+mod free_step;
+
 use crate::pose::{nearest_branch, Pose, Vec2};
 use crate::robot::{RobotSpec, GRAVITY};
 use rapier2d::parry::query::distance;
@@ -124,6 +126,17 @@ pub struct Scene {
     collisions: u32,
     peak_impulse_n_s: f64,
     collision_log: Vec<Collision>,
+    /// A step skipped because nothing could touch the chassis in it (free_step.rs).
+    deferred: Option<free_step::Deferred>,
+    /// Whether steps that change nothing are skipped: always, but where a test shows
+    /// that skipping them changes nothing.
+    skip_free_steps: bool,
+    /// Rapier steps skipped so far.
+    skipped: u64,
+    /// Whether the last step taken inserted or refitted the chassis' broad-phase leaf:
+    /// rapier then looks for the pairs it may have started in the next step, which must
+    /// be taken.
+    leaf_refitted: bool,
 }
 
 /// A pose as rapier holds it, in single precision.
@@ -212,6 +225,11 @@ impl Scene {
             collisions: 0,
             peak_impulse_n_s: 0.0,
             collision_log: Vec::new(),
+            deferred: None,
+            skip_free_steps: true,
+            skipped: 0,
+            // The leaves the first step inserts have their pairs looked for in the next.
+            leaf_refitted: true,
         };
         // rapier fills its broad phase in a step; take one at rest, before the clock
         // starts, so that the first scan sees the walls. Bodies at rest stay at rest.
@@ -222,9 +240,24 @@ impl Scene {
     /// One rapier step at simulated time `t` (after the step), with floor friction on the
     /// movable boxes; records the contacts that started.
     pub fn step(&mut self, t: f64) {
+        self.catch_up();
+        let leaf = self.chassis_leaf();
         self.box_floor_friction(f64::from(self.rigid.params.dt));
         self.rigid.step();
         self.record_contacts(t);
+        self.leaf_refitted = self.chassis_leaf() != leaf;
+    }
+
+    /// Rapier steps skipped so far because they could change nothing (free_step.rs).
+    pub fn skipped_steps(&self) -> u64 {
+        self.skipped
+    }
+
+    /// Steps every time from now on, skipping none that could change nothing: the scene
+    /// that tests compare the skipping one with.
+    #[doc(hidden)]
+    pub fn step_every_time(&mut self) {
+        self.skip_free_steps = false;
     }
 
     /// Floor friction on movable boxes, as the velocity it takes away over a step of `h`.
@@ -302,6 +335,35 @@ impl Scene {
         }
     }
 
+    /// Every collider but the robot's whose box meets the square of half side `reach_m`
+    /// around `origin`, with its box loosened by `loosen_m`: all that a ray from there no
+    /// longer than `reach_m` could hit, found in one broad-phase query. In the broad
+    /// phase's order; a scan takes the nearest hit, which no order changes.
+    pub fn colliders_near(
+        &self,
+        origin: Vector,
+        reach_m: f32,
+        loosen_m: f32,
+    ) -> Vec<(&Collider, rapier2d::parry::bounding_volume::Aabb)> {
+        let square = rapier2d::parry::bounding_volume::Aabb::new(
+            origin - Vector::splat(reach_m),
+            origin + Vector::splat(reach_m),
+        );
+        let handles: Vec<ColliderHandle> = self
+            .query_pipeline()
+            .intersect_aabb_conservative(square)
+            .map(|(handle, _)| handle)
+            .collect();
+        handles
+            .into_iter()
+            .map(|h| {
+                let c = &self.rigid.colliders[h];
+                (c, c.compute_aabb().loosened(loosen_m))
+            })
+            .filter(|(_, aabb)| aabb.intersects(&square))
+            .collect()
+    }
+
     /// Ray queries against everything but the robot. Built once per use (per scan).
     pub fn query_pipeline(&self) -> QueryPipeline<'_> {
         self.rigid.broad_phase.as_query_pipeline(
@@ -322,7 +384,8 @@ impl Scene {
     /// `PRUNE_MARGIN_M`) cannot be the minimum, and the minimum is the same number as
     /// over every obstacle. A world of 10 000 boxes that nothing comes near then costs a
     /// box test each, not a shape distance each.
-    pub fn clearance(&self) -> Option<f64> {
+    pub fn clearance(&mut self) -> Option<f64> {
+        self.take_deferred();
         let chassis = &self.rigid.colliders[self.chassis_collider];
         let chassis_box = chassis.compute_aabb();
         // None in a world with nothing to clear (it was +inf, which JSON writes as null,
@@ -378,6 +441,21 @@ impl Scene {
         let (b, a) = (com(before), com(after));
         let set_linvel = Vector::new(((a.x - b.x) / h) as f32, ((a.y - b.y) / h) as f32);
         let set_angvel = ((after.theta - before.theta) / h) as f32;
+        let (start, end) = (self.chassis_pose_now(), to_rapier_pose(after));
+        if self.is_free(start, end) {
+            self.defer(free_step::Deferred {
+                start,
+                motion: free_step::Motion::Carried {
+                    linvel: set_linvel,
+                    angvel: set_angvel,
+                    before: self.chassis_velocity_now(),
+                },
+                end,
+                t,
+            });
+            return None;
+        }
+        self.catch_up();
         {
             let body = &mut self.rigid.bodies[self.chassis_body];
             body.set_linvel(set_linvel, true);
@@ -408,8 +486,27 @@ impl Scene {
 
     /// Places a kinematic chassis for the next step.
     pub fn place_chassis(&mut self, pose_in_world: Pose) {
+        self.catch_up();
         self.rigid.bodies[self.chassis_body]
             .set_next_kinematic_position(to_rapier_pose(pose_in_world));
+    }
+
+    /// Moves a kinematic chassis to `pose_in_world` over one rapier step; `t` is the time
+    /// after the step. (`place_chassis` then `step`, but for a step nothing can touch,
+    /// which is skipped.)
+    pub fn carry_kinematic(&mut self, pose_in_world: Pose, t: f64) {
+        let (start, end) = (self.chassis_pose_now(), to_rapier_pose(pose_in_world));
+        if self.is_free(start, end) {
+            self.defer(free_step::Deferred {
+                start,
+                motion: free_step::Motion::Placed,
+                end,
+                t,
+            });
+            return;
+        }
+        self.place_chassis(pose_in_world);
+        self.step(t);
     }
 }
 

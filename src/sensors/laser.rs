@@ -8,6 +8,7 @@
 
 use crate::pose::Pose;
 use crate::scene::Scene;
+use crate::sensors::beam_span;
 use crate::spec::check::{non_negative, positive, range, within, SpecError};
 use rand_chacha::rand_core::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -168,12 +169,8 @@ impl Laser {
         let laser = spec.laser_pose(base_in_world);
         let mut ranges = vec![spec.range_m; spec.beams as usize];
         if let Some(scene) = scene {
-            let query = scene.query_pipeline();
-            let origin = Vector::new(laser.x as f32, laser.y as f32);
-            for (i, range) in ranges.iter_mut().enumerate() {
-                let angle = laser.theta + spec.angle_min() + i as f64 * spec.angle_increment();
-                let ray = Ray::new(origin, Vector::new(angle.cos() as f32, angle.sin() as f32));
-                if let Some((_, toi)) = query.cast_ray(&ray, spec.range_m as f32, true) {
+            for (range, toi) in ranges.iter_mut().zip(nearest_hits(scene, &spec, laser)) {
+                if let Some(toi) = toi {
                     let noise = self.noise.map_or(0.0, |n| n.sample(&mut self.rng));
                     *range = (f64::from(toi) + noise).clamp(0.0, spec.range_m);
                 }
@@ -189,6 +186,63 @@ impl Laser {
     }
 }
 
+/// How much a collider's box is loosened before the beams that may meet it are picked, m:
+/// far above the f32 round-off of a box or of a ray in the cuboid's frame (10⁻⁶ m in a
+/// room), far below anything a laser resolves.
+const BOX_SLACK_M: f32 = 1e-3;
+
+/// The nearest hit of every beam of a scan from `laser` (world frame), as an f32 time of
+/// impact, `None` for a beam that meets nothing within range.
+///
+/// The numbers are rapier's own: its query pipeline casts each ray through its broad
+/// phase's tree and keeps the nearest of each collider's `Shape::cast_ray`; here one
+/// query per scan finds the colliders within range, [`beam_span`] the beams that can
+/// meet each one, and each of those beams gets the same `Shape::cast_ray` (whose time of
+/// impact does not depend on the bound it is given) and keeps the nearest. A beam no
+/// box covers meets nothing, so the minimum over the rest is rapier's, bit for bit.
+fn nearest_hits(scene: &Scene, spec: &LaserSpec, laser: Pose) -> Vec<Option<f32>> {
+    let beams = spec.beams as usize;
+    let origin = Vector::new(laser.x as f32, laser.y as f32);
+    let range = spec.range_m as f32;
+    let first = laser.theta + spec.angle_min();
+    // The direction of a beam, as it was cast before the culling: the f64 angle from the
+    // first beam, its cosine and sine in f32.
+    let directions: Vec<Vector> = (0..beams)
+        .map(|i| {
+            let angle = laser.theta + spec.angle_min() + i as f64 * spec.angle_increment();
+            Vector::new(angle.cos() as f32, angle.sin() as f32)
+        })
+        .collect();
+    let fan = beam_span::Fan {
+        origin: [f64::from(origin.x), f64::from(origin.y)],
+        first_rad: first,
+        step_rad: spec.angle_increment(),
+        beams,
+    };
+    let mut nearest = vec![f32::INFINITY; beams];
+    for (collider, aabb) in scene.colliders_near(origin, range, BOX_SLACK_M) {
+        let (mins, maxs) = (aabb.mins, aabb.maxs);
+        let spans = fan.beams_meeting(
+            [f64::from(mins.x), f64::from(mins.y)],
+            [f64::from(maxs.x), f64::from(maxs.y)],
+        );
+        for i in spans.into_iter().flatten().flatten() {
+            let ray = Ray::new(origin, directions[i]);
+            if let Some(toi) = collider
+                .shape()
+                .cast_ray(collider.position(), &ray, range, true)
+            {
+                nearest[i] = nearest[i].min(toi);
+            }
+        }
+    }
+    // rapier's pipeline keeps a hit only short of the range.
+    nearest
+        .into_iter()
+        .map(|toi| (toi < range).then_some(toi))
+        .collect()
+}
+
 impl crate::sensors::Sensor for Laser {
     type Reading = Scan;
 
@@ -198,5 +252,83 @@ impl crate::sensors::Sensor for Laser {
 
     fn read(&mut self, view: &crate::sensors::SensorView<'_>) -> Scan {
         self.scan(view.scene, view.base_in_world, view.t)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::world::{self, World};
+    use rand_chacha::rand_core::SeedableRng;
+    use rand_distr::Uniform;
+
+    /// The scan as it was cast before the culling: rapier's pipeline, beam by beam.
+    fn through_the_pipeline(scene: &Scene, spec: &LaserSpec, laser: Pose) -> Vec<Option<f32>> {
+        let query = scene.query_pipeline();
+        let origin = Vector::new(laser.x as f32, laser.y as f32);
+        (0..spec.beams)
+            .map(|i| {
+                let angle = laser.theta + spec.angle_min() + f64::from(i) * spec.angle_increment();
+                let ray = Ray::new(origin, Vector::new(angle.cos() as f32, angle.sin() as f32));
+                query
+                    .cast_ray(&ray, spec.range_m as f32, true)
+                    .map(|(_, toi)| toi)
+            })
+            .collect()
+    }
+
+    fn same_ranges_everywhere(world: &World, spec: LaserSpec, poses: usize) {
+        let scene = crate::sim::build_scene(world).expect("a world with walls");
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        let mut u = |a: f64, b: f64| Uniform::new(a, b).unwrap().sample(&mut rng);
+        let (mut hits, mut misses) = (0, 0);
+        for _ in 0..poses {
+            // Anywhere in and around the room, inside boxes too.
+            let base = Pose::new(u(-6.0, 9.0), u(-9.0, 7.0), u(-7.0, 7.0));
+            let laser = spec.laser_pose(base);
+            let (culled, all) = (
+                nearest_hits(&scene, &spec, laser),
+                through_the_pipeline(&scene, &spec, laser),
+            );
+            assert_eq!(
+                culled
+                    .iter()
+                    .map(|t| t.map(f32::to_bits))
+                    .collect::<Vec<_>>(),
+                all.iter().map(|t| t.map(f32::to_bits)).collect::<Vec<_>>(),
+                "from {laser:?}"
+            );
+            hits += all.iter().flatten().count();
+            misses += all.iter().filter(|t| t.is_none()).count();
+        }
+        assert!(
+            hits > poses * 10 && misses > poses,
+            "{hits} hits, {misses} misses"
+        );
+    }
+
+    #[test]
+    fn the_culled_scan_is_rapiers_bit_for_bit_in_the_lab() {
+        let lab = world::load("lab").unwrap();
+        for (beams, range_m) in [(181, 8.0), (1081, 8.0), (45, 3.0), (361, 30.0)] {
+            let spec = LaserSpec {
+                beams,
+                range_m,
+                ..LaserSpec::default()
+            };
+            same_ranges_everywhere(&lab, spec, 300);
+        }
+        let full_circle = LaserSpec {
+            fov_rad: std::f64::consts::TAU,
+            ..LaserSpec::default()
+        };
+        same_ranges_everywhere(&lab, full_circle, 300);
+    }
+
+    #[test]
+    fn the_culled_scan_is_rapiers_bit_for_bit_on_a_map() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/maps/lab_map.toml");
+        let map = world::load(path).unwrap();
+        same_ranges_everywhere(&map, LaserSpec::default(), 300);
     }
 }

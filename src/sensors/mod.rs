@@ -14,6 +14,7 @@
 //! [`Sensor`] impl, and an `entry()`; then one line in [`builtin_sensors`] (and
 //! `mod mine;` here). It is then a `[sensors.mine]` table and a logged topic.
 
+pub mod beam_span;
 mod entry;
 pub mod imu;
 pub mod laser;
