@@ -108,16 +108,21 @@ impl ObstacleMap {
         true
     }
 
-    /// Every occupied cell, in no particular order.
+    /// Every occupied cell, in no particular order: each word's set bits, lowest first.
     fn cells(&self) -> impl Iterator<Item = (i64, i64)> + '_ {
         self.index.iter().flat_map(move |(&(ti, tj), &t)| {
             self.tiles[t]
                 .iter()
                 .enumerate()
                 .flat_map(move |(row, &word)| {
-                    (0..TILE)
-                        .filter(move |col| word & (1u64 << col) != 0)
-                        .map(move |col| (ti * TILE + col, tj * TILE + row as i64))
+                    let mut rest = word;
+                    std::iter::from_fn(move || {
+                        (rest != 0).then(|| {
+                            let col = i64::from(rest.trailing_zeros());
+                            rest &= rest - 1;
+                            (ti * TILE + col, tj * TILE + row as i64)
+                        })
+                    })
                 })
         })
     }

@@ -38,7 +38,9 @@ fn sweep(out: &Path, extra: &[&str]) -> Output {
 #[test]
 fn three_shards_merged_equal_the_unsharded_sweep() {
     let whole = scratch("whole");
-    assert_eq!(sweep(&whole, &[]).status.code(), Some(0));
+    // Three seeds: the kinematic cells share one run between them, in the whole sweep
+    // and across the shards alike.
+    assert_eq!(sweep(&whole, &["--seeds", "3"]).status.code(), Some(0));
     let shards: Vec<PathBuf> = (0..3).map(|i| scratch(&format!("shard{i}"))).collect();
     // Three processes at once, as a job array would run them.
     let children: Vec<_> = shards
@@ -46,7 +48,11 @@ fn three_shards_merged_equal_the_unsharded_sweep() {
         .enumerate()
         .map(|(i, dir)| {
             let shard = format!("{i}/3");
-            let args = sweep_args("circle", dir, &[&["--shard", &shard], GRID].concat());
+            let args = sweep_args(
+                "circle",
+                dir,
+                &[&["--shard", &shard, "--seeds", "3"], GRID].concat(),
+            );
             Command::new(env!("CARGO_BIN_EXE_tracksim"))
                 .args(&args)
                 .output_async()
@@ -443,4 +449,136 @@ fn one_job_and_two_give_the_same_tables_and_points() {
             "{name:?}"
         );
     }
+}
+
+/// Every sample of a run, exactly (Debug prints every f64 in full).
+fn fingerprint(world: &tracksim::world::World) -> String {
+    let outcome = tracksim::run::run(world).unwrap();
+    format!("{:?}\n{:?}", outcome.trace.samples, outcome.trace.counters)
+}
+
+#[test]
+fn a_world_that_draws_no_random_number_runs_the_same_whatever_the_seed() {
+    use tracksim::world::{self, Overrides, PlantName, TrackerName};
+    let (mut seedless, mut seeded) = (0, 0);
+    for name in ["circle", "lab", "corridor", "positioning", "waypoints"] {
+        let base = world::load(name).unwrap();
+        for plant in [
+            PlantName::KINEMATIC,
+            PlantName::PHYSICS,
+            PlantName::IDENTIFIED,
+        ] {
+            for tracker in [TrackerName::SCAGLIA2010, TrackerName::PURE_PURSUIT] {
+                let at = |seed| {
+                    base.clone()
+                        .with_overrides(&Overrides {
+                            plant: Some(plant.clone()),
+                            tracker: Some(tracker.clone()),
+                            seed: Some(seed),
+                            ..Overrides::default()
+                        })
+                        .unwrap()
+                };
+                if at(0).draws_from_seed() {
+                    seeded += 1;
+                    continue;
+                }
+                seedless += 1;
+                let first = fingerprint(&at(0));
+                for seed in [1, 99] {
+                    assert!(
+                        fingerprint(&at(seed)) == first,
+                        "{name} {plant} {tracker}: seed {seed} ran differently"
+                    );
+                }
+            }
+        }
+    }
+    // Both kinds are there: the kinematic plant with no laser draws nothing; the link's
+    // jitter and the lab's laser noise draw.
+    assert!(
+        seedless >= 4 && seeded >= 10,
+        "{seedless} seedless, {seeded} seeded"
+    );
+    let lab = world::load("lab").unwrap();
+    assert!(lab.draws_from_seed(), "the lab's laser has range noise");
+}
+
+#[test]
+fn a_sweep_runs_a_seedless_cell_once_and_gives_every_seed_its_report() {
+    let (one, two) = (scratch("shared1"), scratch("shared2"));
+    let args = [
+        "--vref",
+        "0.3",
+        "--to",
+        "0.1",
+        "--plant",
+        "kinematic,physics",
+        "--seeds",
+        "3",
+    ];
+    assert_exit(
+        &sweep_of("circle", &one, &[&["--jobs", "1"], &args[..]].concat()),
+        0,
+    );
+    assert_exit(
+        &sweep_of("circle", &two, &[&["--jobs", "2"], &args[..]].concat()),
+        0,
+    );
+    let table = std::fs::read_to_string(one.join("table.csv")).unwrap();
+    assert_eq!(
+        table,
+        std::fs::read_to_string(two.join("table.csv")).unwrap()
+    );
+    let column = |row: &str, name: &str| {
+        let header: Vec<&str> = table.lines().next().unwrap().split(',').collect();
+        let at = header.iter().position(|h| *h == name).unwrap();
+        row.split(',').nth(at).unwrap().to_string()
+    };
+    let rows: Vec<&str> = table.lines().skip(1).collect();
+    let runs: Vec<(String, String)> = rows
+        .iter()
+        .map(|r| (column(r, "plant"), column(r, "runs")))
+        .collect();
+    assert_eq!(
+        runs,
+        [
+            ("kinematic".into(), "1".into()),
+            ("physics".into(), "3".into())
+        ]
+    );
+    // Each shared point says so, and its report is the one a run of its own seed gives.
+    let mut shared = 0;
+    for entry in std::fs::read_dir(one.join("points")).unwrap() {
+        let path = entry.unwrap().path();
+        let point = without_wall_time(&path);
+        assert_eq!(
+            point,
+            without_wall_time(&two.join("points").join(path.file_name().unwrap()))
+        );
+        if point["shared"] != true {
+            assert_eq!(point["point"]["plant"], "physics");
+            continue;
+        }
+        shared += 1;
+        let seed = point["point"]["seed"].as_u64().unwrap().to_string();
+        let run = tracksim(&[
+            "run",
+            "circle",
+            "--plant",
+            "kinematic",
+            "--vref",
+            "0.3",
+            "--to",
+            "0.1",
+            "--seed",
+            &seed,
+            "--json",
+            "--no-log",
+        ]);
+        let mut report: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
+        report.as_object_mut().unwrap().remove("wall_time_s");
+        assert_eq!(point["report"], report, "{}", path.display());
+    }
+    assert_eq!(shared, 3, "the kinematic cell's three seeds");
 }

@@ -92,6 +92,7 @@ pub struct TrackerEntry {
     about: String,
     settings: Option<TableCodec>,
     build: Arc<Build>,
+    seedless: bool,
 }
 
 impl std::fmt::Debug for TrackerEntry {
@@ -121,6 +122,7 @@ impl TrackerEntry {
             about: about.into(),
             settings: None,
             build: Arc::new(move |context, _| build(context)),
+            seedless: false,
         }
     }
 
@@ -146,7 +148,24 @@ impl TrackerEntry {
             about: about.into(),
             settings: Some(TableCodec::of::<Gains<G>>()),
             build: Arc::new(build),
+            seedless: false,
         }
+    }
+
+    /// This entry, declared to draw no random number: its trackers never read the
+    /// context's seed, so a run's figures cannot depend on it through them, and a sweep
+    /// may share one run between seeds (`World::draws_from_seed`). Undeclared, a tracker
+    /// is taken to draw.
+    pub fn seedless(self) -> Self {
+        Self {
+            seedless: true,
+            ..self
+        }
+    }
+
+    /// Whether it was declared to draw no random number ([`TrackerEntry::seedless`]).
+    pub fn is_seedless(&self) -> bool {
+        self.seedless
     }
 
     /// The tracker's name.

@@ -84,6 +84,7 @@ pub fn entry() -> TrackerEntry {
         "Kanayama, Kimura, Miyazaki & Noguchi 1990: the baseline the paper compares itself with",
         |gains: &KanayamaGains, _| Ok(Box::new(KanayamaTracker::new(*gains))),
     )
+    .seedless()
 }
 
 impl KanayamaTracker {

@@ -28,6 +28,7 @@ pub fn entry() -> TrackerEntry {
             )))
         },
     )
+    .seedless()
 }
 
 /// The paper's controller, with its one piece of state: θez\[n\] from the previous step.

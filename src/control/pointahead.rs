@@ -78,6 +78,7 @@ pub fn entry() -> TrackerEntry {
         "Input–output linearisation of a point ahead of the axle (Martins et al. 2008)",
         |gains: &PointAheadGains, _| Ok(Box::new(PointAheadTracker::new(*gains))),
     )
+    .seedless()
 }
 
 impl PointAheadTracker {

@@ -88,6 +88,7 @@ pub fn entry() -> TrackerEntry {
             )))
         },
     )
+    .seedless()
 }
 
 impl PurePursuitTracker {

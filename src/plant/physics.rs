@@ -21,7 +21,7 @@
 //! off the axle), and traction is unlimited.
 
 use super::firmware::{drivetrain_friction, motor_torque, wheel_speeds, Firmware, WheelDemand};
-use super::tyre::Tyre;
+use super::tyre::{slip_speed, within, Tyre};
 use super::{Clock, Plant, PlantCapabilities, PlantContext, PlantEntry, WheelTelemetry};
 use crate::names::PlantName;
 use crate::pose::{arc_step, cross, rotate, Pose, Rotation, Vec2};
@@ -55,7 +55,8 @@ struct Wheel {
     angle: f64,
     /// Torque on the wheel (motor less drivetrain friction), N·m.
     torque: f64,
-    slip: f64,
+    /// Slip velocity (along, across), m/s: its length is taken only where it is read.
+    slip_velocity: [f64; 2],
 }
 
 /// The Pioneer 2DX on rapier2d in a registry.
@@ -204,8 +205,12 @@ impl PhysicsPlant {
             };
             wheel.omega = step.omega;
             wheel.torque = torques[i];
-            wheel.slip = step.slip;
-            self.max_slip_m_per_s = self.max_slip_m_per_s.max(step.slip);
+            wheel.slip_velocity = step.slip_velocity;
+            let [slip_along, slip_across] = step.slip_velocity;
+            // The largest slip so far only changes where this one may be larger.
+            if !within(slip_along, slip_across, self.max_slip_m_per_s) {
+                self.max_slip_m_per_s = self.max_slip_m_per_s.max(step.slip());
+            }
             let f = step.force_along * along + step.force_across * across;
             force += f;
             torque += from_com.perp(&f);
@@ -283,7 +288,7 @@ impl PhysicsPlant {
             w.omega = spin;
             w.angle += spin * dt;
             w.torque = torque;
-            w.slip = 0.0;
+            w.slip_velocity = [0.0, 0.0];
         }
     }
 
@@ -365,7 +370,7 @@ impl Plant for PhysicsPlant {
             target_omega: targets[i],
             omega: self.wheels[i].omega,
             torque: self.wheels[i].torque,
-            slip: self.wheels[i].slip,
+            slip: slip_speed(self.wheels[i].slip_velocity),
         }))
     }
 }

@@ -17,8 +17,36 @@ pub struct WheelStep {
     pub force_along: f64,
     /// The floor's force across the wheel (leftward positive), N.
     pub force_across: f64,
+    /// The slip velocity (along, across), m/s: its length is [`WheelStep::slip`].
+    pub slip_velocity: [f64; 2],
+}
+
+impl WheelStep {
     /// |slip velocity|, m/s.
-    pub slip: f64,
+    pub fn slip(&self) -> f64 {
+        slip_speed(self.slip_velocity)
+    }
+}
+
+/// The length of a slip velocity (along, across), m/s.
+pub fn slip_speed([along, across]: [f64; 2]) -> f64 {
+    along.hypot(across)
+}
+
+/// Whether `a.hypot(b) <= limit`, as that comparison would say, mostly without the
+/// hypot: the squares' sum, within 10⁻⁹ of the squared limit or not finite, leaves it to
+/// the hypot (whose error is an ulp, 10⁻¹⁶), and decides every other case alone.
+pub fn within(a: f64, b: f64, limit: f64) -> bool {
+    let (squared, bound) = (a * a + b * b, limit * limit);
+    if squared.is_finite() && bound.is_finite() && squared > f64::MIN_POSITIVE {
+        if squared < bound * (1.0 - 1e-9) {
+            return true;
+        }
+        if squared > bound * (1.0 + 1e-9) {
+            return false;
+        }
+    }
+    a.hypot(b) <= limit
 }
 
 /// Parameters of one wheel's contact.
@@ -40,17 +68,16 @@ impl Tyre {
     pub fn held(&self, omega: f64, ground_along: f64, ground_across: f64) -> WheelStep {
         let slip_along = omega * self.radius - ground_along;
         let (along, across) = (self.stiffness * slip_along, -self.stiffness * ground_across);
-        let force = along.hypot(across);
-        let scale = if force > self.max_force {
-            self.max_force / force
-        } else {
+        let scale = if within(along, across, self.max_force) {
             1.0
+        } else {
+            self.max_force / along.hypot(across)
         };
         WheelStep {
             omega,
             force_along: along * scale,
             force_across: across * scale,
-            slip: slip_along.hypot(ground_across),
+            slip_velocity: [slip_along, ground_across],
         }
     }
 
@@ -69,12 +96,12 @@ impl Tyre {
         let gripping = (j * omega + dt * (torque + r * c * ground_along)) / (j + dt * c * r * r);
         let along = c * (gripping * r - ground_along);
         let across = -c * ground_across;
-        if along.hypot(across) <= self.max_force {
+        if within(along, across, self.max_force) {
             return WheelStep {
                 omega: gripping,
                 force_along: along,
                 force_across: across,
-                slip: (gripping * r - ground_along).hypot(ground_across),
+                slip_velocity: [gripping * r - ground_along, ground_across],
             };
         }
         // Sliding: the force is μN against the slip direction.
@@ -92,7 +119,7 @@ impl Tyre {
             omega: omega + dt * (torque - r * force_along) / j,
             force_along,
             force_across,
-            slip,
+            slip_velocity: [slip_along, ground_across],
         }
     }
 }
@@ -109,10 +136,33 @@ mod tests {
     };
 
     #[test]
+    fn within_says_what_the_hypot_would() {
+        use rand_chacha::rand_core::SeedableRng;
+        use rand_distr::{Distribution, Uniform};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+        let mut u = |a: f64, b: f64| Uniform::new(a, b).unwrap().sample(&mut rng);
+        for k in 0..200_000 {
+            let limit = u(0.0, 100.0);
+            // On the circle to within round-off, and anywhere around it.
+            let angle = u(-4.0, 4.0);
+            let r = limit * (1.0 + u(-1.0, 1.0) * [1e-15, 1e-10, 1e-3, 0.5][k % 4]);
+            let (a, b) = (r * angle.cos(), r * angle.sin());
+            assert_eq!(within(a, b, limit), a.hypot(b) <= limit, "{a} {b} {limit}");
+        }
+        for (a, b, limit) in [
+            (0.0, 0.0, 0.0),
+            (1e-200, 0.0, 1e-200),
+            (1e300, 1e300, 1e300),
+        ] {
+            assert_eq!(within(a, b, limit), a.hypot(b) <= limit);
+        }
+    }
+
+    #[test]
     fn free_rolling_wheel_keeps_rolling() {
         let s = TYRE.step(10.0, 0.0, 1.0, 0.0, 0.001);
         assert!((s.omega - 10.0).abs() < 1e-12);
-        assert!(s.force_along.abs() < 1e-9 && s.slip < 1e-12);
+        assert!(s.force_along.abs() < 1e-9 && s.slip() < 1e-12);
     }
 
     #[test]
@@ -124,7 +174,7 @@ mod tests {
         }
         let s = TYRE.step(omega, 0.5, 1.0, 0.0, 0.001);
         assert!((s.force_along - 5.0).abs() < 1e-6, "{s:?}");
-        assert!((s.slip - 5.0 / 1000.0).abs() < 1e-9);
+        assert!((s.slip() - 5.0 / 1000.0).abs() < 1e-9);
     }
 
     #[test]

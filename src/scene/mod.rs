@@ -385,6 +385,9 @@ impl Scene {
     /// over every obstacle. A world of 10 000 boxes that nothing comes near then costs a
     /// box test each, not a shape distance each.
     pub fn clearance(&mut self) -> Option<f64> {
+        if self.obstacles.is_empty() {
+            return None;
+        }
         self.take_deferred();
         let chassis = &self.rigid.colliders[self.chassis_collider];
         let chassis_box = chassis.compute_aabb();

@@ -44,6 +44,12 @@ pub struct PointResult {
     pub report: Option<serde_json::Value>,
     /// Why it failed, if it did.
     pub error: Option<String>,
+    /// Whether its report is its cell's one run: where the world of a cell (tracker,
+    /// plant, To, Vref) draws no random number (`World::draws_from_seed`), every seed
+    /// gives the same run bit for bit, so a sweep runs it once and gives each seed its
+    /// report, with that seed's `seed`.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub shared: bool,
 }
 
 impl Study {
@@ -155,8 +161,71 @@ impl Study {
             status: status.into(),
             report,
             error,
+            shared: false,
         }
     }
+}
+
+/// `run`'s result given to `point`, another seed of the same cell whose world draws no
+/// random number: the same report but for its `seed`.
+fn shared(run: &PointResult, point: &GridPoint) -> PointResult {
+    let mut report = run.report.clone();
+    if let Some(serde_json::Value::Object(r)) = &mut report {
+        r.insert("seed".into(), point.seed.into());
+    }
+    PointResult {
+        point: point.clone(),
+        status: run.status.clone(),
+        report,
+        error: run.error.clone(),
+        shared: true,
+    }
+}
+
+/// The runs to make for `todo`: each with whether its cell shares it, and the other
+/// points that do. Points of one cell (tracker, plant, To, Vref) whose world draws no
+/// random number share the first one's run; every other point is a run of its own.
+fn plan_runs<'p>(
+    study: &Study,
+    todo: &[&'p GridPoint],
+) -> Vec<(&'p GridPoint, bool, Vec<&'p GridPoint>)> {
+    type Cell = (crate::names::TrackerName, crate::names::PlantName, u64, u64);
+    let mut seedless: BTreeMap<Cell, Option<usize>> = BTreeMap::new();
+    let mut plan: Vec<(&GridPoint, bool, Vec<&GridPoint>)> = Vec::new();
+    for &p in todo {
+        let cell = (
+            p.tracker.clone(),
+            p.plant.clone(),
+            p.to.to_bits(),
+            p.vref.to_bits(),
+        );
+        let first = seedless.entry(cell).or_insert_with(|| {
+            // A world that will not load is a run of its own, to fail as one.
+            study
+                .world(p)
+                .is_ok_and(|w| !w.draws_from_seed())
+                .then_some(usize::MAX)
+        });
+        match first {
+            Some(i) if *i != usize::MAX => plan[*i].2.push(p),
+            Some(i) => {
+                *i = plan.len();
+                plan.push((p, true, Vec::new()));
+            }
+            None => plan.push((p, false, Vec::new())),
+        }
+    }
+    plan
+}
+
+/// Writes `result` to its point file, through a rename, so that a killed sweep never
+/// leaves a half-written result.
+fn write_result(out: &Path, result: &PointResult) -> std::io::Result<()> {
+    let json = serde_json::to_vec_pretty(result).expect("a result serialises");
+    let path = point_path(out, &result.point.id);
+    let tmp = path.with_extension("json.tmp");
+    std::fs::write(&tmp, json)?;
+    std::fs::rename(&tmp, &path)
 }
 
 fn record_run(
@@ -237,26 +306,42 @@ pub fn run(
         .map_err(std::io::Error::other)?;
     let total = todo.len();
     let finished = std::sync::atomic::AtomicUsize::new(0);
-    let results: Vec<std::io::Result<String>> = pool.install(|| {
-        todo.par_iter()
-            .map(|p| {
+    // Each point's log is its own: with logs kept, every point is run.
+    let plan = match options.logs {
+        None => plan_runs(study, &todo),
+        Some(_) => todo.iter().map(|&p| (p, false, Vec::new())).collect(),
+    };
+    let results: Vec<std::io::Result<Vec<String>>> = pool.install(|| {
+        plan.par_iter()
+            .map(|(p, is_shared, sharing)| {
                 let log = options
                     .logs
                     .map(|profile| (out.join("logs").join(format!("{}.mcap", p.id)), profile));
-                let r = study.run_point(p, log.as_ref().map(|(path, pr)| (path.as_path(), *pr)));
-                let json = serde_json::to_vec_pretty(&r).expect("a result serialises");
-                // Write then rename, so a killed sweep never leaves a half-written result.
-                let path = point_path(out, &p.id);
-                let tmp = path.with_extension("json.tmp");
-                std::fs::write(&tmp, json)?;
-                std::fs::rename(&tmp, &path)?;
-                let k = finished.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
-                let note = r
-                    .error
-                    .as_deref()
-                    .map_or(String::new(), |e| format!(": {e}"));
-                progress(&format!("[{k}/{total}] {} {}{note}", p.id, r.status));
-                Ok(r.status)
+                let mut r =
+                    study.run_point(p, log.as_ref().map(|(path, pr)| (path.as_path(), *pr)));
+                r.shared = *is_shared;
+                let mut statuses = Vec::new();
+                for result in
+                    std::iter::once(r.clone()).chain(sharing.iter().map(|q| shared(&r, q)))
+                {
+                    write_result(out, &result)?;
+                    let k = finished.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+                    let note = result
+                        .error
+                        .as_deref()
+                        .map_or(String::new(), |e| format!(": {e}"));
+                    let from = if result.shared {
+                        " (its cell's one run)"
+                    } else {
+                        ""
+                    };
+                    progress(&format!(
+                        "[{k}/{total}] {} {}{from}{note}",
+                        result.point.id, result.status
+                    ));
+                    statuses.push(result.status);
+                }
+                Ok(statuses)
             })
             .collect()
     });
@@ -264,8 +349,13 @@ pub fn run(
         skipped,
         ..SweepCounts::default()
     };
-    for r in results {
-        match r?.as_str() {
+    for status in results
+        .into_iter()
+        .collect::<std::io::Result<Vec<_>>>()?
+        .iter()
+        .flatten()
+    {
+        match status.as_str() {
             "done" => counts.done += 1,
             "error" => counts.errored += 1,
             _ => counts.failed += 1,
@@ -329,6 +419,9 @@ pub struct Row {
     pub to: f64,
     /// Reference speed Vref, m/s.
     pub vref: f64,
+    /// The runs its seeds took: one for all of them where its world draws no random
+    /// number (`PointResult::shared`), one each otherwise.
+    pub runs: usize,
     /// `max_error_m` over the seeds (mean, min, max) and by truth, mm.
     #[serde(flatten)]
     pub ours: OverSeeds,
@@ -387,6 +480,8 @@ pub fn table(results: &[PointResult], registry: &crate::registry::Registry) -> V
             let paper_mm = paper::figure_for(paper_table, p.vref, p.to).map(|e| e * 1e3);
             let compared = compared_mm(paper_table, mean_mm, inter_sample_mm);
             Row {
+                runs: rs.iter().filter(|r| !r.shared).count()
+                    + usize::from(rs.iter().any(|r| r.shared)),
                 tracker: p.tracker.clone(),
                 plant: p.plant.clone(),
                 paper_table,
@@ -407,12 +502,13 @@ pub(super) fn cell(v: Option<f64>) -> String {
 }
 
 /// The tables' columns: (CSV name, Markdown and HTML heading).
-pub const COLUMNS: [(&str, &str); 13] = [
+pub const COLUMNS: [(&str, &str); 14] = [
     ("tracker", "tracker"),
     ("plant", "plant"),
     ("to_s", "To (s)"),
     ("vref_m_per_s", "Vref (m/s)"),
     ("seeds", "seeds"),
+    ("runs", "runs"),
     ("failed", "failed"),
     ("max_error_mm", "max error (mm)"),
     ("min_mm", "min"),
@@ -423,9 +519,9 @@ pub const COLUMNS: [(&str, &str); 13] = [
     ("ratio", "ours / paper"),
 ];
 
-/// A row's cells in [`COLUMNS`] order: the six that name the cell, then the seven
-/// figures.
-pub fn row_cells(r: &Row) -> ([String; 6], [Option<f64>; 7]) {
+/// A row's cells in [`COLUMNS`] order: the seven that name the cell and count its
+/// runs, then the seven figures.
+pub fn row_cells(r: &Row) -> ([String; 7], [Option<f64>; 7]) {
     (
         [
             r.tracker.to_string(),
@@ -433,6 +529,7 @@ pub fn row_cells(r: &Row) -> ([String; 6], [Option<f64>; 7]) {
             r.to.to_string(),
             r.vref.to_string(),
             r.ours.seeds.to_string(),
+            r.runs.to_string(),
             r.ours.failed.to_string(),
         ],
         [

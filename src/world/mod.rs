@@ -330,6 +330,24 @@ impl World {
         self.file.controllers.get(name.as_str())
     }
 
+    /// Whether a run of this world may draw a random number from its seed, so that its
+    /// figures may depend on it: a tracker not declared seedless (an external controller
+    /// is told the seed), the link's scheduling jitter, a laser with range noise, or any
+    /// sensor of the registry's. Nothing else draws (the plants, the avoider and the
+    /// reference are deterministic). Where this is `false`, every seed gives the same run,
+    /// bit for bit, and a sweep runs it once for all of them.
+    pub fn draws_from_seed(&self) -> bool {
+        let tracker_draws = self.controller(self.tracker()).is_some()
+            || self
+                .registry
+                .tracker(self.tracker())
+                .is_none_or(|entry| !entry.is_seedless());
+        tracker_draws
+            || self.link.jitter_ticks > 0
+            || self.laser().is_some_and(|laser| laser.noise_m > 0.0)
+            || !self.file().sensors.is_empty()
+    }
+
     /// Whether a run of this world may start its controllers: not for a world read from
     /// a log (replay never starts one).
     pub fn may_start_controllers(&self) -> bool {
