@@ -382,22 +382,52 @@ impl Scene {
     /// boxes is a lower bound of the distance between what they hold, so an obstacle
     /// whose box gap exceeds the best distance by more than f32's round-off (kept as
     /// `PRUNE_MARGIN_M`) cannot be the minimum, and the minimum is the same number as
-    /// over every obstacle. A world of 10 000 boxes that nothing comes near then costs a
-    /// box test each, not a shape distance each.
+    /// over every obstacle. The obstacles are taken from the broad phase, those near the
+    /// chassis first (1 m, then 8 m, …): a world of 10 000 boxes that nothing comes near
+    /// costs a tree query, not a box test each.
     pub fn clearance(&mut self) -> Option<f64> {
         if self.obstacles.is_empty() {
             return None;
         }
         self.take_deferred();
-        let chassis = &self.rigid.colliders[self.chassis_collider];
-        let chassis_box = chassis.compute_aabb();
+        let chassis_box = self.rigid.colliders[self.chassis_collider].compute_aabb();
+        // Near first: the obstacles whose boxes come within `reach` of the chassis' box,
+        // from the broad phase. Any other one's box is farther than `reach` on some axis,
+        // so if the nearest found is nearer than `reach` (less the round-off margin), it
+        // is the nearest of all, the same number.
+        let mut reach = FIRST_REACH_M;
+        while reach <= LAST_REACH_M {
+            let near = chassis_box.loosened(reach as f32);
+            let handles: Vec<ColliderHandle> = self
+                .query_pipeline()
+                .intersect_aabb_conservative(near)
+                .map(|(handle, _)| handle)
+                .collect();
+            if let Some(best) = self.nearest_of(&chassis_box, handles) {
+                if best + PRUNE_MARGIN_M <= reach {
+                    return Some(best);
+                }
+            }
+            reach *= 8.0;
+        }
         // None in a world with nothing to clear (it was +inf, which JSON writes as null,
         // and a replay then read as not measured).
+        let all: Vec<ColliderHandle> = self.obstacles.iter().map(|(h, _)| *h).collect();
+        self.nearest_of(&chassis_box, all)
+    }
+
+    /// The smallest distance between the chassis and the colliders `handles`, m.
+    fn nearest_of(
+        &self,
+        chassis_box: &rapier2d::parry::bounding_volume::Aabb,
+        handles: Vec<ColliderHandle>,
+    ) -> Option<f64> {
+        let chassis = &self.rigid.colliders[self.chassis_collider];
         let mut best: Option<f64> = None;
-        for (handle, _) in &self.obstacles {
-            let o = &self.rigid.colliders[*handle];
+        for handle in handles {
+            let o = &self.rigid.colliders[handle];
             if let Some(b) = best {
-                if boxes_farther_than(&chassis_box, &o.compute_aabb(), b + PRUNE_MARGIN_M) {
+                if boxes_farther_than(chassis_box, &o.compute_aabb(), b + PRUNE_MARGIN_M) {
                     continue;
                 }
             }
@@ -518,6 +548,11 @@ impl Scene {
 fn spin_radius(o: &Obstacle) -> f64 {
     (o.half_extents.x + o.half_extents.y) / 3.0
 }
+
+/// The first reach `Scene::clearance` looks within, m: most rooms' nearest wall.
+const FIRST_REACH_M: f64 = 1.0;
+/// The last: beyond it the clearance takes every obstacle.
+const LAST_REACH_M: f64 = 5000.0;
 
 /// How much farther than the nearest obstacle a box gap must be for `Scene::clearance` to
 /// skip the obstacle, m: far above f32's round-off of a distance in a room (10⁻⁶ m at
