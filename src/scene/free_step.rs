@@ -96,15 +96,15 @@ impl Scene {
         }
     }
 
-    /// Whether a step that moves the chassis body from `start` to `end` can be skipped:
-    /// nothing within reach of it at any instant of the step (see the module docs).
+    /// Whether a step that moves the chassis body from `start` to `end` is skipped: it
+    /// could change nothing in rapier but the chassis' pose (see the module docs).
     pub(super) fn is_free(&self, start: Pose, end: Pose) -> bool {
-        self.skip_free_steps && self.nothing_within_reach(start, end)
+        self.skip_free_steps && self.changes_nothing_but_the_chassis(start, end)
     }
 
     /// Whether rapier, stepping the chassis from `start` to `end`, would change nothing
     /// but its pose (see the module docs).
-    pub(super) fn nothing_within_reach(&self, start: Pose, end: Pose) -> bool {
+    pub(super) fn changes_nothing_but_the_chassis(&self, start: Pose, end: Pose) -> bool {
         if !self.movable.is_empty()
             || self.leaf_refitted
             || self.rigid.colliders.len() > MAX_LEAVES
