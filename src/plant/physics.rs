@@ -88,6 +88,9 @@ pub struct PhysicsPlant {
     encoder: Encoder,
     odometry: Odometry,
     max_slip_m_per_s: f64,
+    /// The chassis' heading at the end of the last slipping tick and its turn, which the
+    /// next tick starts from (one sine and cosine a tick, not two).
+    turn_at: (f64, Rotation),
 }
 
 impl PhysicsPlant {
@@ -132,6 +135,7 @@ impl PhysicsPlant {
             },
             odometry: Odometry::new(start, robot.wheel_radius_m, robot.track_m),
             max_slip_m_per_s: 0.0,
+            turn_at: (start.theta, Rotation::of(start.theta)),
         }
     }
 
@@ -186,7 +190,10 @@ impl PhysicsPlant {
         let c = self.chassis;
         let theta = c.pose.theta;
         // Every vector of this tick turns by the same θ: one sine and cosine.
-        let turn = Rotation::of(theta);
+        let turn = match self.turn_at {
+            (at, turn) if at.to_bits() == theta.to_bits() => turn,
+            _ => Rotation::of(theta),
+        };
         let (along, across) = (turn.apply(Vec2::x()), turn.apply(Vec2::y()));
         let com = turn.apply(Vec2::new(self.robot.com_x_m, 0.0));
         let mut force = Vec2::zeros();
@@ -226,7 +233,9 @@ impl PhysicsPlant {
         let omega = c.omega + torque * (dt / self.robot.inertia());
         let com_position = c.pose.position() + com + com_velocity * dt;
         let theta = theta + omega * dt;
-        let base = com_position - self.com_offset(theta);
+        let turned = Rotation::of(theta);
+        let base = com_position - turned.apply(Vec2::new(self.robot.com_x_m, 0.0));
+        self.turn_at = (theta, turned);
         self.chassis = Chassis {
             pose: Pose::new(base.x, base.y, theta),
             com_velocity,
