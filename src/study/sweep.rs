@@ -124,22 +124,28 @@ impl Study {
         Ok(())
     }
 
-    /// Runs `point`; with `log`, records it there (through its `.part`, so a killed sweep
-    /// never leaves a log that looks finished but is not).
+    /// Runs `point`, in `world` if it is built already; with `log`, records it there
+    /// (through its `.part`, so a killed sweep never leaves a log that looks finished but
+    /// is not).
     fn run_point(
         &self,
         point: &GridPoint,
+        world: Option<world::World>,
         log: Option<(&Path, crate::record::LogProfile)>,
     ) -> PointResult {
-        let outcome = std::panic::catch_unwind(|| {
-            let world = self.world(point)?;
+        // A panic is caught and the point failed; nothing it held is used after.
+        let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            let world = match world {
+                Some(world) => world,
+                None => self.world(point)?,
+            };
             let report = match log {
                 None => crate::run::run(&world).map_err(|e| e.to_string())?.report,
                 Some((path, profile)) => record_run(&world, path, profile)
                     .map_err(|e| format!("{}: {e}", path.display()))?,
             };
             serde_json::to_value(&report).map_err(|e| e.to_string())
-        });
+        }));
         let (status, report, error) = match outcome {
             Ok(Ok(report)) if report["status"] == "error" => {
                 let fault = report["controller_fault"].as_str().map(String::from);
@@ -182,16 +188,35 @@ fn shared(run: &PointResult, point: &GridPoint) -> PointResult {
     }
 }
 
-/// The runs to make for `todo`: each with whether its cell shares it, and the other
-/// points that do. Points of one cell (tracker, plant, To, Vref) whose world draws no
-/// random number share the first one's run; every other point is a run of its own.
-fn plan_runs<'p>(
-    study: &Study,
-    todo: &[&'p GridPoint],
-) -> Vec<(&'p GridPoint, bool, Vec<&'p GridPoint>)> {
+/// One run a sweep makes: its point, the world built for it already (its cell's first
+/// point's, built to see whether the cell shares), whether its cell shares it, and the
+/// other points of the cell that take its report.
+struct Run<'p> {
+    point: &'p GridPoint,
+    world: Option<world::World>,
+    shared: bool,
+    sharing: Vec<&'p GridPoint>,
+}
+
+impl<'p> Run<'p> {
+    fn of(point: &'p GridPoint) -> Self {
+        Self {
+            point,
+            world: None,
+            shared: false,
+            sharing: Vec::new(),
+        }
+    }
+}
+
+/// The runs to make for `todo`. The points of one cell (tracker, plant, To, Vref) whose
+/// world draws no random number share the first one's run; every other point is a run
+/// of its own.
+fn plan_runs<'p>(study: &Study, todo: &[&'p GridPoint]) -> Vec<Run<'p>> {
     type Cell = (crate::names::TrackerName, crate::names::PlantName, u64, u64);
-    let mut seedless: BTreeMap<Cell, Option<usize>> = BTreeMap::new();
-    let mut plan: Vec<(&GridPoint, bool, Vec<&GridPoint>)> = Vec::new();
+    // Per cell seen: the index of its shared run, or `None` where each seed runs.
+    let mut cells: BTreeMap<Cell, Option<usize>> = BTreeMap::new();
+    let mut plan: Vec<Run<'p>> = Vec::new();
     for &p in todo {
         let cell = (
             p.tracker.clone(),
@@ -199,20 +224,20 @@ fn plan_runs<'p>(
             p.to.to_bits(),
             p.vref.to_bits(),
         );
-        let first = seedless.entry(cell).or_insert_with(|| {
-            // A world that will not load is a run of its own, to fail as one.
-            study
-                .world(p)
-                .is_ok_and(|w| !w.draws_from_seed())
-                .then_some(usize::MAX)
-        });
-        match first {
-            Some(i) if *i != usize::MAX => plan[*i].2.push(p),
-            Some(i) => {
-                *i = plan.len();
-                plan.push((p, true, Vec::new()));
+        match cells.get(&cell) {
+            Some(Some(run)) => plan[*run].sharing.push(p),
+            Some(None) => plan.push(Run::of(p)),
+            None => {
+                // A world that will not load is a run of its own, to fail as one.
+                let world = study.world(p).ok();
+                let shared = world.as_ref().is_some_and(|w| !w.draws_from_seed());
+                cells.insert(cell, shared.then_some(plan.len()));
+                plan.push(Run {
+                    world,
+                    shared,
+                    ..Run::of(p)
+                });
             }
-            None => plan.push((p, false, Vec::new())),
         }
     }
     plan
@@ -309,20 +334,21 @@ pub fn run(
     // Each point's log is its own: with logs kept, every point is run.
     let plan = match options.logs {
         None => plan_runs(study, &todo),
-        Some(_) => todo.iter().map(|&p| (p, false, Vec::new())).collect(),
+        Some(_) => todo.iter().map(|&p| Run::of(p)).collect(),
     };
     let results: Vec<std::io::Result<Vec<String>>> = pool.install(|| {
-        plan.par_iter()
-            .map(|(p, is_shared, sharing)| {
+        plan.into_par_iter()
+            .map(|run| {
+                let p = run.point;
                 let log = options
                     .logs
                     .map(|profile| (out.join("logs").join(format!("{}.mcap", p.id)), profile));
-                let mut r =
-                    study.run_point(p, log.as_ref().map(|(path, pr)| (path.as_path(), *pr)));
-                r.shared = *is_shared;
+                let log = log.as_ref().map(|(path, pr)| (path.as_path(), *pr));
+                let mut r = study.run_point(p, run.world, log);
+                r.shared = run.shared;
                 let mut statuses = Vec::new();
                 for result in
-                    std::iter::once(r.clone()).chain(sharing.iter().map(|q| shared(&r, q)))
+                    std::iter::once(r.clone()).chain(run.sharing.iter().map(|q| shared(&r, q)))
                 {
                     write_result(out, &result)?;
                     let k = finished.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
