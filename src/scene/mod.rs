@@ -126,7 +126,7 @@ pub struct Scene {
     collisions: u32,
     peak_impulse_n_s: f64,
     collision_log: Vec<Collision>,
-    /// A step skipped because nothing could touch the chassis in it (free_step.rs).
+    /// The last step skipped, as it could change nothing but the chassis' pose (free_step.rs).
     deferred: Option<free_step::Deferred>,
     /// Whether steps that change nothing are skipped: always, but where a test shows
     /// that skipping them changes nothing.
