@@ -488,6 +488,7 @@ impl Scene {
             });
             return None;
         }
+        // Before this step's velocity is set: catching up sets the skipped step's.
         self.catch_up();
         {
             let body = &mut self.rigid.bodies[self.chassis_body];

@@ -204,21 +204,20 @@ fn nearest_hits(scene: &Scene, spec: &LaserSpec, laser: Pose) -> Vec<Option<f32>
     let beams = spec.beams as usize;
     let origin = Vector::new(laser.x as f32, laser.y as f32);
     let range = spec.range_m as f32;
-    let first = laser.theta + spec.angle_min();
+    let fan = beam_span::Fan {
+        origin: [f64::from(origin.x), f64::from(origin.y)],
+        first_rad: laser.theta + spec.angle_min(),
+        step_rad: spec.angle_increment(),
+        beams,
+    };
     // The direction of a beam, as it was cast before the culling: the f64 angle from the
     // first beam, its cosine and sine in f32.
     let directions: Vec<Vector> = (0..beams)
         .map(|i| {
-            let angle = laser.theta + spec.angle_min() + i as f64 * spec.angle_increment();
+            let angle = fan.first_rad + i as f64 * fan.step_rad;
             Vector::new(angle.cos() as f32, angle.sin() as f32)
         })
         .collect();
-    let fan = beam_span::Fan {
-        origin: [f64::from(origin.x), f64::from(origin.y)],
-        first_rad: first,
-        step_rad: spec.angle_increment(),
-        beams,
-    };
     let mut nearest = vec![f32::INFINITY; beams];
     for (collider, aabb) in scene.colliders_near(origin, range, BOX_SLACK_M) {
         let (mins, maxs) = (aabb.mins, aabb.maxs);
