@@ -106,8 +106,8 @@ impl BoxSpec {
     /// Checks the box, naming a field as its `[[boxes]]` entry does (`size[1]`).
     pub fn check(&self) -> Result<(), SpecError> {
         point("center", self.center)?;
-        for k in 0..2 {
-            within(&format!("size[{k}]"), self.size[k], range::EXTENT_M, "m")?;
+        for (k, field) in ["size[0]", "size[1]"].into_iter().enumerate() {
+            within(field, self.size[k], range::EXTENT_M, "m")?;
         }
         finite("angle", self.angle)?;
         within("mass_kg", self.mass_kg, range::BOX_MASS_KG, "kg")?;

@@ -52,15 +52,26 @@ pub fn key_on_line(text: &str, offset: usize) -> Option<String> {
 }
 
 /// The spanned parse of a world file's text; `None` if the text is not valid TOML.
+///
+/// Parsed when a refusal first asks for a position: a world that is read without one
+/// is parsed once (for 10 000 `[[boxes]]`, the second parse was a third of the run).
 pub struct SpanIndex<'a> {
-    root: Option<Spanned<DeTable<'a>>>,
+    text: &'a str,
+    root: std::cell::OnceCell<Option<Spanned<DeTable<'a>>>>,
 }
 
 impl<'a> SpanIndex<'a> {
     pub fn new(text: &'a str) -> Self {
         Self {
-            root: DeTable::parse(text).ok(),
+            text,
+            root: std::cell::OnceCell::new(),
         }
+    }
+
+    fn root(&self) -> Option<&Spanned<DeTable<'a>>> {
+        self.root
+            .get_or_init(|| DeTable::parse(self.text).ok())
+            .as_ref()
     }
 
     /// Byte offset of the value at a dotted `path` (`reference.circle.radius`), or of the
@@ -68,7 +79,7 @@ impl<'a> SpanIndex<'a> {
     ///
     /// A segment may index an array: `walls[2].thickness`.
     pub fn offset_of(&self, path: &str) -> Option<usize> {
-        let root = self.root.as_ref()?;
+        let root = self.root()?;
         let mut table = root.get_ref();
         let mut found = None;
         for segment in path.split('.') {
@@ -128,7 +139,7 @@ impl<'a> SpanIndex<'a> {
             false
         }
         let mut path = Vec::new();
-        search(self.root.as_ref()?.get_ref(), offset, &mut path).then(|| path.join("."))
+        search(self.root()?.get_ref(), offset, &mut path).then(|| path.join("."))
     }
 }
 
