@@ -56,13 +56,36 @@ const PLANTS: [PlantName; 3] = [
 ];
 
 #[test]
-fn a_world_with_a_movable_box_takes_every_step() {
-    // A resting box's sleep timer counts rapier's steps: none may be skipped.
+fn a_world_with_a_movable_box_comes_out_the_same_with_steps_skipped() {
+    // The box is pushed before it falls asleep, and into the wall: the steps of its push
+    // are all taken. The strewn worlds below hold boxes that sleep before they are met.
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/worlds/push_box.toml");
     let base = world::load(path).unwrap();
     for plant in PLANTS {
-        let skipped = same_either_way(&with(&base, plant.clone(), 0), &format!("push_box {plant}"));
-        assert_eq!(skipped, 0, "{plant}");
+        same_either_way(&with(&base, plant.clone(), 0), &format!("push_box {plant}"));
+        let report = tracksim::run::run(&with(&base, plant.clone(), 0))
+            .unwrap()
+            .report;
+        assert!(report.collisions >= 1, "{plant}: the box was not met");
+    }
+}
+
+#[test]
+fn a_box_met_after_it_fell_asleep_comes_out_the_same_with_steps_skipped() {
+    // push_box with the box 1 m further: met at about 4.5 s, 2.5 s after it slept.
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/worlds/push_box.toml");
+    let text = std::fs::read_to_string(path)
+        .unwrap()
+        .replace("center = [1.2, 0.0]", "center = [2.2, 0.0]");
+    let base = world::parse("push_box_later", "push_box_later.toml", &text).unwrap();
+    assert_eq!(base.obstacles()[1].pose.x, 2.2);
+    for plant in PLANTS {
+        let w = with(&base, plant.clone(), 0);
+        let skipped = same_either_way(&w, &format!("push_box_later {plant}"));
+        // Skipped while the box slept, before the robot reached it.
+        assert!(skipped > 300, "{plant}: {skipped} skipped");
+        let report = tracksim::run::run(&w).unwrap().report;
+        assert!(report.collisions >= 1, "{plant}: the box was not met");
     }
 }
 
@@ -165,8 +188,36 @@ fn strewn(rng: &mut rand_chacha::ChaCha8Rng) -> String {
             u(0.1, 0.8),
             u(-3.0, 3.0)
         );
+        // A third of them movable: pushed, or asleep before they are met.
+        if u(0.0, 1.0) < 0.35 {
+            world += &format!("movable = true\nmass_kg = {}\n", u(1.0, 8.0));
+        }
+    }
+    // Half the worlds hold more than 16 colliders, where rapier's broad phase re-balances
+    // its tree by its count of steps: 5 to 30 more boxes about the line and beyond it.
+    if u(0.0, 1.0) < 0.5 {
+        for _ in 0..(u(5.0, 31.0) as usize) {
+            world += &format!(
+                "[[boxes]]\ncenter = [{}, {}]\nsize = [{}, {}]\n",
+                u(-8.0, 8.0),
+                u(-8.0, 8.0),
+                u(0.1, 0.6),
+                u(0.1, 0.6)
+            );
+            if u(0.0, 1.0) < 0.5 {
+                world += "movable = true\n";
+            }
+        }
     }
     world
+}
+
+/// How many random worlds the test below runs: 30, or `TRACKSIM_STREWN_WORLDS`.
+fn strewn_worlds() -> usize {
+    std::env::var("TRACKSIM_STREWN_WORLDS")
+        .ok()
+        .and_then(|n| n.parse().ok())
+        .unwrap_or(30)
 }
 
 #[test]
@@ -177,7 +228,9 @@ fn random_worlds_of_walls_and_boxes_come_out_the_same_with_steps_skipped() {
     std::fs::create_dir_all(&dir).unwrap();
     let (mut skipped_total, mut collisions) = (0, 0);
     let mut k = 0;
-    while k < 30 {
+    let (worlds, mut large) = (strewn_worlds(), 0);
+    let (mut with_movable, mut skipped_with_movable) = (0, 0);
+    while k < worlds {
         let text = strewn(&mut rng);
         let path = dir.join(format!("strewn-{k}.toml"));
         std::fs::write(&path, &text).unwrap();
@@ -185,14 +238,34 @@ fn random_worlds_of_walls_and_boxes_come_out_the_same_with_steps_skipped() {
         let Ok(base) = world::load(path.to_str().unwrap()) else {
             continue;
         };
+        large += usize::from(base.obstacles().len() > 15);
         let plant = PLANTS[k % 3].clone();
         let w = with(&base, plant.clone(), k as u64);
-        skipped_total += same_either_way(&w, &format!("strewn {k} {plant}:\n{text}"));
+        let skipped = same_either_way(&w, &format!("strewn {k} {plant}:\n{text}"));
+        skipped_total += skipped;
+        if base.obstacles().iter().any(|o| o.movable.is_some()) {
+            (with_movable, skipped_with_movable) =
+                (with_movable + 1, skipped_with_movable + skipped);
+        }
         collisions += tracksim::run::run(&w).unwrap().report.collisions;
         k += 1;
     }
     std::fs::remove_dir_all(&dir).unwrap();
     // They were worlds that the robot hits and that skip steps.
     assert!(collisions >= 15, "{collisions} collisions");
+    assert!(
+        large >= worlds / 4,
+        "{large} worlds of more than 16 colliders"
+    );
     assert!(skipped_total > 2000, "{skipped_total} skipped");
+    // Some held movable boxes, and skipped steps once they slept.
+    assert!(
+        with_movable >= worlds / 4,
+        "{with_movable} worlds with movable boxes"
+    );
+    assert!(
+        skipped_with_movable > 1000,
+        "{skipped_with_movable} skipped beside movable boxes"
+    );
+    eprintln!("{skipped_total} skipped, {skipped_with_movable} in {with_movable} worlds with movable boxes, {collisions} collisions");
 }

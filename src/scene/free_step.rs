@@ -25,10 +25,17 @@
 //! - the step before did not refit the leaf (nor was it the scene's first step, which
 //!   inserts every leaf): a leaf refitted at the end of a step (where rapier moves the
 //!   bodies) has its new pairs looked for at the start of the next;
-//! - no box is movable (a resting box's sleep timer counts steps);
-//! - the world has at most [`MAX_LEAVES`] colliders, where rapier re-balances its tree
-//!   right at each refit; in a larger one it waits for every eighth step, and the tree,
-//!   and with it the order in which pairs are found, would depend on the steps taken.
+//! - every movable box sleeps (an awake box's sleep timer counts steps, and a resting
+//!   box falls asleep 2 s after it stopped).
+//!
+//! One thing of rapier's does count every step: its broad phase numbers them
+//! (`frame_index`), and in a world of more than 16 colliders it re-balances its tree on
+//! every eighth; the tree, and with it the order in which pairs are found, would then
+//! depend on the steps taken. So a step skipped for good is still counted there, by a
+//! broad-phase update with nothing moved, which counts it and does nothing else (the
+//! re-balancing, if it falls due, included). It is counted once it is known to be
+//! skipped for good (the next step is skipped too, or taken); the step a query takes
+//! for real is counted by rapier.
 //!
 //! Any step may be taken where it could have been skipped; only these are skipped.
 //! tests/free_steps.rs holds every figure of worlds that drive into walls to the figures
@@ -43,9 +50,6 @@ use rapier2d::prelude::*;
 /// round-off between the end pose as the plant has it and as rapier integrates it
 /// (10⁻⁶ m in a room), far below the 4 cm fat margin.
 pub(super) const SLACK_M: f32 = 1e-4;
-
-/// The most colliders (walls, boxes and the chassis) of a world whose steps are skipped.
-pub(super) const MAX_LEAVES: usize = 16;
 
 /// A step that was skipped: what it was given.
 #[derive(Debug, Clone, Copy)]
@@ -105,9 +109,8 @@ impl Scene {
     /// Whether rapier, stepping the chassis from `start` to `end`, would change nothing
     /// but its pose (see the module docs).
     pub(super) fn changes_nothing_but_the_chassis(&self, start: Pose, end: Pose) -> bool {
-        if !self.movable.is_empty()
+        if !self.every_box_asleep()
             || self.leaf_refitted
-            || self.rigid.colliders.len() > MAX_LEAVES
             || self
                 .rigid
                 .narrow_phase
@@ -133,6 +136,18 @@ impl Scene {
         })
     }
 
+    /// Whether every movable box sleeps: rapier's step then does nothing to any of them
+    /// (an awake box's sleep timer counts steps). The chassis, which never sleeps, is the
+    /// only awake body then.
+    fn every_box_asleep(&self) -> bool {
+        self.movable.is_empty()
+            || self
+                .rigid
+                .islands
+                .active_bodies()
+                .all(|body| body == self.chassis_body)
+    }
+
     /// The chassis' leaf in rapier's broad phase: its fat box.
     pub(super) fn chassis_leaf(&self) -> Option<Aabb> {
         self.query_pipeline()
@@ -143,7 +158,10 @@ impl Scene {
 
     /// Skips a step, remembering it.
     pub(super) fn defer(&mut self, step: Deferred) {
-        self.deferred = Some(step);
+        if self.deferred.replace(step).is_some() {
+            // The step skipped before this one is skipped for good.
+            self.rigid.count_skipped_step();
+        }
         self.skipped += 1;
         // A step taken would have found no contact.
         self.in_contact.clear();
@@ -153,6 +171,7 @@ impl Scene {
     /// step would have.
     pub(super) fn catch_up(&mut self) {
         if let Some(d) = self.deferred.take() {
+            self.rigid.count_skipped_step();
             let body = &mut self.rigid.bodies[self.chassis_body];
             match d.motion {
                 Motion::Carried { linvel, angvel, .. } => {

@@ -103,6 +103,22 @@ impl RigidBodies {
             &(),
         );
     }
+
+    /// What a skipped step does to the broad phase: rapier counts its steps there
+    /// (`frame_index`, which times the tree's periodic re-balancing), and an update with
+    /// nothing moved counts one and changes nothing else (free_step.rs).
+    pub(super) fn count_skipped_step(&mut self) {
+        let mut events = Vec::new();
+        self.broad_phase.update(
+            &self.params,
+            &self.colliders,
+            &self.bodies,
+            &[],
+            &[],
+            &mut events,
+        );
+        debug_assert!(events.is_empty(), "a skipped step found pairs");
+    }
 }
 
 /// A movable box: its body, floor friction μ, and the radius at which that friction acts
@@ -261,11 +277,19 @@ impl Scene {
     }
 
     /// Floor friction on movable boxes, as the velocity it takes away over a step of `h`.
+    ///
+    /// A box at rest is only read: friction takes nothing from it, and a body borrowed
+    /// mutably is marked as changed, which rapier then goes over at its next step (its
+    /// island, its active set). For 10 000 boxes at rest that was most of a step's cost.
     fn box_floor_friction(&mut self, h: f64) {
         for b in &self.movable {
+            let body = &self.rigid.bodies[b.body];
+            let (v, w) = (body.linvel(), body.angvel());
+            if v == Vector::ZERO && w == 0.0 {
+                continue;
+            }
             let body = &mut self.rigid.bodies[b.body];
             let drop = (b.mu * GRAVITY * h) as f32;
-            let v = body.linvel();
             let speed = v.length();
             body.set_linvel(
                 if speed <= drop {
@@ -275,7 +299,6 @@ impl Scene {
                 },
                 false,
             );
-            let w = body.angvel();
             let spin_drop = drop / b.spin_radius as f32;
             body.set_angvel(
                 if w.abs() <= spin_drop {
@@ -647,5 +670,43 @@ mod tests {
         }
         // The chassis really moved among them: the clearance took many values.
         assert!(distinct.len() > 400, "{} clearances", distinct.len());
+    }
+
+    #[test]
+    fn a_sliding_box_stops_where_floor_friction_says_and_then_sleeps() {
+        let (mu, v0, h) = (0.5, 0.6_f32, 0.005);
+        let obstacles = [Obstacle {
+            name: "boxes[0]".into(),
+            pose: Pose::new(5.0, 0.0, 0.0),
+            half_extents: Vec2::new(0.2, 0.2),
+            movable: Some((3.0, mu)),
+            friction: 0.5,
+        }];
+        let robot = RobotSpec::default();
+        let mut scene = Scene::new(
+            &robot,
+            Pose::new(0.0, 0.0, 0.0),
+            &obstacles,
+            ChassisBody::Kinematic,
+            h,
+        );
+        let handle = scene.movable[0].body;
+        scene.rigid.bodies[handle].set_linvel(Vector::new(v0, 0.0), true);
+        // 4 s: the slide takes v0/(μ g) = 0.12 s, rapier puts a body at rest to sleep
+        // after 2 s of it.
+        for k in 1..=800 {
+            scene.step(f64::from(k) * h);
+        }
+        let body = &scene.rigid.bodies[handle];
+        // v0²/(2 μ g), to within the one step's travel that the discrete slide adds.
+        let slide = f64::from(v0 * v0) / (2.0 * mu * GRAVITY);
+        let travelled = f64::from(body.translation().x) - 5.0;
+        assert!(
+            (travelled - slide).abs() < f64::from(v0) * h,
+            "slid {travelled} m, not {slide} m"
+        );
+        assert_eq!(body.linvel(), Vector::ZERO);
+        // At rest, it is put to sleep and costs a step nothing more.
+        assert!(body.is_sleeping(), "a box at rest for 3.9 s is awake");
     }
 }
