@@ -58,7 +58,8 @@ pub struct Metrics {
     pub goal_distance_m: Option<f64>,
     /// Smallest chassis–obstacle distance at the sampling instants, by truth, m.
     pub min_clearance_m: Option<f64>,
-    /// Path driven minus the path the reference took (a straight run to a pose target), m.
+    /// The path driven beyond the path the reference took (a straight run to a pose
+    /// target), m; 0 where the robot drove no more than it (held up, or behind).
     pub detour_length_m: f64,
     /// Max error over the settled samples at which the avoider was idle, m.
     pub max_error_clear_m: Option<f64>,
@@ -219,7 +220,8 @@ pub fn evaluate(world: &World, trace: &Trace) -> Metrics {
     Metrics {
         goal_distance_m,
         min_clearance_m: min_of(samples.iter().filter_map(|s| s.clearance_m)),
-        detour_length_m: trace.counters.distance_driven_m - reference_length,
+        // A length: a robot that drove less than the reference made no detour.
+        detour_length_m: (trace.counters.distance_driven_m - reference_length).max(0.0),
         max_error_clear_m: max_of(settled.iter().filter(idle).map(|s| s.error_m)),
         avoider_acted: settled
             .iter()
