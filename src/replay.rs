@@ -270,24 +270,7 @@ impl Replay {
             if rows.is_empty() {
                 continue;
             }
-            // Every column any message has (the avoider's appear only once it acts).
-            let columns: Vec<String> = rows
-                .iter()
-                .flat_map(|r| r.keys())
-                .collect::<std::collections::BTreeSet<_>>()
-                .into_iter()
-                .cloned()
-                .collect();
-            let mut text = columns.join(",");
-            text.push('\n');
-            for r in &rows {
-                let line: Vec<&str> = columns
-                    .iter()
-                    .map(|c| r.get(c).map_or("", String::as_str))
-                    .collect();
-                text.push_str(&line.join(","));
-                text.push('\n');
-            }
+            let text = csv_of(&rows);
             let path = dir.join(file);
             std::fs::write(&path, text).map_err(werr(&path))?;
             written.push(path.display().to_string());
@@ -385,6 +368,22 @@ fn per_topic(c: &LogContents) -> BTreeMap<String, Vec<&LoggedMessage>> {
     topics
 }
 
+/// Flattened messages as CSV (RFC 4180, by the `csv` crate: a cell with a comma, a quote
+/// or a line break is quoted), a column for every key any message has (the avoider's
+/// appear only once it acts), in key order.
+fn csv_of(rows: &[BTreeMap<String, String>]) -> Vec<u8> {
+    let columns: std::collections::BTreeSet<&String> = rows.iter().flat_map(|r| r.keys()).collect();
+    let write = || -> csv::Result<Vec<u8>> {
+        let mut csv = csv::Writer::from_writer(Vec::new());
+        csv.write_record(&columns)?;
+        for r in rows {
+            csv.write_record(columns.iter().map(|c| r.get(*c).map_or("", String::as_str)))?;
+        }
+        csv.into_inner().map_err(|e| e.into_error().into())
+    };
+    write().expect("CSV into memory cannot fail")
+}
+
 /// `{"a": 1, "b": {"c": 2}, "p": [3, 4]}` → `a = 1, b.c = 2, p.0 = 3, p.1 = 4`, as CSV
 /// cells.
 fn flatten(v: &serde_json::Value) -> BTreeMap<String, String> {
@@ -408,6 +407,10 @@ fn flatten(v: &serde_json::Value) -> BTreeMap<String, String> {
             serde_json::Value::Null => {
                 out.insert(prefix.into(), String::new());
             }
+            // Its text, not a JSON literal: the CSV quotes it where it must.
+            serde_json::Value::String(text) => {
+                out.insert(prefix.into(), text.clone());
+            }
             other => {
                 out.insert(prefix.into(), other.to_string());
             }
@@ -416,4 +419,34 @@ fn flatten(v: &serde_json::Value) -> BTreeMap<String, String> {
     let mut out = BTreeMap::new();
     walk("", v, &mut out);
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_csv_cell_with_a_comma_a_quote_or_a_line_break_reads_back_as_itself() {
+        let nasty = "a, \"b\"\nc";
+        let messages = [
+            serde_json::json!({"t": 0.1, "note": nasty, "p": [1.5, -2]}),
+            serde_json::json!({"t": 0.2, "extra": {"k": "x,y"}}),
+        ];
+        let rows: Vec<_> = messages.iter().map(flatten).collect();
+        let bytes = csv_of(&rows);
+        let mut reader = csv::Reader::from_reader(bytes.as_slice());
+        let header: Vec<String> = reader.headers().unwrap().iter().map(String::from).collect();
+        assert_eq!(header, ["extra.k", "note", "p.0", "p.1", "t"]);
+        let records: Vec<csv::StringRecord> = reader.records().map(Result::unwrap).collect();
+        assert_eq!(records.len(), 2);
+        assert_eq!(&records[0][1], nasty);
+        assert_eq!(&records[0][2], "1.5");
+        assert_eq!(&records[1][0], "x,y");
+        // A cell a message lacks is empty.
+        assert_eq!(&records[1][1], "");
+        // Plain cells are written as they were: no quotes where none are needed.
+        assert!(String::from_utf8(bytes)
+            .unwrap()
+            .starts_with("extra.k,note,p.0,p.1,t\n"));
+    }
 }

@@ -598,14 +598,20 @@ pub fn csv_number(v: Option<f64>) -> String {
 }
 
 /// The table as CSV (`table.csv`), its header the [`COLUMNS`] names.
+///
+/// RFC 4180 by the `csv` crate: a cell with a comma, a quote or a line break (a world's
+/// or a tracker's name, a reason) is quoted.
 pub fn csv(rows: &[Row]) -> String {
-    let mut s = COLUMNS.map(|c| c.0).join(",");
-    s.push('\n');
-    for r in rows {
-        s.push_str(&cells(r, csv_number).join(","));
-        s.push('\n');
-    }
-    s
+    let write = || -> csv::Result<Vec<u8>> {
+        let mut csv = csv::Writer::from_writer(Vec::new());
+        csv.write_record(COLUMNS.map(|c| c.0))?;
+        for r in rows {
+            csv.write_record(cells(r, csv_number))?;
+        }
+        csv.into_inner().map_err(|e| e.into_error().into())
+    };
+    let bytes = write().expect("CSV into memory cannot fail");
+    String::from_utf8(bytes).expect("the cells are strings")
 }
 
 /// Writes `table.md` and `table.csv` of `dirs`' results into `out`; returns the rows.
