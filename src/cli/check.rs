@@ -78,6 +78,7 @@ pub(crate) fn check(args: CheckArgs, context: &super::Context) -> Result<Outcome
     if let Some(dir) = &args.logs {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     }
+    let ran = check::SuiteRun::now();
     let stop = Arc::new(AtomicBool::new(false));
     {
         let stop = stop.clone();
@@ -97,7 +98,7 @@ pub(crate) fn check(args: CheckArgs, context: &super::Context) -> Result<Outcome
     })?;
     bar.finish();
     if let Some(junit) = &args.junit {
-        std::fs::write(junit, check::junit(&cases, &outcomes))
+        std::fs::write(junit, check::junit(&cases, &outcomes, &ran))
             .with_context(|| format!("writing {}", junit.display()))?;
     }
     let text = if args.json {

@@ -390,10 +390,43 @@ pub fn table(cases: &[Case], outcomes: &[Outcome]) -> String {
     s
 }
 
+/// Where and when a suite ran, as JUnit's `testsuite` says it.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct SuiteRun {
+    /// When it started: UTC, ISO 8601 to the second and without a zone, as Ant's JUnit
+    /// schema has it (`2026-12-24T23:14:01`).
+    pub timestamp: String,
+    /// The machine it ran on.
+    pub hostname: String,
+}
+
+impl SuiteRun {
+    /// Now, on this machine: its hostname from the kernel (`/proc/sys/kernel/hostname`),
+    /// else `$HOSTNAME`, else `localhost`.
+    pub fn now() -> Self {
+        let stamp = humantime::format_rfc3339_seconds(std::time::SystemTime::now()).to_string();
+        let hostname = std::fs::read_to_string("/proc/sys/kernel/hostname")
+            .ok()
+            .or_else(|| std::env::var("HOSTNAME").ok())
+            .map(|h| h.trim().to_string())
+            .filter(|h| !h.is_empty())
+            .unwrap_or_else(|| "localhost".to_string());
+        Self {
+            timestamp: stamp.trim_end_matches('Z').to_string(),
+            hostname,
+        }
+    }
+}
+
 /// The suite as JUnit XML (quick-junit): one test suite per world, one test case per run,
 /// a failed criterion's reasons as its failure message, the log's path in its system-out.
-pub fn junit(cases: &[Case], outcomes: &[Outcome]) -> String {
-    use quick_junit::{NonSuccessKind, Report, TestCase, TestCaseStatus, TestSuite};
+///
+/// Valid against the Jenkins xunit plugin's `junit-10.xsd`, and against Ant's stricter
+/// `JUnit.xsd` but for what would cost information: the counts on `testsuites` and each
+/// case's own system-out. Each suite has what Ant requires (`timestamp`, `hostname`,
+/// `id`, `package`, `time`, `properties` before the cases, its own system-out and -err).
+pub fn junit(cases: &[Case], outcomes: &[Outcome], ran: &SuiteRun) -> String {
+    use quick_junit::{NonSuccessKind, Property, Report, TestCase, TestCaseStatus, TestSuite};
     let mut report = Report::new("tracksim check");
     let mut suites: Vec<TestSuite> = Vec::new();
     for (case, outcome) in cases.iter().zip(outcomes) {
@@ -435,26 +468,54 @@ pub fn junit(cases: &[Case], outcomes: &[Outcome]) -> String {
         let mut test = TestCase::new(name, status);
         test.set_classname(format!("tracksim.{}", case.world.name));
         let mut out = format!("world: {}\n", case.source);
+        let mut time = std::time::Duration::ZERO;
         if let Outcome::Ran(r) = outcome {
-            test.set_time(std::time::Duration::from_secs_f64(r.wall_time_s.max(0.0)));
+            time = std::time::Duration::from_secs_f64(r.wall_time_s.max(0.0));
             if let Some(log) = &r.log {
                 out.push_str(&format!("log: {log}\n"));
             }
         }
+        // A case that did not run took no time (Ant's schema requires one).
+        test.set_time(time);
         test.set_system_out(out);
-        match suites.last_mut() {
-            Some(s) if s.name.as_str() == case.world.name => {
-                s.add_test_case(test);
+        if !matches!(suites.last(), Some(s) if s.name.as_str() == case.world.name) {
+            let mut suite = TestSuite::new(case.world.name.clone());
+            suite.add_property(Property::new("tracksim_version", env!("CARGO_PKG_VERSION")));
+            suite.add_property(Property::new("world", case.source.as_str()));
+            for (key, value) in [
+                ("timestamp", ran.timestamp.clone()),
+                ("hostname", ran.hostname.clone()),
+                ("id", suites.len().to_string()),
+                ("package", "tracksim".to_string()),
+            ] {
+                suite.extra.insert(key.into(), value.into());
             }
-            _ => {
-                let mut suite = TestSuite::new(case.world.name.clone());
-                suite.add_test_case(test);
-                suites.push(suite);
-            }
+            suite.set_system_out("").set_system_err("");
+            suites.push(suite);
         }
+        let suite = suites.last_mut().expect("pushed above");
+        let total = suite.time.unwrap_or_default() + time;
+        suite.set_time(total).add_test_case(test);
     }
     report.add_test_suites(suites);
-    report.to_string().expect("a report of strings serialises")
+    let xml = report.to_string().expect("a report of strings serialises");
+    without_skipped_on_testsuites(xml)
+}
+
+/// `xml` without the `skipped` count on its `<testsuites>` tag, which quick-junit always
+/// writes and the Jenkins xunit schema does not allow (each suite keeps its own count).
+fn without_skipped_on_testsuites(xml: String) -> String {
+    let cut = || -> Option<(usize, usize)> {
+        let start = xml.find("<testsuites ")?;
+        let end = start + xml[start..].find('>')?;
+        let attr = start + xml[start..end].find(" skipped=\"")?;
+        let value = attr + " skipped=\"".len();
+        Some((attr, value + xml[value..end].find('"')? + 1))
+    };
+    match cut() {
+        Some((from, to)) => format!("{}{}", &xml[..from], &xml[to..]),
+        None => xml,
+    }
 }
 
 /// The suite's outcome as JSON: each case's id, status and report (or error).
