@@ -25,6 +25,7 @@
 
 mod calibrate;
 mod check;
+mod complete;
 mod progress;
 mod replay;
 mod run;
@@ -185,14 +186,11 @@ enum Command {
 
 /// The completion script for `shell`, written without clap_complete's panic on a closed
 /// pipe (`tracksim completions bash | head`).
-fn completions(shell: clap_complete::Shell) -> anyhow::Result<()> {
+fn completions(shell: clap_complete::Shell, context: &Context) -> anyhow::Result<()> {
     use clap::CommandFactory;
-    use clap_complete::Generator;
     use std::io::Write;
-    let mut command = Cli::command().bin_name("tracksim");
-    command.build();
-    let mut script = Vec::new();
-    shell.try_generate(&command, &mut script)?;
+    let command = Cli::command().bin_name("tracksim");
+    let script = complete::script(shell, command, context.registry())?;
     std::io::stdout().write_all(&script)?;
     Ok(())
 }
@@ -279,7 +277,7 @@ fn command(command: Option<Command>, context: &Context) -> Result<Outcome> {
         Some(Command::Check(args)) => check::check(args, context),
         Some(Command::Worlds { json }) => list_worlds(json, context).map(|()| Outcome::Pass),
         Some(Command::Schema { name }) => print_schema(&name, context).map(|()| Outcome::Pass),
-        Some(Command::Completions { shell }) => completions(shell).map(|()| Outcome::Pass),
+        Some(Command::Completions { shell }) => completions(shell, context).map(|()| Outcome::Pass),
     }
 }
 
