@@ -5,7 +5,7 @@
 //! the logs:
 //!
 //! ```text
-//! cargo run --release --example custom_tracker -- run line --tracker stanley_like --no-log
+//! cargo run --release --example custom_tracker -- run line --tracker stanley_like --plant kinematic --no-log
 //! cargo run --release --example custom_tracker -- sweep circle --tracker scaglia2010,stanley_like
 //! ```
 

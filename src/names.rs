@@ -168,9 +168,10 @@ impl PlantName {
 }
 
 impl Default for PlantName {
-    /// The plant a world that names none runs on.
+    /// The plant a world that names none runs on: the Pioneer 2DX on rapier2d, the robot
+    /// the testbed is for.
     fn default() -> Self {
-        Self::KINEMATIC
+        Self::PHYSICS
     }
 }
 

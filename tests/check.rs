@@ -62,7 +62,7 @@ fn the_shipped_worlds_fail_on_closed_room_with_its_reason_in_junit() {
     for world in &files {
         for seed in [0, 1] {
             // junit-parser names a case by its class and its name.
-            let name = format!("tracksim.{world}::seed {seed} plant kinematic tracker scaglia2010");
+            let name = format!("tracksim.{world}::seed {seed} plant physics tracker scaglia2010");
             let hits = cases
                 .iter()
                 .filter(|(suite, c)| suite == world && c.name == name)
@@ -97,7 +97,7 @@ fn the_shipped_worlds_fail_on_closed_room_with_its_reason_in_junit() {
     assert_eq!(report.failures, 2);
     // The table: a row per run, closed_room's with its reason, then the counts.
     assert!(
-        table.contains("| closed_room | 0 | kinematic | scaglia2010 | FAIL |")
+        table.contains("| closed_room | 0 | physics | scaglia2010 | FAIL |")
             && table.contains("not reached"),
         "{table}"
     );
@@ -281,7 +281,7 @@ fn the_default_suite_is_the_worlds_folder() {
     assert_exit(&o, 0);
     let out = stdout(&o);
     assert!(
-        out.contains("| only | 0 | kinematic |") && out.contains("1 runs: 1 passed"),
+        out.contains("| only | 0 | physics |") && out.contains("1 runs: 1 passed"),
         "{out}"
     );
 }
@@ -308,7 +308,7 @@ fn a_closed_stdout_or_an_unwritable_log_keeps_the_right_exit_code() {
     let dir = scratch("check", "io");
     let logs = dir.join("logs");
     // A folder where the first run's log would go.
-    std::fs::create_dir_all(logs.join("line-s0-kinematic-scaglia2010.mcap")).unwrap();
+    std::fs::create_dir_all(logs.join("line-s0-physics-scaglia2010.mcap")).unwrap();
     for extra in [&[][..], &["--fail-fast"][..]] {
         let mut args = vec![
             "check",
@@ -324,6 +324,77 @@ fn a_closed_stdout_or_an_unwritable_log_keeps_the_right_exit_code() {
         let o = tracksim(&args);
         assert_exit(&o, 74);
         assert!(stdout(&o).contains("1 errors"), "{}", stdout(&o));
-        let _ = std::fs::remove_file(logs.join("line-s1-kinematic-scaglia2010.mcap"));
+        let _ = std::fs::remove_file(logs.join("line-s1-physics-scaglia2010.mcap"));
     }
+}
+
+/// What strict JUnit readers require (Jenkins xunit's junit-10.xsd; Ant's JUnit.xsd but for
+/// what would cost information), checked on the text: `.ci/junit` validates it with
+/// xmllint against the published schemas.
+#[test]
+fn the_junit_report_has_what_strict_schemas_require() {
+    let dir = scratch("check", "strict");
+    let xml_path = dir.join("r.xml");
+    let o = tracksim(&[
+        "check",
+        "closed_room",
+        "line",
+        "--seeds",
+        "0",
+        "--junit",
+        xml_path.to_str().unwrap(),
+    ]);
+    assert_exit(&o, 1);
+    let xml = std::fs::read_to_string(&xml_path).unwrap();
+    let tag = |at: usize| &xml[at..at + xml[at..].find('>').unwrap()];
+    let top = tag(xml.find("<testsuites").unwrap());
+    // junit-10.xsd allows no `skipped` on <testsuites>; the suites keep theirs.
+    assert!(!top.contains("skipped="), "{top}");
+    assert!(
+        top.contains("tests=\"2\"") && top.contains("failures=\"1\""),
+        "{top}"
+    );
+    let suites: Vec<usize> = xml.match_indices("<testsuite ").map(|(i, _)| i).collect();
+    assert_eq!(suites.len(), 2);
+    for (k, &at) in suites.iter().enumerate() {
+        let suite = tag(at);
+        for attr in [
+            "name=",
+            "tests=",
+            "failures=",
+            "errors=",
+            "skipped=",
+            "time=",
+            "hostname=",
+            "package=\"tracksim\"",
+        ] {
+            assert!(suite.contains(attr), "{attr} missing: {suite}");
+        }
+        assert!(suite.contains(&format!("id=\"{k}\"")), "{suite}");
+        // Ant's pattern: YYYY-MM-DDTHH:MM:SS, no zone.
+        let stamp = suite
+            .split("timestamp=\"")
+            .nth(1)
+            .unwrap()
+            .split('"')
+            .next()
+            .unwrap();
+        assert_eq!(stamp.len(), 19, "{stamp}");
+        assert!(
+            stamp.as_bytes()[10] == b'T' && !stamp.contains('Z'),
+            "{stamp}"
+        );
+        // <properties> first, then the cases, then the suite's own output.
+        let body = &xml[at..xml[at..].find("</testsuite>").unwrap() + at];
+        let (p, c) = (
+            body.find("<properties>").unwrap(),
+            body.find("<testcase").unwrap(),
+        );
+        assert!(p < c, "{body}");
+        assert!(body.rfind("<system-err").unwrap() > body.rfind("</testcase>").unwrap());
+    }
+    // junit-parser still reads it, every case with its time.
+    let report = junit(&xml_path);
+    assert_eq!(report.tests, 2);
+    std::fs::remove_dir_all(&dir).unwrap();
 }

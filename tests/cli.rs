@@ -155,7 +155,17 @@ fn unreadable_file() {
 
 #[test]
 fn json_is_one_object_with_the_promised_fields() {
-    let o = tracksim(&["run", "circle", "--json", "--vref", "0.5", "--to", "0.05"]);
+    let o = tracksim(&[
+        "run",
+        "circle",
+        "--json",
+        "--vref",
+        "0.5",
+        "--to",
+        "0.05",
+        "--plant",
+        "kinematic",
+    ]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("one JSON object");
     for key in [
@@ -202,6 +212,29 @@ fn no_arguments_runs_the_default_world() {
         "{out}"
     );
     assert!(out.contains("max error") && out.contains("PASS"));
+    // The testbed's run: the physics Pioneer, named on the summary's first line.
+    let first = out.lines().next().unwrap_or_default();
+    assert!(first.contains("plant physics"), "{first}");
+}
+
+#[test]
+fn run_json_alone_runs_the_lab_on_the_physics_plant() {
+    let dir = std::env::temp_dir().join(format!("tracksim-cli-json-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    // Run where its default log may go (logs/ of the directory it runs in).
+    let o = Command::new(env!("CARGO_BIN_EXE_tracksim"))
+        .args(["run", "--json"])
+        .current_dir(&dir)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("one JSON object");
+    assert_eq!(v["world"], tracksim::world::DEFAULT_WORLD);
+    assert_eq!(v["plant"], "physics");
+    // The Pioneer's drivetrain was there: its tyres slipped, its odometry drifted.
+    assert!(v["max_slip_m_per_s"].as_f64().unwrap() > 0.0, "{v}");
+    assert!(v["odometry_drift_m"].as_f64().unwrap() > 0.0, "{v}");
+    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
@@ -478,4 +511,65 @@ fn a_long_run_off_a_terminal_prints_no_progress() {
         without_wall_time(&String::from_utf8_lossy(&o.stdout)),
         without_wall_time(&summary),
     );
+}
+
+/// What bash offers for the last of `words` (the word being typed, possibly empty),
+/// with tracksim's completion script loaded.
+fn bash_completes(script: &Path, words: &[&str]) -> String {
+    let quoted: Vec<String> = words.iter().map(|w| format!("'{w}'")).collect();
+    let line = words.join(" ");
+    let cword = words.len() - 1;
+    let prev = words[cword - 1];
+    let cur = words[cword];
+    let program = format!(
+        "source '{}'\nCOMP_WORDS=({})\nCOMP_CWORD={cword}\nCOMP_LINE='{line}'\n\
+         COMP_POINT=${{#COMP_LINE}}\n_tracksim tracksim '{cur}' '{prev}'\n\
+         echo \"${{COMPREPLY[*]}}\"\n",
+        script.display(),
+        quoted.join(" ")
+    );
+    let o = Command::new("bash")
+        .args(["--norc", "--noprofile", "-c", &program])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    String::from_utf8_lossy(&o.stdout).trim().to_string()
+}
+
+#[test]
+fn bash_completes_the_values_of_plant_tracker_and_schema() {
+    let dir = std::env::temp_dir().join(format!("tracksim-cli-complete-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let o = tracksim(&["completions", "bash"]);
+    assert_eq!(o.status.code(), Some(0));
+    let script = dir.join("tracksim.bash");
+    std::fs::write(&script, &o.stdout).unwrap();
+    assert_eq!(
+        bash_completes(&script, &["tracksim", "run", "--plant", ""]),
+        "kinematic physics identified"
+    );
+    let trackers = tracksim::registry::Registry::builtin()
+        .tracker_names()
+        .iter()
+        .map(ToString::to_string)
+        .collect::<Vec<_>>()
+        .join(" ");
+    assert_eq!(
+        bash_completes(&script, &["tracksim", "sweep", "circle", "--tracker", ""]),
+        trackers
+    );
+    assert_eq!(
+        bash_completes(&script, &["tracksim", "run", "--plant", "ph"]),
+        "physics"
+    );
+    // A positional is offered with the command's flags beside it.
+    let schemas: Vec<&str> = tracksim::schema::ALL.iter().map(|(n, _)| *n).collect();
+    let offered = bash_completes(&script, &["tracksim", "schema", ""]);
+    let values: Vec<&str> = offered.split(' ').filter(|w| !w.starts_with('-')).collect();
+    assert_eq!(values, schemas, "{offered}");
+    assert_eq!(
+        bash_completes(&script, &["tracksim", "run", "--profile", ""]),
+        "foxglove ros2"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
 }

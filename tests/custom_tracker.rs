@@ -22,6 +22,8 @@ fn a_users_tracker_is_a_name_for_run_and_check() {
             "line",
             "--tracker",
             "stanley_like",
+            "--plant",
+            "kinematic",
             "--no-log",
             "--json",
         ])
@@ -30,7 +32,7 @@ fn a_users_tracker_is_a_name_for_run_and_check() {
     assert!(matches!(out.status.code(), Some(0 | 1)), "{out:?}");
     let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(report["tracker"], "stanley_like");
-    // It tracks: the line's final error is a few centimetres at most.
+    // It tracks the unicycle: the line's final error is a few centimetres at most.
     assert!(report["final_error_m"].as_f64().unwrap() < 0.05, "{report}");
 
     let out = Command::new(example())

@@ -104,7 +104,14 @@ const FIGURES: [(&str, &[&str]); 5] = [
     ("run-lab-physics", &["run", "lab", "--plant", "physics"]),
     (
         "run-circle-pure_pursuit",
-        &["run", "circle", "--tracker", "pure_pursuit"],
+        &[
+            "run",
+            "circle",
+            "--tracker",
+            "pure_pursuit",
+            "--plant",
+            "kinematic",
+        ],
     ),
     (
         "run-positioning-identified",

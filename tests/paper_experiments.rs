@@ -2,7 +2,7 @@
 
 use tracksim::metrics::sign_changes;
 use tracksim::run::run;
-use tracksim::world::{self, Overrides};
+use tracksim::world::{self, Overrides, PlantName};
 
 fn circle(vref: f64, to: f64) -> tracksim::run::RunOutcome {
     circle_with_position_gain(vref, to, None)
@@ -21,6 +21,7 @@ fn circle_with_position_gain(vref: f64, to: f64, gain: Option<f64>) -> tracksim:
         .with_overrides(&Overrides {
             vref: Some(vref),
             to: Some(to),
+            plant: Some(PlantName::KINEMATIC),
             ..Overrides::default()
         })
         .unwrap();

@@ -227,6 +227,7 @@ fn with_every_effect_off_the_physics_plant_is_the_unicycle() {
             .unwrap()
             .with_overrides(&Overrides {
                 vref: Some(vref),
+                plant: Some(tracksim::world::PlantName::KINEMATIC),
                 ..Overrides::default()
             })
             .unwrap())

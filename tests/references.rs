@@ -13,10 +13,19 @@ fn worst_sample_error(outcome: &tracksim::run::RunOutcome) -> f64 {
         .fold(0.0, f64::max)
 }
 
+/// `world` on the ideal unicycle.
+fn on_kinematic(world: world::World) -> world::World {
+    world
+        .with_overrides(&Overrides {
+            plant: Some(PlantName::KINEMATIC),
+            ..Overrides::default()
+        })
+        .unwrap()
+}
+
 #[test]
 fn the_exact_plant_tracks_a_waypoint_polyline_to_round_off() {
-    let world = world::load("waypoints").unwrap();
-    assert_eq!(*world.plant(), PlantName::KINEMATIC);
+    let world = on_kinematic(world::load("waypoints").unwrap());
     let outcome = tracksim::run::run(&world).unwrap();
     let e = outcome.report.metrics.max_error_m.unwrap();
     // The paper's step reaches ref[n+1] exactly on the unicycle, corners or not.
@@ -80,7 +89,7 @@ fn figure_eight() -> std::path::PathBuf {
 
 #[test]
 fn the_exact_plant_tracks_csv_samples_to_round_off() {
-    let world = world::load(figure_eight().to_str().unwrap()).unwrap();
+    let world = on_kinematic(world::load(figure_eight().to_str().unwrap()).unwrap());
     let outcome = tracksim::run::run(&world).unwrap();
     let worst = worst_sample_error(&outcome);
     assert!(worst < 1e-6, "{worst} m");

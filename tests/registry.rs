@@ -89,10 +89,12 @@ fn registry() -> Arc<Registry> {
     Arc::new(r)
 }
 
+/// A line on the ideal unicycle, tracked by the user's `point_law`.
 fn line_world(extra: &str) -> String {
     format!(
         "duration = 12.0\n[start]\nx = 0.0\ny = 0.1\ntheta = 0.0\n\
          [reference.line]\na = [0.0, 0.0]\nb = [3.0, 0.0]\nvref = 0.2\n\
+         [plant]\nkind = \"kinematic\"\n\
          [tracker]\nkind = \"point_law\"\nkx = 0.9\nky = 0.9\nktheta = 0.9\nto = 0.1\n{extra}"
     )
 }
@@ -218,8 +220,11 @@ fn a_registered_plants_capabilities_decide_its_link() {
     ))
     .unwrap();
     let loader = Loader::new(Arc::new(r));
-    let text = tracksim::world::builtin_text("circle").unwrap();
-    let ideal = loader.parse("circle", "<test>", text).unwrap();
+    let text = format!(
+        "{}\n[plant]\nkind = \"kinematic\"\n",
+        tracksim::world::builtin_text("circle").unwrap()
+    );
+    let ideal = loader.parse("circle", "<test>", &text).unwrap();
     let linked = ideal
         .with_overrides(&Overrides {
             plant: Some(PlantName::new("linked_unicycle").unwrap()),
@@ -324,7 +329,7 @@ fn a_registered_sensor_reads_at_its_period_from_its_own_table() {
     .unwrap();
     let loader = Loader::new(Arc::new(r));
     let text = format!(
-        "{}\n[sensors.trip]\nperiod_s = 1.0\n",
+        "{}\n[plant]\nkind = \"kinematic\"\n[sensors.trip]\nperiod_s = 1.0\n",
         tracksim::world::builtin_text("line").unwrap()
     );
     let world = loader.parse("line", "<test>", &text).unwrap();

@@ -18,7 +18,8 @@ pub(crate) struct RunArgs {
     /// A world file (TOML) or the name of a built-in world.
     #[arg(value_name = "WORLD_FILE_OR_BUILTIN", default_value = world::DEFAULT_WORLD)]
     world: String,
-    /// Plant to simulate: kinematic, physics or identified.
+    /// Plant to simulate: physics (the Pioneer 2DX on rapier2d; what a world that names
+    /// none runs on), kinematic (the ideal unicycle) or identified.
     #[arg(long)]
     plant: Option<world::PlantName>,
     /// Tracker: scaglia2010 (the paper's), kanayama1990, pointahead or pure_pursuit.

@@ -36,7 +36,7 @@ pub struct WorldFile {
     pub reference: ReferenceFile,
     /// The tracker, its sample time To, its gains and the pose it is given.
     pub tracker: TrackerFile,
-    /// The plant the robot is; kinematic when absent.
+    /// The plant the robot is; physics when absent.
     #[serde(default)]
     pub plant: PlantFile,
     /// The robot's body; defaults to the Pioneer 2DX.
