@@ -824,3 +824,76 @@ fn a_long_runs_time_series_are_thinned_to_the_pixels_they_fill() {
     );
     assert!(longest > 100, "{longest}");
 }
+
+/// A legend entry as greyscale shows it: dash, marker shape, hollow or filled, and its
+/// grey level in tenths (Rec. 601 luma).
+fn greyscale_key(mark: &tracksim::figure::chart::Mark) -> String {
+    use tracksim::figure::chart::Mark;
+    let grey = |c: plotters::style::RGBColor| {
+        ((0.299 * f64::from(c.0) + 0.587 * f64::from(c.1) + 0.114 * f64::from(c.2)) / 25.5).round()
+    };
+    match mark {
+        Mark::Line(s) => format!("line {:?} {}", s.dash, grey(s.colour)),
+        Mark::MarkedLine { stroke, shape } => {
+            format!("line {:?} {shape:?} {}", stroke.dash, grey(stroke.colour))
+        }
+        Mark::Points {
+            shape,
+            colour,
+            hollow,
+        } => format!("points {shape:?} {hollow} {}", grey(*colour)),
+        other => format!("{other:?}"),
+    }
+}
+
+#[test]
+fn every_series_of_a_sweep_legend_reads_apart_in_greyscale() {
+    // Both panels' kinds side by side: the unicycle (between samples, Table 2) and the
+    // physics robot (at samples, Table 1), two To each.
+    let dir = scratch("legend");
+    let o = tracksim(&[
+        "sweep",
+        "circle",
+        "--plant",
+        "kinematic,physics",
+        "--vref",
+        "0.2,0.6",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert_exit(&o, 0);
+    let results = tracksim::study::sweep::collect(std::slice::from_ref(&dir)).unwrap();
+    let registry = tracksim::registry::Registry::builtin();
+    let figure =
+        tracksim::figure::sweep::figure(&results, None, &registry, Default::default()).figure;
+    let mut entries: Vec<(String, String)> = Vec::new();
+    for series in figure.panels.iter().flat_map(|p| &p.series) {
+        if let Some(name) = &series.name {
+            if !entries.iter().any(|(n, _)| n == name) {
+                entries.push((name.clone(), greyscale_key(&series.mark)));
+            }
+        }
+    }
+    // tracksim at and between samples, two To each; Table 1; Table 2 at two To.
+    assert!(entries.len() >= 7, "{entries:#?}");
+    for (i, (name, key)) in entries.iter().enumerate() {
+        for (other, other_key) in &entries[..i] {
+            assert_ne!(
+                key, other_key,
+                "{name} and {other} look the same in greyscale"
+            );
+        }
+    }
+    // The caption is once on the page: the inline figure is drawn without it.
+    let page = std::fs::read_to_string(dir.join("report.html")).unwrap();
+    assert!(
+        figure.caption[0].starts_with("Lines: the mean"),
+        "{:?}",
+        figure.caption
+    );
+    assert_eq!(page.matches("Lines: the mean").count(), 1);
+    // The SVG file keeps it, for a figure on its own.
+    let svg = std::fs::read_to_string(dir.join("max_error.svg")).unwrap();
+    assert_eq!(svg.matches("Lines: the mean").count(), 1);
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -37,6 +37,20 @@ pub struct Drawn {
     pub caption: Vec<String>,
     /// The figure as SVG text.
     pub svg: String,
+    /// The figure drawn, as data: a page draws it again without its caption.
+    pub figure: chart::Figure,
+}
+
+impl Drawn {
+    /// The figure as SVG text without its caption, for a page that sets the caption as
+    /// its own text (so that it is there once); the captioned SVG if that fails.
+    pub fn svg_uncaptioned(&self) -> String {
+        let uncaptioned = chart::Figure {
+            caption: Vec::new(),
+            ..self.figure.clone()
+        };
+        chart::svg(&uncaptioned).unwrap_or_else(|_| self.svg.clone())
+    }
 }
 
 /// Draws `figure` as the file `stem`.
@@ -51,6 +65,7 @@ pub fn draw(stem: &str, figure: &chart::Figure) -> Result<Drawn, FigureError> {
         title: figure.title.clone(),
         caption: figure.caption.clone(),
         svg,
+        figure: figure.clone(),
     })
 }
 

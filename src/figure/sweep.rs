@@ -308,7 +308,14 @@ impl<'a> Layout<'a> {
     /// Draws a To's line into `panel`: the band where the seeds differ, the line with its
     /// markers, and the lost runs in the line's colour.
     fn draw_to_line(&self, panel: &mut Panel, dynamic: bool, line: ToLine) {
-        let (stroke, to) = (Stroke::nth(line.k), line.to);
+        // Between samples (the unicycle's panel) a To's line has its own colour and dash,
+        // so that the legend tells it from the line at samples without the panel titles.
+        let k = if dynamic {
+            line.k
+        } else {
+            line.k + self.tos.len()
+        };
+        let (stroke, to) = (Stroke::nth(k), line.to);
         let who = if dynamic {
             "tracksim"
         } else {
@@ -344,15 +351,21 @@ impl<'a> Layout<'a> {
     /// (the real robot) beside a plant with firmware, Table 2 (the ideal unicycle, between
     /// samples) beside the kinematic plant, one series per To.
     fn paper_series(&self, dynamic: bool) -> Vec<Series> {
-        let paper_marker = |to: f64| Mark::Points {
+        // Table 1 hollow black, Table 2 filled grey: told apart in the legend, also in
+        // greyscale, and from tracksim's filled coloured markers on their lines.
+        let paper_marker = |to: f64, table_1: bool| Mark::Points {
             shape: self.shape(to),
-            colour: style::okabe_ito::BLACK,
-            hollow: true,
+            colour: if table_1 {
+                style::okabe_ito::BLACK
+            } else {
+                style::GREY
+            },
+            hollow: table_1,
         };
         if dynamic {
             return vec![Series {
                 name: Some("paper, Table 1 (real robot, To = 0.1 s)".into()),
-                mark: paper_marker(0.1),
+                mark: paper_marker(0.1, true),
                 points: paper::TABLE_1.iter().map(|(v, e)| (*v, e * 1e3)).collect(),
             }];
         }
@@ -362,7 +375,7 @@ impl<'a> Layout<'a> {
             .into_iter()
             .map(|to| Series {
                 name: Some(format!("paper, Table 2 (ideal unicycle, To = {to} s)")),
-                mark: paper_marker(to),
+                mark: paper_marker(to, false),
                 points: paper::TABLE_2
                     .iter()
                     .filter(|(t, _, _)| close(*t, to))
@@ -458,7 +471,7 @@ fn lines_sentence(seeds: (usize, usize)) -> String {
         _ => "no seed".to_string(),
     };
     format!(
-        "Lines: the mean over {seed_text} of each point's max error{}; hollow markers: the paper's tables at their own points.",
+        "Lines: the mean over {seed_text} of each point's max error{}; markers alone: the paper's tables at their own points (hollow black: Table 1, filled grey: Table 2).",
         if seeds.1 > 1 { ", band: min to max over the seeds, where they differ" } else { "" },
     )
 }

@@ -69,11 +69,12 @@ fn write_page(
     Ok(path)
 }
 
-/// A figure inline, with its caption.
+/// A figure inline, with its caption as the page's text (the SVG drawn without it, so
+/// that it is on the page once, and reflows).
 fn figure(d: &Drawn) -> Markup {
     html! {
         figure id=(format!("fig-{}", d.stem)) data-file=(format!("{}.svg", d.stem)) {
-            (PreEscaped(svg_body(&d.svg)))
+            (PreEscaped(svg_body(&d.svg_uncaptioned())))
             figcaption {
                 strong { (d.title) "." }
                 @for line in &d.caption { " " (line) }
