@@ -17,16 +17,21 @@ use maud::{html, Markup, PreEscaped, DOCTYPE};
 /// The page's file name.
 pub const REPORT: &str = "report.html";
 
+/// The style sheet. On a narrow screen (a phone, 400 px) the page reflows and never
+/// scrolls sideways: a wide table or figure scrolls within its own box, and a figure is
+/// never drawn narrower than 36rem, so that its text (1/63 of its width) stays above 9 px.
 const STYLE: &str = "
 body { font-family: 'DejaVu Sans', system-ui, sans-serif; max-width: 72rem; margin: 2rem auto;
-       padding: 0 1rem; color: #111; line-height: 1.4; }
+       padding: 0 1rem; color: #111; line-height: 1.4; overflow-wrap: anywhere; }
 h1 { font-size: 1.6rem; } h2 { font-size: 1.25rem; margin-top: 2rem; border-bottom: 1px solid #ccc; }
-table { border-collapse: collapse; margin: 0.5rem 0; font-size: 0.9rem; }
+table { border-collapse: collapse; margin: 0.5rem 0; font-size: 0.9rem;
+        display: block; max-width: 100%; overflow-x: auto; overflow-wrap: normal; }
 th, td { border: 1px solid #ccc; padding: 0.2rem 0.5rem; }
 th { background: #f0f0f0; text-align: left; }
 td.n { text-align: right; font-variant-numeric: tabular-nums; }
 tr.fail td { background: #fbe3d6; }
-figure { margin: 1rem 0; } figure svg { max-width: 100%; height: auto; border: 1px solid #eee; }
+figure { margin: 1rem 0; overflow-x: auto; }
+figure svg { max-width: 100%; min-width: 36rem; height: auto; border: 1px solid #eee; }
 figcaption { font-size: 0.9rem; color: #333; }
 pre { background: #f6f6f6; padding: 0.5rem; overflow-x: auto; font-size: 0.8rem; }
 .pass { color: #006d4f; font-weight: bold; } .fail { color: #a33a00; font-weight: bold; }
