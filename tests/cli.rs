@@ -571,5 +571,19 @@ fn bash_completes_the_values_of_plant_tracker_and_schema() {
         bash_completes(&script, &["tracksim", "run", "--profile", ""]),
         "foxglove ros2"
     );
+    // A world argument offers the built-in worlds; a path matches none of them, and bash
+    // then completes it as a file name (`-o default`).
+    let offered = bash_completes(&script, &["tracksim", "run", ""]);
+    let values: Vec<&str> = offered.split(' ').filter(|w| !w.starts_with('-')).collect();
+    assert_eq!(values, tracksim::world::builtin_names(), "{offered}");
+    assert_eq!(
+        bash_completes(&script, &["tracksim", "sweep", "ci"]),
+        "circle"
+    );
+    assert_eq!(
+        bash_completes(&script, &["tracksim", "run", "worlds/l"]),
+        ""
+    );
+    assert!(String::from_utf8_lossy(&o.stdout).contains("-o default"));
     std::fs::remove_dir_all(&dir).unwrap();
 }

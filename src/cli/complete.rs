@@ -4,17 +4,21 @@
 //! (open: a user's crate registers names, named controllers arrive on the command line),
 //! so clap knows no values for them. The script's command is therefore the parser's
 //! with each such option given its values: the registry's trackers and plants (a user's
-//! crate's own included), the log profiles, the figure formats, the schema names. Only
+//! crate's own included), the log profiles, the figure formats, the schema names, the
+//! built-in worlds. Only
 //! the script is made from it; parsing stays as open as it was.
 
 use crate::registry::Registry;
 use clap::builder::PossibleValuesParser;
 
-/// The values an option completes: by its id, and for `schema NAME`.
+/// The values an option completes: by its id, and for `schema NAME` and the world
+/// arguments (the built-in worlds; a path completes as a file name where no built-in
+/// name matches, bash's `-o default`).
 struct Values {
     trackers: Vec<String>,
     plants: Vec<String>,
     schemas: Vec<String>,
+    worlds: Vec<String>,
 }
 
 impl Values {
@@ -33,6 +37,10 @@ impl Values {
             schemas: crate::schema::ALL
                 .iter()
                 .map(|(n, _)| n.to_string())
+                .collect(),
+            worlds: crate::world::builtin_names()
+                .iter()
+                .map(ToString::to_string)
                 .collect(),
         }
     }
@@ -55,6 +63,9 @@ impl Values {
                 &crate::figure::export::Format::ALL.map(crate::figure::export::Format::name),
             )),
             ("schema", "name") => Some(self.schemas.clone()),
+            ("run" | "sweep" | "calibrate", "world") | ("check", "paths") => {
+                Some(self.worlds.clone())
+            }
             _ => None,
         }
     }
