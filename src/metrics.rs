@@ -30,38 +30,50 @@ use serde::Serialize;
 const V_SIGN_DEADBAND: f64 = 1e-6;
 
 /// The error figures of a run, from its trace (each defined in the module docs).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct Metrics {
     /// Time of the first settled sample, s.
     pub settle_time_s: Option<f64>,
     /// Max error e\[n\] over the settled samples, with the tracker's pose, m; `None` if the
     /// run never settled.
+    #[schemars(range(min = 0.0))]
     pub max_error_m: Option<f64>,
     /// RMS of e\[n\] over the settled samples, m.
+    #[schemars(range(min = 0.0))]
     pub rms_error_m: Option<f64>,
     /// Max error over the settled samples with the true pose, m.
+    #[schemars(range(min = 0.0))]
     pub max_error_truth_m: Option<f64>,
     /// Largest true error at the ticks between the settled samples, m (the paper's Table 2
     /// figure).
+    #[schemars(range(min = 0.0))]
     pub inter_sample_max_error_m: Option<f64>,
     /// When the tracking phase ends (reference stops), s; `None` if it never does.
     pub tracking_end_s: Option<f64>,
-    /// e\[n\] at the last sample, with the tracker's pose, m.
+    /// e\[n\] at the last sample, with the tracker's pose, m; `null` in JSON for a run
+    /// that took no sample (its controller never started).
+    #[schemars(with = "Option<f64>", range(min = 0.0))]
     pub final_error_m: f64,
-    /// The same with the true pose, m.
+    /// The same with the true pose, m (`null` as above).
+    #[schemars(with = "Option<f64>", range(min = 0.0))]
     pub final_error_truth_m: f64,
-    /// θ − θref at the last sample, wrapped to (−π, π], rad.
+    /// θ − θref at the last sample, wrapped to (−π, π], rad (`null` as above).
+    #[schemars(with = "Option<f64>")]
     pub final_heading_error_rad: f64,
     /// The run from the freeze on, if the reference froze within it.
     pub freeze: Option<FreezeMetrics>,
     /// Closest approach of the true pose to the reference's end point, m.
+    #[schemars(range(min = 0.0))]
     pub goal_distance_m: Option<f64>,
     /// Smallest chassis–obstacle distance at the sampling instants, by truth, m.
+    #[schemars(range(min = 0.0))]
     pub min_clearance_m: Option<f64>,
     /// The path driven beyond the path the reference took (a straight run to a pose
     /// target), m; 0 where the robot drove no more than it (held up, or behind).
+    #[schemars(range(min = 0.0))]
     pub detour_length_m: f64,
     /// Max error over the settled samples at which the avoider was idle, m.
+    #[schemars(range(min = 0.0))]
     pub max_error_clear_m: Option<f64>,
     /// Whether the avoider changed the command at any settled sample (turned it away,
     /// slowed it for the path ahead, capped its speed): then the errors above include its
@@ -72,11 +84,12 @@ pub struct Metrics {
 }
 
 /// How the robot stopped on a frozen reference (the paper's experiment 1).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct FreezeMetrics {
     /// When the reference froze, s.
     pub at_s: f64,
     /// Error at the last sample, m.
+    #[schemars(range(min = 0.0))]
     pub final_error_m: f64,
     /// Sign changes of V from the freeze on (|V| ≤ 1e-6 m/s counts as no sign).
     pub v_sign_changes: u32,

@@ -6,7 +6,7 @@ use serde::Serialize;
 use std::fmt::Write as _;
 
 /// How a run is judged.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, schemars::JsonSchema)]
 #[serde(rename_all = "lowercase")]
 pub enum Status {
     /// Every criterion of the world passed.
@@ -21,7 +21,7 @@ pub enum Status {
 }
 
 /// Which side of its limit a criterion's value must be.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, schemars::JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum Bound {
     /// The value must be at most the limit.
@@ -31,7 +31,7 @@ pub enum Bound {
 }
 
 /// One criterion of the world file, checked.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct Verdict {
     /// The criterion's name, as the world file's `[criteria]` has it (`max_error_m`).
     pub name: &'static str,
@@ -49,7 +49,7 @@ pub struct Verdict {
 
 /// What a run is judged by: the world it ran, its figures, its verdicts; `tracksim run`
 /// prints it as JSON for CI, and as a summary for people.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct RunReport {
     /// Pass, fail, or interrupted.
     pub status: Status,
@@ -85,6 +85,7 @@ pub struct RunReport {
     /// Largest tyre slip speed, m/s (0 on a plant without tyres).
     pub max_slip_m_per_s: f64,
     /// ‖odometry − truth‖ at the end of the run, m.
+    #[schemars(range(min = 0.0))]
     pub odometry_drift_m: f64,
     /// Whether the robot came within `goal_tolerance_m` of the reference's end; `None`
     /// if the world sets no goal criterion.

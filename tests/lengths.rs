@@ -77,6 +77,11 @@ fn every_length_in_a_report_is_at_least_zero() {
         PlantName::IDENTIFIED,
     ];
     let dir = common::scratch("lengths", "worlds");
+    // The shipped RunReport schema says the same (`minimum: 0` on every length).
+    let schema_path = concat!(env!("CARGO_MANIFEST_DIR"), "/schemas/report.schema.json");
+    let schema: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(schema_path).unwrap()).unwrap();
+    let validator = jsonschema::validator_for(&schema).unwrap();
     let (ran, no_detour) = (std::cell::Cell::new(0), std::cell::Cell::new(0));
     let strategy = (
         point(),
@@ -107,6 +112,11 @@ fn every_length_in_a_report_is_at_least_zero() {
             for (key, x) in &found {
                 prop_assert!(*x >= 0.0, "{key} = {x} in {}", path.display());
             }
+            let errors: Vec<String> = validator
+                .iter_errors(&json)
+                .map(|e| e.to_string())
+                .collect();
+            prop_assert!(errors.is_empty(), "{errors:?}");
             ran.set(ran.get() + 1);
             no_detour.set(no_detour.get() + usize::from(report.metrics.detour_length_m == 0.0));
             Ok(())

@@ -90,3 +90,46 @@ fn every_telemetry_message_of_a_lab_log_is_valid_against_its_schema() {
         assert!(n > 0, "no {topic}");
     }
 }
+
+#[test]
+fn every_run_report_is_valid_against_the_report_schema() {
+    let validator = jsonschema::validator_for(&shipped("report")).unwrap();
+    let mut checked = 0;
+    for name in tracksim::world::builtin_names() {
+        for plant in [
+            tracksim::world::PlantName::PHYSICS,
+            tracksim::world::PlantName::KINEMATIC,
+        ] {
+            let world = tracksim::world::load(name)
+                .unwrap()
+                .with_overrides(&tracksim::world::Overrides {
+                    plant: Some(plant.clone()),
+                    ..Default::default()
+                })
+                .unwrap();
+            let report = tracksim::run::run(&world).unwrap().report;
+            let json: serde_json::Value = serde_json::from_str(&report.to_json()).unwrap();
+            let errors: Vec<String> = validator
+                .iter_errors(&json)
+                .map(|e| e.to_string())
+                .collect();
+            assert!(errors.is_empty(), "{name} {plant}: {errors:#?}");
+            checked += 1;
+        }
+    }
+    assert_eq!(checked, 2 * tracksim::world::builtin_names().len());
+    // And it refuses what is not a report: a status it does not know, a count below zero.
+    let world = tracksim::world::load("line").unwrap();
+    let mut json: serde_json::Value =
+        serde_json::from_str(&tracksim::run::run(&world).unwrap().report.to_json()).unwrap();
+    json["status"] = serde_json::json!("maybe");
+    assert!(!validator.is_valid(&json));
+    json["status"] = serde_json::json!("pass");
+    json["collisions"] = serde_json::json!(-1);
+    assert!(!validator.is_valid(&json));
+    json["collisions"] = serde_json::json!(0);
+    assert!(validator.is_valid(&json));
+    // Every length is at least 0 (tests/lengths.rs holds the runs to it).
+    json["detour_length_m"] = serde_json::json!(-0.019);
+    assert!(!validator.is_valid(&json));
+}

@@ -178,7 +178,7 @@ enum Command {
     },
     /// Print a JSON Schema: world (the world file), control, wheels or summary (a log's
     /// JSON telemetry), controller-hello, controller-step or controller-reply (protocol
-    /// v1); the same as schemas/NAME.schema.json.
+    /// v1), report (the RunReport); the same as schemas/NAME.schema.json.
     Schema { name: String },
     /// Print a shell completion script (bash, zsh, fish, elvish, powershell) on stdout.
     Completions { shell: clap_complete::Shell },
