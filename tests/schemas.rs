@@ -133,3 +133,118 @@ fn every_run_report_is_valid_against_the_report_schema() {
     json["detour_length_m"] = serde_json::json!(-0.019);
     assert!(!validator.is_valid(&json));
 }
+
+/// `lab` with one field set to `value` (a path of table keys; `walls` is the first wall):
+/// whether the loader takes it, and whether the world schema does.
+fn loader_and_schema(
+    validator: &jsonschema::Validator,
+    path: &[&str],
+    value: toml::Value,
+) -> (bool, bool) {
+    let text = tracksim::world::builtin_text("lab").unwrap();
+    let mut world: toml::Value = toml::from_str(text).unwrap();
+    let mut table = &mut world;
+    for key in &path[..path.len() - 1] {
+        table = match table {
+            toml::Value::Array(items) => items[0].get_mut(*key).unwrap(),
+            other => {
+                let next = other.as_table_mut().unwrap().entry(key.to_string());
+                next.or_insert_with(|| toml::Value::Table(toml::Table::new()))
+            }
+        };
+        if let toml::Value::Array(items) = table {
+            table = &mut items[0];
+        }
+    }
+    table
+        .as_table_mut()
+        .unwrap()
+        .insert(path[path.len() - 1].to_string(), value);
+    let edited = toml::to_string(&world).unwrap();
+    let loads = tracksim::world::parse("lab", "lab.toml", &edited).is_ok();
+    let valid = validator.is_valid(&serde_json::to_value(&world).unwrap());
+    (loads, valid)
+}
+
+#[test]
+fn the_world_schema_refuses_what_the_loader_refuses_by_a_bound_on_one_field() {
+    use toml::Value::{Float, Integer};
+    let validator = jsonschema::validator_for(&shipped("world")).unwrap();
+    let max_beams = i64::from(tracksim::world::limits::MAX_BEAMS);
+    // (field, values the loader refuses, values it takes)
+    let cases: Vec<(&[&str], Vec<toml::Value>, Vec<toml::Value>)> = vec![
+        (
+            &["duration"],
+            vec![Float(-1.0), Float(0.0)],
+            vec![Float(5.0)],
+        ),
+        (
+            &["tracker", "to"],
+            vec![Float(0.0), Float(-0.1)],
+            vec![Float(0.05)],
+        ),
+        (
+            &["tracker", "kx"],
+            vec![Float(0.0), Float(1.0)],
+            vec![Float(0.5)],
+        ),
+        (
+            &["tracker", "ky"],
+            vec![Float(0.0), Float(1.5)],
+            vec![Float(0.99)],
+        ),
+        (
+            &["tracker", "ktheta"],
+            vec![Float(-0.2), Float(1.0)],
+            vec![Float(0.1)],
+        ),
+        (
+            &["sim", "dt"],
+            vec![Float(0.0), Float(1e-6)],
+            vec![Float(0.0005)],
+        ),
+        (
+            &["laser", "beams"],
+            vec![Integer(0), Integer(1), Integer(max_beams + 1)],
+            vec![Integer(2), Integer(max_beams)],
+        ),
+        (
+            &["laser", "fov_rad"],
+            vec![Float(0.0), Float(6.3)],
+            vec![Float(3.0)],
+        ),
+        (
+            &["laser", "range_m"],
+            vec![Float(0.0), Float(1e5)],
+            vec![Float(4.0)],
+        ),
+        (
+            &["laser", "rate_hz"],
+            vec![Float(0.0), Float(-5.0)],
+            vec![Float(5.0)],
+        ),
+        (&["laser", "noise_m"], vec![Float(-0.001)], vec![Float(0.0)]),
+        (
+            &["walls", "thickness"],
+            vec![Float(-0.1), Float(0.0), Float(2e4)],
+            vec![Float(0.2)],
+        ),
+    ];
+    for (path, refused, taken) in cases {
+        for value in refused {
+            let (loads, valid) = loader_and_schema(&validator, path, value.clone());
+            assert!(!loads, "{path:?} = {value}: the loader takes it");
+            assert!(
+                !valid,
+                "{path:?} = {value}: the loader refuses it, the schema does not"
+            );
+        }
+        for value in taken {
+            let (loads, valid) = loader_and_schema(&validator, path, value.clone());
+            assert!(
+                loads && valid,
+                "{path:?} = {value}: loader {loads}, schema {valid}"
+            );
+        }
+    }
+}

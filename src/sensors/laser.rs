@@ -21,12 +21,16 @@ use serde::{Deserialize, Serialize};
 #[serde(default, deny_unknown_fields)]
 pub struct LaserSpec {
     /// Beams in the fan: 181 (1°) or 361 (0.5°) on the LMS200.
+    #[schemars(range(min = 2, max = crate::world::limits::MAX_BEAMS))]
     pub beams: u32,
     /// Angle from first to last beam, rad (π: 180°).
+    #[schemars(extend("exclusiveMinimum" = 0, "maximum" = std::f64::consts::TAU))]
     pub fov_rad: f64,
     /// Maximum range, m: 8.0, or 8.192 in the LMS200's mm mode.
+    #[schemars(range(min = range::RANGE_M.0, max = range::RANGE_M.1))]
     pub range_m: f64,
     /// Scans per second; the period must be a whole number of ticks.
+    #[schemars(extend("exclusiveMinimum" = 0))]
     pub rate_hz: f64,
     /// Mount on the chassis, (x, y, θ) in base_link, m and rad. The LMS200 sits on the
     /// Pioneer's top plate near the front; 0.13 m ahead of the axle is an estimate from
@@ -34,6 +38,7 @@ pub struct LaserSpec {
     #[serde(deserialize_with = "crate::spec::exact::array")]
     pub mount: [f64; 3],
     /// Standard deviation of the range noise, m.
+    #[schemars(range(min = 0.0))]
     pub noise_m: f64,
 }
 

@@ -26,6 +26,7 @@ pub struct WorldFile {
     #[serde(default)]
     pub description: String,
     /// Simulated time, s.
+    #[schemars(extend("exclusiveMinimum" = 0))]
     pub duration: f64,
     /// Seed for everything random in the run.
     #[serde(default)]
@@ -182,12 +183,16 @@ pub struct TrackerFile {
     #[serde(default)]
     pub kind: TrackerName,
     /// The paper's kx, ky, kθ.
+    #[schemars(extend("exclusiveMinimum" = 0, "exclusiveMaximum" = 1))]
     pub kx: f64,
     /// ky.
+    #[schemars(extend("exclusiveMinimum" = 0, "exclusiveMaximum" = 1))]
     pub ky: f64,
     /// kθ.
+    #[schemars(extend("exclusiveMinimum" = 0, "exclusiveMaximum" = 1))]
     pub ktheta: f64,
     /// To, s: the sample time of every tracker.
+    #[schemars(extend("exclusiveMinimum" = 0))]
     pub to: f64,
     /// Which pose the tracker is given: the robot's odometry (as on the real robot) or
     /// the truth.
@@ -292,6 +297,7 @@ pub struct SimFile {
     /// model. To and the PID period must be whole numbers of ticks; the link's delays
     /// go to the nearest tick.
     #[serde(default = "default_dt")]
+    #[schemars(range(min = super::limits::MIN_DT_S))]
     pub dt: f64,
     /// The step of rapier's rigid-body solver (contacts, collisions), s, a whole number
     /// of ticks; the wheel model is sub-stepped at `dt` inside it.

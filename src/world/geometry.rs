@@ -26,6 +26,7 @@ pub struct WallSpec {
     pub to: [f64; 2],
     /// The wall's thickness, m; each end is capped by half of it.
     #[serde(default = "default_thickness")]
+    #[schemars(range(min = range::EXTENT_M.0, max = range::EXTENT_M.1))]
     pub thickness: f64,
 }
 
