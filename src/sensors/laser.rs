@@ -16,12 +16,16 @@ use rand_distr::{Distribution, Normal};
 use rapier2d::prelude::{Ray, Vector};
 use serde::{Deserialize, Serialize};
 
+/// The most beams a scan may have: 0.05° over 180° (the LMS200 has 181 or 361); the
+/// world's limit (`world/limits.rs`).
+pub const MAX_BEAMS: u32 = 3_601;
+
 /// The world file's `[laser]` table.
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct LaserSpec {
     /// Beams in the fan: 181 (1°) or 361 (0.5°) on the LMS200.
-    #[schemars(range(min = 2, max = crate::world::limits::MAX_BEAMS))]
+    #[schemars(range(min = 2, max = MAX_BEAMS))]
     pub beams: u32,
     /// Angle from first to last beam, rad (π: 180°).
     #[schemars(extend("exclusiveMinimum" = 0, "maximum" = std::f64::consts::TAU))]

@@ -18,8 +18,9 @@ pub const MAX_TICKS: u64 = 100_000_000;
 pub const MIN_DT_S: f64 = 1e-5;
 /// Control samples per run (each kept in the trace): 2·10⁵, 5.5 h at To = 0.1 s.
 pub const MAX_SAMPLES: u64 = 200_000;
-/// Beams per scan: 0.05° over 180° (the LMS200 has 181 or 361).
-pub const MAX_BEAMS: u32 = 3_601;
+/// Beams per scan: 0.05° over 180° (the LMS200 has 181 or 361). Kept beside the laser's
+/// spec (whose schema states it), which the world reads, not the other way round.
+pub const MAX_BEAMS: u32 = crate::sensors::laser::MAX_BEAMS;
 /// Scans per run.
 pub const MAX_SCANS: u64 = 200_000;
 /// Beams cast per run, scans × beams: 5·10⁷ (the lab casts 90 681).
