@@ -26,19 +26,17 @@ pub struct FigureError {
     pub reason: String,
 }
 
-/// A figure drawn: its file stem, title, caption and SVG text.
+/// A figure drawn: its file stem, the figure as data (its title, its caption) and its
+/// SVG text.
 #[derive(Debug, Clone)]
 pub struct Drawn {
     /// The file name without its extension (`xy`).
     pub stem: String,
-    /// The figure's title.
-    pub title: String,
-    /// Its caption lines, as the figure has them.
-    pub caption: Vec<String>,
+    /// The figure drawn, as data: a page sets its title and caption as text, and draws
+    /// it again without the caption.
+    pub figure: chart::Figure,
     /// The figure as SVG text.
     pub svg: String,
-    /// The figure drawn, as data: a page draws it again without its caption.
-    pub figure: chart::Figure,
 }
 
 impl Drawn {
@@ -54,18 +52,16 @@ impl Drawn {
 }
 
 /// Draws `figure` as the file `stem`.
-pub fn draw(stem: &str, figure: &chart::Figure) -> Result<Drawn, FigureError> {
-    let svg = chart::svg(figure).map_err(|reason| FigureError {
+pub fn draw(stem: &str, figure: chart::Figure) -> Result<Drawn, FigureError> {
+    let svg = chart::svg(&figure).map_err(|reason| FigureError {
         action: "drawing",
         path: format!("{stem}.svg"),
         reason,
     })?;
     Ok(Drawn {
         stem: stem.into(),
-        title: figure.title.clone(),
-        caption: figure.caption.clone(),
+        figure,
         svg,
-        figure: figure.clone(),
     })
 }
 
@@ -94,7 +90,7 @@ pub fn write(drawn: &[Drawn], dir: &Path, formats: &[Format]) -> Result<Vec<Path
 /// A run's figures, drawn.
 pub fn run_figures(replay: &crate::replay::Replay) -> Result<Vec<Drawn>, FigureError> {
     run::figures(replay)
-        .iter()
+        .into_iter()
         .map(|(stem, f)| draw(stem, f))
         .collect()
 }
@@ -119,5 +115,5 @@ pub fn sweep_figure(
     style: sweep::SweepStyle,
 ) -> Result<(Drawn, Vec<sweep::LostRun>), FigureError> {
     let f = sweep::figure(results, world, registry, style);
-    Ok((draw(SWEEP_FIGURE, &f.figure)?, f.lost))
+    Ok((draw(SWEEP_FIGURE, f.figure)?, f.lost))
 }

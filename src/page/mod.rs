@@ -81,8 +81,8 @@ fn figure(d: &Drawn) -> Markup {
         figure id=(format!("fig-{}", d.stem)) data-file=(format!("{}.svg", d.stem)) {
             (PreEscaped(svg_body(&d.svg_uncaptioned())))
             figcaption {
-                strong { (d.title) "." }
-                @for line in &d.caption { " " (line) }
+                strong { (d.figure.title) "." }
+                @for line in &d.figure.caption { " " (line) }
             }
         }
     }

@@ -54,7 +54,7 @@ pub fn key_on_line(text: &str, offset: usize) -> Option<String> {
 /// The spanned parse of a world file's text; `None` if the text is not valid TOML.
 ///
 /// Parsed when a refusal first asks for a position: a world that is read without one
-/// is parsed once (for 10 000 `[[boxes]]`, the second parse was a third of the run).
+/// is parsed once.
 pub struct SpanIndex<'a> {
     text: &'a str,
     root: std::cell::OnceCell<Option<Spanned<DeTable<'a>>>>,
