@@ -36,6 +36,9 @@ pub enum ReplayError {
         /// What is wrong with it, in one line.
         damage: String,
     },
+    /// A folder that is not a bag directory of one MCAP file.
+    #[error("{0}")]
+    Bag(String),
     /// The path is not a regular file (a pipe, a device, a folder).
     #[error(
         "{path}: not a regular file (a pipe, a device or a folder): a log is read from a file"
@@ -114,6 +117,9 @@ pub fn load_with(
     path: &Path,
     registry: &std::sync::Arc<crate::registry::Registry>,
 ) -> Result<Replay, ReplayError> {
+    // A rosbag2 bag directory is read through the one MCAP it holds.
+    let path =
+        &crate::record::bag_dir::log_in(path).map_err(|e| ReplayError::Bag(e.to_string()))?;
     let p = path.display().to_string();
     // Opening a FIFO with no writer would block for ever; a device could be endless.
     if std::fs::metadata(path).is_ok_and(|m| !m.is_file()) {
@@ -300,7 +306,16 @@ impl Replay {
                 outputs, fault,
             )));
         }
-        let bytes = crate::run::record_to_memory_with(&self.world, options, profile)?;
+        let format = crate::record::LogFormat {
+            profile,
+            // A ROS 2 log is re-recorded after the rosbag2 its own record names.
+            ros_distro: self
+                .contents
+                .metadata(crate::record::ros2::bag::RECORD_NAME)
+                .and_then(crate::record::RosDistro::of_record)
+                .unwrap_or_default(),
+        };
+        let bytes = crate::run::record_to_memory_with(&self.world, options, format)?;
         let fresh =
             read_from(Cursor::new(&bytes), bytes.len() as u64).expect("reading memory cannot fail");
         // Topic by topic, each message in order (time and bytes): what a re-run and an

@@ -5,7 +5,7 @@ use crate::metrics;
 use crate::record::foxglove::Foxglove;
 use crate::record::ros2::Ros2;
 use crate::record::sink::LogWrite;
-use crate::record::{LogProfile, Profile, Recorder};
+use crate::record::{LogFormat, LogProfile, Profile, Recorder};
 use crate::report::{verdicts, RunReport, Status};
 use crate::sim::{NoObserver, Observer, Sim, SimError, SimOptions, Trace};
 use crate::world::World;
@@ -64,9 +64,9 @@ pub fn run_recorded(
     world: &World,
     log: crate::record::LogFile,
     stop: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
-    profile: LogProfile,
+    format: LogFormat,
 ) -> Result<RunOutcome, RunError> {
-    run_recorded_with(world, log, stop, profile, &mut NoObserver)
+    run_recorded_with(world, log, stop, format, &mut NoObserver)
 }
 
 /// [`run_recorded`] with `watch` observing the run beside the recorder (a progress
@@ -75,7 +75,7 @@ pub fn run_recorded_with(
     world: &World,
     log: crate::record::LogFile,
     stop: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
-    profile: LogProfile,
+    format: LogFormat,
     watch: &mut dyn Observer,
 ) -> Result<RunOutcome, RunError> {
     let file = std::io::BufWriter::new(log.writer().map_err(crate::record::RecordError::from)?);
@@ -86,9 +86,9 @@ pub fn run_recorded_with(
         stop: stop.clone(),
         ..SimOptions::default()
     };
-    let (mut outcome, sink) = match profile {
-        LogProfile::Foxglove => record::<Foxglove, _>(world, options, file, stop, watch)?,
-        LogProfile::Ros2 => record::<Ros2, _>(world, options, file, stop, watch)?,
+    let (mut outcome, sink) = match format.profile {
+        LogProfile::Foxglove => record::<Foxglove, _>(world, options, file, stop, &format, watch)?,
+        LogProfile::Ros2 => record::<Ros2, _>(world, options, file, stop, &format, watch)?,
     };
     // Flush before closing: a BufWriter dropped unflushed would swallow a write error.
     let io = |e: std::io::Error| RunError::Record(e.into());
@@ -109,11 +109,12 @@ fn record<P: Profile, W: LogWrite>(
     options: SimOptions,
     sink: W,
     stop: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
+    format: &LogFormat,
     watch: &mut dyn Observer,
 ) -> Result<(RunOutcome, W), RunError> {
     // Built before the log is started, so a run that cannot start leaves no log.
     let sim = Sim::with_options(world, options)?;
-    let mut recorder = Recorder::<W, P>::start(world, sink, stop)?;
+    let mut recorder = Recorder::<W, P>::start_as(world, sink, stop, format)?;
     let started = Instant::now();
     let ending = Ending::of(world);
     let trace = sim.run_judged(&mut (&mut recorder, watch), &|t| ending.verdict(t));
@@ -124,19 +125,20 @@ fn record<P: Profile, W: LogWrite>(
 
 /// A run's log in `profile`, in memory: what `replay --verify` compares a log with.
 pub fn record_to_memory(world: &World, profile: LogProfile) -> Result<Vec<u8>, RunError> {
-    record_to_memory_with(world, SimOptions::default(), profile)
+    record_to_memory_with(world, SimOptions::default(), profile.into())
 }
 
 /// [`record_to_memory`] of a run set up by `options` (a log's commands played back).
 pub fn record_to_memory_with(
     world: &World,
     options: SimOptions,
-    profile: LogProfile,
+    format: LogFormat,
 ) -> Result<Vec<u8>, RunError> {
     let sink = std::io::Cursor::new(Vec::new());
-    let (_, sink) = match profile {
-        LogProfile::Foxglove => record::<Foxglove, _>(world, options, sink, None, &mut NoObserver)?,
-        LogProfile::Ros2 => record::<Ros2, _>(world, options, sink, None, &mut NoObserver)?,
+    let quiet = &mut NoObserver;
+    let (_, sink) = match format.profile {
+        LogProfile::Foxglove => record::<Foxglove, _>(world, options, sink, None, &format, quiet)?,
+        LogProfile::Ros2 => record::<Ros2, _>(world, options, sink, None, &format, quiet)?,
     };
     Ok(sink.into_inner())
 }

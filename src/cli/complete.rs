@@ -55,6 +55,12 @@ impl Values {
                 crate::record::LogProfile::Foxglove.name(),
                 crate::record::LogProfile::Ros2.name(),
             ])),
+            (_, "ros_distro") => Some(
+                crate::record::RosDistro::ALL
+                    .iter()
+                    .map(|d| d.name().to_string())
+                    .collect(),
+            ),
             (_, "pose_source") => Some(names(&[
                 crate::control::PoseSource::Odometry.name(),
                 crate::control::PoseSource::Truth.name(),

@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 
 #[derive(Args)]
 pub(crate) struct ReplayArgs {
-    /// An MCAP log written by `tracksim run`.
+    /// An MCAP log written by `tracksim run`, or a rosbag2 bag directory that holds one.
     log: PathBuf,
     /// Print the recomputed RunReport as one JSON object instead of the summary.
     #[arg(long)]
@@ -32,9 +32,13 @@ pub(crate) struct ReplayArgs {
     /// Write what is readable into a new, valid log at OUT.
     #[arg(long, value_name = "OUT")]
     recover: Option<PathBuf>,
-    /// Rewrite the (Foxglove-profile) log in the ROS 2 profile at OUT, for ros2 bag.
+    /// Rewrite the (Foxglove-profile) log in the ROS 2 profile at OUT, for ros2 bag: a
+    /// bag directory, unless OUT ends in .mcap.
     #[arg(long, value_name = "OUT")]
     export_ros2: Option<PathBuf>,
+    /// The ROS 2 distribution whose rosbag2 the export follows.
+    #[arg(long, value_name = "humble|jazzy", requires = "export_ros2")]
+    ros_distro: Option<crate::record::RosDistro>,
 }
 
 pub(crate) fn replay(args: ReplayArgs, context: &super::Context) -> Result<Outcome> {
@@ -70,7 +74,8 @@ pub(crate) fn replay(args: ReplayArgs, context: &super::Context) -> Result<Outco
         )?;
     }
     if let Some(dest) = &args.export_ros2 {
-        let written = export(&loaded, &args.log, dest)?;
+        let distro = args.ros_distro.unwrap_or_default();
+        let written = export(&loaded, &args.log, dest, distro)?;
         writeln!(
             out,
             "exported {written} messages in the ros2 profile into {}",
@@ -120,23 +125,40 @@ pub(crate) fn replay(args: ReplayArgs, context: &super::Context) -> Result<Outco
 /// `--export-ros2`: the log rewritten in the ROS 2 profile at `dest`, built in memory and
 /// written only once it is whole, under a name no log has (never over one, nor over its
 /// own input). Returns the messages written.
-fn export(loaded: &crate::replay::Replay, log: &Path, dest: &Path) -> Result<u64> {
-    use crate::record::export::{export_ros2, ExportError};
+fn export(
+    loaded: &crate::replay::Replay,
+    log: &Path,
+    dest: &Path,
+    distro: crate::record::RosDistro,
+) -> Result<u64> {
+    use crate::record::bag_dir as bag;
+    use crate::record::export::{export_ros2_as, ExportError};
     refuse_existing("--export-ros2", dest)?;
     let memory = std::io::Cursor::new(Vec::new());
-    let (memory, counts) = match export_ros2(&loaded.contents, &loaded.world, memory) {
+    let exported = export_ros2_as(&loaded.contents, &loaded.world, memory, distro);
+    let (memory, counts) = match exported {
         Err(e @ ExportError::Record(_)) => return Err(e.into()),
         Err(e) => return Err(BadInput(format!("{}: {e}", log.display())).into()),
         Ok(done) => done,
     };
-    let claimed = crate::record::LogFile::claim(dest).map_err(|e| BadInput(e.to_string()))?;
-    let mut file = claimed.writer()?;
-    std::io::Write::write_all(&mut file, &memory.into_inner())
-        .and_then(|()| file.sync_all())
-        .with_context(|| format!("writing {}", dest.display()))?;
-    claimed
+    // A bag directory unless the name ends in .mcap, as `ros2 bag record -o` names one.
+    let file = if bag::names_a_bag(dest) {
+        bag::create(dest).map_err(|e| BadInput(format!("--export-ros2 {e}")))?
+    } else {
+        dest.to_owned()
+    };
+    let claimed = crate::record::LogFile::claim(&file).map_err(|e| BadInput(e.to_string()))?;
+    let mut writer = claimed.writer()?;
+    std::io::Write::write_all(&mut writer, &memory.into_inner())
+        .and_then(|()| writer.sync_all())
+        .with_context(|| format!("writing {}", file.display()))?;
+    let written = claimed
         .finish()
-        .with_context(|| format!("writing {}", dest.display()))?;
+        .with_context(|| format!("writing {}", file.display()))?;
+    if file != dest {
+        bag::write_metadata_file(&written, distro)
+            .with_context(|| format!("writing the metadata of bag {}", dest.display()))?;
+    }
     Ok(counts.values().sum())
 }
 

@@ -40,7 +40,9 @@ pub(crate) struct RunArgs {
     /// Print the RunReport as one JSON object instead of the summary.
     #[arg(long)]
     json: bool,
-    /// Where to record the run (default: logs/<world>-<UTC time>.mcap).
+    /// Where to record the run (default: logs/<world>-<UTC time>.mcap; with --profile
+    /// ros2, the bag directory logs/<world>-<UTC time>/). With --profile ros2, a PATH that
+    /// does not end in .mcap is a rosbag2 bag directory.
     #[arg(long, value_name = "PATH", conflicts_with = "no_log")]
     out: Option<PathBuf>,
     /// Do not record the run.
@@ -49,6 +51,10 @@ pub(crate) struct RunArgs {
     /// The log's profile: foxglove (protobuf, the default) or ros2 (CDR, for ros2 bag).
     #[arg(long, value_name = "foxglove|ros2", conflicts_with = "no_log")]
     profile: Option<crate::record::LogProfile>,
+    /// The ROS 2 distribution whose rosbag2 a ros2-profile log follows: its metadata, its
+    /// type hashes (jazzy) and its bag directory's metadata.yaml.
+    #[arg(long, value_name = "humble|jazzy", conflicts_with = "no_log")]
+    ros_distro: Option<crate::record::RosDistro>,
 }
 
 impl RunArgs {
@@ -75,29 +81,57 @@ impl crate::sim::Observer for StopOnSignal {
     }
 }
 
+/// A log claimed for a run: its file, and the bag directory that holds it, if it is one.
+struct Claimed {
+    log: LogFile,
+    bag: Option<PathBuf>,
+}
+
 /// logs/<world>-<UTC time>.mcap, the time in the file name only (never in the log), with a
-/// suffix if that is taken; or `--out`, refused if another run is writing it.
-fn claim_log(world: &str, out: Option<&Path>) -> Result<LogFile> {
+/// suffix if that is taken; or `--out`, refused if another run is writing it. A bag
+/// directory instead (logs/<world>-<UTC time>/, or an `--out` not ending in .mcap) for the
+/// ros2 profile, refused if `--out` exists, as `ros2 bag record -o` refuses it.
+fn claim_log(world: &str, out: Option<&Path>, ros2: bool) -> Result<Claimed> {
+    use crate::record::bag_dir as bag;
     let dir = out
         .and_then(Path::parent)
         .filter(|d| !d.as_os_str().is_empty())
         .unwrap_or(Path::new(if out.is_some() { "." } else { "logs" }));
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    let stem = || {
+        let stamp = humantime::format_rfc3339_seconds(std::time::SystemTime::now())
+            .to_string()
+            .replace(':', "");
+        format!("{world}-{stamp}")
+    };
+    if ros2 && out.is_none_or(bag::names_a_bag) {
+        let made = match out {
+            Some(path) => bag::create(path).map(|mcap| (path.to_owned(), mcap)),
+            None => bag::create_unique(dir, &stem())
+                .map(|mcap| (mcap.parent().unwrap_or(dir).to_owned(), mcap)),
+        };
+        let (bag_dir, mcap) = made.map_err(|e| match e {
+            bag::BagError::Exists(_) => anyhow::Error::new(BadInput(format!("--out {e}"))),
+            other => anyhow::Error::new(other),
+        })?;
+        let log = LogFile::claim(&mcap).map_err(anyhow::Error::new)?;
+        return Ok(Claimed {
+            log,
+            bag: Some(bag_dir),
+        });
+    }
     let claimed = match out {
         Some(path) => LogFile::claim(path),
-        None => {
-            let stamp = humantime::format_rfc3339_seconds(std::time::SystemTime::now())
-                .to_string()
-                .replace(':', "");
-            LogFile::claim_unique(dir, &format!("{world}-{stamp}"))
-        }
+        None => LogFile::claim_unique(dir, &stem()),
     };
-    claimed.map_err(|e| match e {
-        ClaimError::InUse { .. } | ClaimError::Stale { .. } | ClaimError::NotAFile { .. } => {
-            BadInput(e.to_string()).into()
-        }
-        other => anyhow::Error::new(other),
-    })
+    claimed
+        .map_err(|e| match e {
+            ClaimError::InUse { .. } | ClaimError::Stale { .. } | ClaimError::NotAFile { .. } => {
+                BadInput(e.to_string()).into()
+            }
+            other => anyhow::Error::new(other),
+        })
+        .map(|log| Claimed { log, bag: None })
 }
 
 pub(crate) fn run(args: RunArgs, context: &super::Context) -> Result<Outcome> {
@@ -138,19 +172,28 @@ pub(crate) fn run(args: RunArgs, context: &super::Context) -> Result<Outcome> {
             .map_err(|e| BadInput(e.to_string()))?;
         (outcome, None)
     } else {
-        let claimed = claim_log(world.name(), args.out.as_deref())?;
+        let format = crate::record::LogFormat {
+            profile: args.profile.unwrap_or_default(),
+            ros_distro: args.ros_distro.unwrap_or_default(),
+        };
+        if args.ros_distro.is_some() && format.profile != crate::record::LogProfile::Ros2 {
+            return Err(BadInput("--ros-distro applies to --profile ros2 only".into()).into());
+        }
+        let ros2 = format.profile == crate::record::LogProfile::Ros2;
+        let Claimed { log: claimed, bag } = claim_log(world.name(), args.out.as_deref(), ros2)?;
         let part = claimed.part().display().to_string();
-        let outcome = crate::run::run_recorded_with(
-            &world,
-            claimed,
-            Some(stop.clone()),
-            args.profile.unwrap_or_default(),
-            &mut clock,
-        )
-        .map_err(|e| match e {
-            crate::run::RunError::Sim(e) => anyhow::Error::new(BadInput(e.to_string())),
-            other => anyhow::Error::new(other).context(format!("recording {part}")),
-        })?;
+        let mut outcome =
+            crate::run::run_recorded_with(&world, claimed, Some(stop.clone()), format, &mut clock)
+                .map_err(|e| match e {
+                    crate::run::RunError::Sim(e) => anyhow::Error::new(BadInput(e.to_string())),
+                    other => anyhow::Error::new(other).context(format!("recording {part}")),
+                })?;
+        if let (Some(dir), Some(mcap)) = (&bag, &outcome.report.log) {
+            // The bag is whole once its metadata.yaml is written, from the finished log.
+            crate::record::bag_dir::write_metadata_file(Path::new(mcap), format.ros_distro)
+                .with_context(|| format!("writing the metadata of bag {}", dir.display()))?;
+            outcome.report.log = Some(dir.display().to_string());
+        }
         let path = outcome.report.log.clone().map(PathBuf::from);
         (outcome, path)
     };

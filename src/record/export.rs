@@ -13,7 +13,7 @@
 
 use super::control::{SummaryMessage, WheelsMessage};
 use super::error::RecordError;
-use super::profile::{Level, Profile};
+use super::profile::{Level, LogFormat, LogProfile, Profile, RosDistro};
 use super::read::{LogContents, LoggedMessage};
 use super::ros2::{self, Ros2};
 use super::sink::{LogWrite, Sink};
@@ -77,6 +77,16 @@ pub fn export_ros2<W: LogWrite>(
     world: &World,
     out: W,
 ) -> Result<(W, BTreeMap<String, u64>), ExportError> {
+    export_ros2_as(contents, world, out, RosDistro::default())
+}
+
+/// [`export_ros2`] following `distro`'s rosbag2 (its `rosbag2` record and type hashes).
+pub fn export_ros2_as<W: LogWrite>(
+    contents: &LogContents,
+    world: &World,
+    out: W,
+    distro: RosDistro,
+) -> Result<(W, BTreeMap<String, u64>), ExportError> {
     if contents.profile == Ros2::MCAP_PROFILE {
         return Err(ExportError::AlreadyRos2);
     }
@@ -85,7 +95,11 @@ pub fn export_ros2<W: LogWrite>(
     }
     let topics = declared(contents)?;
     let mut sink = Sink::open(out, Ros2::MCAP_PROFILE)?;
-    let mut profile = Ros2::new(world);
+    let format = LogFormat {
+        profile: LogProfile::Ros2,
+        ros_distro: distro,
+    };
+    let mut profile = Ros2::new(world, &format);
     profile.declare(&mut sink, &topics)?;
     for (name, metadata) in &contents.metadata {
         let record = mcap::records::Metadata {
@@ -146,6 +160,7 @@ pub fn export_ros2<W: LogWrite>(
         profile.tick(&mut sink, next_clock, next_clock * dt_ns)?;
         next_clock += clock_ticks;
     }
+    profile.end(&mut sink)?;
     Ok(sink.finish::<W>()?)
 }
 

@@ -1,6 +1,7 @@
 //! Logs: every run recorded to MCAP, in the Foxglove profile (the default) or the ROS 2
 //! one, and read back safely.
 
+pub mod bag_dir;
 pub mod control;
 pub mod error;
 pub mod export;
@@ -17,6 +18,6 @@ pub mod writer;
 
 pub use error::RecordError;
 pub use file::{ClaimError, LogFile};
-pub use profile::{LogProfile, Profile};
+pub use profile::{LogFormat, LogProfile, Profile, RosDistro};
 pub use topic::WHEELS_EVERY_CYCLES;
 pub use writer::Recorder;

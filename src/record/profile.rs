@@ -69,6 +69,85 @@ impl std::str::FromStr for LogProfile {
     }
 }
 
+/// The ROS 2 distribution whose rosbag2 a bag follows: `--ros-distro humble|jazzy`.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum RosDistro {
+    /// Humble Hawksbill (rosbag2 0.15, metadata version 5).
+    Humble,
+    /// Jazzy Jalisco (rosbag2 0.26, metadata version 9), the default.
+    #[default]
+    Jazzy,
+}
+
+impl RosDistro {
+    /// Every distribution, as completions and messages list them.
+    pub const ALL: [RosDistro; 2] = [RosDistro::Humble, RosDistro::Jazzy];
+
+    /// The name rosbag2 records (`ROS_DISTRO`): `humble` or `jazzy`.
+    pub fn name(self) -> &'static str {
+        match self {
+            RosDistro::Humble => "humble",
+            RosDistro::Jazzy => "jazzy",
+        }
+    }
+
+    /// The `BagMetadata` version that distribution's rosbag2 writes.
+    pub fn metadata_version(self) -> u32 {
+        match self {
+            RosDistro::Humble => 5,
+            RosDistro::Jazzy => 9,
+        }
+    }
+
+    /// Whether its topics carry RIHS01 type hashes (REP 2011: from Iron on).
+    pub fn has_type_hashes(self) -> bool {
+        self.metadata_version() >= 7
+    }
+
+    /// The distribution a log's `rosbag2` record names, if it has one that names one.
+    pub fn of_record(record: &std::collections::BTreeMap<String, String>) -> Option<Self> {
+        let name = record.get("ROS_DISTRO").cloned().or_else(|| {
+            let yaml = record.get("serialized_metadata")?;
+            yaml.lines()
+                .find_map(|l| l.strip_prefix("ros_distro: "))
+                .map(str::to_string)
+        })?;
+        Self::ALL.into_iter().find(|d| d.name() == name)
+    }
+}
+
+impl std::str::FromStr for RosDistro {
+    type Err = crate::names::UnknownName;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Self::ALL
+            .into_iter()
+            .find(|d| d.name() == s)
+            .ok_or_else(|| {
+                crate::names::UnknownName::new("ROS distribution", s, ["humble", "jazzy"])
+            })
+    }
+}
+
+/// How a log is written: its profile, and for the ROS 2 profile the distribution whose
+/// rosbag2 it follows (`--profile`, `--ros-distro`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct LogFormat {
+    /// The messages' encoding.
+    pub profile: LogProfile,
+    /// The rosbag2 layout of a ROS 2 log (its `rosbag2` record, type hashes, bag
+    /// directory); a Foxglove log has none.
+    pub ros_distro: RosDistro,
+}
+
+impl From<LogProfile> for LogFormat {
+    fn from(profile: LogProfile) -> Self {
+        Self {
+            profile,
+            ..Self::default()
+        }
+    }
+}
+
 /// What a profile writes for each thing the recorder logs. Every method but `declare`
 /// writes messages; the default `tick` and `periodic` write nothing, the default
 /// `telemetry` the JSON as it is.
@@ -76,12 +155,18 @@ pub trait Profile: Sized + Send + 'static {
     /// The MCAP header's profile field: "" (none) or "ros2".
     const MCAP_PROFILE: &'static str;
 
-    /// The profile's state for a run of `world`.
-    fn new(world: &World) -> Self;
+    /// The profile's state for a run of `world`, written as `format` says.
+    fn new(world: &World, format: &LogFormat) -> Self;
 
     /// Declares its channels for `topics`, the telemetry's among them, in its order
     /// ([`Topics::foxglove`], [`Topics::ros2`]).
-    fn declare(&self, sink: &mut Sink, topics: &Topics) -> Result<(), RecordError>;
+    fn declare(&mut self, sink: &mut Sink, topics: &Topics) -> Result<(), RecordError>;
+
+    /// After the last message, before the summary: what a profile writes once it knows
+    /// everything written (the ROS 2 profile's `rosbag2` record). Nothing by default.
+    fn end(&mut self, _sink: &mut Sink) -> Result<(), RecordError> {
+        Ok(())
+    }
 
     /// At t = 0, before any sample.
     fn start(&mut self, sink: &mut Sink) -> Result<(), RecordError>;

@@ -40,6 +40,8 @@ pub struct Sink {
     sequence: u32,
     /// Messages written per topic.
     counts: BTreeMap<Name, u64>,
+    /// The first and the last message's log time, ns.
+    span: Option<(u64, u64)>,
     buffer: Vec<u8>,
 }
 
@@ -61,6 +63,7 @@ impl Sink {
             ids: BTreeMap::new(),
             sequence: 0,
             counts: BTreeMap::new(),
+            span: None,
             buffer: Vec::with_capacity(4096),
         })
     }
@@ -127,6 +130,10 @@ impl Sink {
         if let Some(count) = self.counts.get_mut(topic) {
             *count += 1;
         }
+        self.span = Some(match self.span {
+            None => (time_ns, time_ns),
+            Some((first, last)) => (first.min(time_ns), last.max(time_ns)),
+        });
         Ok(())
     }
 
@@ -155,6 +162,16 @@ impl Sink {
         self.write_with(topic, time_ns, |buf| {
             message.encode(buf).expect("a Vec grows as needed")
         })
+    }
+
+    /// Messages written so far, per topic.
+    pub fn counts(&self) -> &BTreeMap<Name, u64> {
+        &self.counts
+    }
+
+    /// The first and the last log time of the messages written so far, ns.
+    pub fn span(&self) -> Option<(u64, u64)> {
+        self.span
     }
 
     /// Closes the open chunk and writes it, so a killed run keeps what came before.

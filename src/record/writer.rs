@@ -102,6 +102,16 @@ impl<W: LogWrite, P: Profile> Recorder<W, P> {
         Self::start_with(world, sensor_topics(world)?, sink, stop)
     }
 
+    /// [`Recorder::start`] written as `format` says (the ROS 2 distribution's rosbag2).
+    pub fn start_as(
+        world: &World,
+        sink: W,
+        stop: Option<Arc<AtomicBool>>,
+        format: &super::LogFormat,
+    ) -> Result<Self, RecordError> {
+        Self::start_formatted(world, sensor_topics(world)?, sink, stop, format)
+    }
+
     /// [`Recorder::start`] with `topics`: the built-in ones and the JSON topics declared
     /// at run time ([`Topics::declare_json`]), whose messages [`Recorder::json`] takes.
     pub fn start_with(
@@ -110,8 +120,18 @@ impl<W: LogWrite, P: Profile> Recorder<W, P> {
         sink: W,
         stop: Option<Arc<AtomicBool>>,
     ) -> Result<Self, RecordError> {
+        Self::start_formatted(world, topics, sink, stop, &Default::default())
+    }
+
+    fn start_formatted(
+        world: &World,
+        topics: Topics,
+        sink: W,
+        stop: Option<Arc<AtomicBool>>,
+        format: &super::LogFormat,
+    ) -> Result<Self, RecordError> {
         let mut sink = Sink::open(sink, P::MCAP_PROFILE)?;
-        let mut profile = P::new(world);
+        let mut profile = P::new(world, format);
         profile.declare(&mut sink, &topics)?;
         sink.write_metadata(run_metadata(world))?;
         profile.start(&mut sink)?;
@@ -271,7 +291,8 @@ impl<W: LogWrite, P: Profile> Recorder<W, P> {
             );
             self.event(t, level, text);
         }
-        let (sink, _) = self.pipe.finish()?;
+        let (mut sink, mut profile) = self.pipe.finish()?;
+        profile.end(&mut sink)?;
         sink.finish::<W>()
     }
 }

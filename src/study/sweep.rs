@@ -260,8 +260,8 @@ fn record_run(
 ) -> Result<crate::report::RunReport, String> {
     // A resumed sweep records a point killed part-way again, from the start.
     let claimed = crate::record::LogFile::claim_over_killed(path).map_err(|e| e.to_string())?;
-    let outcome =
-        crate::run::run_recorded(world, claimed, None, profile).map_err(|e| e.to_string())?;
+    let outcome = crate::run::run_recorded(world, claimed, None, profile.into())
+        .map_err(|e| e.to_string())?;
     Ok(outcome.report)
 }
 

@@ -76,7 +76,7 @@ impl Foxglove {
 impl Profile for Foxglove {
     const MCAP_PROFILE: &'static str = "";
 
-    fn new(world: &World) -> Self {
+    fn new(world: &World, _format: &crate::record::profile::LogFormat) -> Self {
         Self {
             world: world.clone(),
             path: Vec::new(),
@@ -85,7 +85,7 @@ impl Profile for Foxglove {
         }
     }
 
-    fn declare(&self, sink: &mut Sink, topics: &Topics) -> Result<(), RecordError> {
+    fn declare(&mut self, sink: &mut Sink, topics: &Topics) -> Result<(), RecordError> {
         for channel in topics.foxglove() {
             match channel {
                 FoxgloveChannel::Proto { name, schema } => add_proto(sink, name, schema())?,

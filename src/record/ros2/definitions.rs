@@ -105,6 +105,12 @@ const PRIMITIVES: &[&str] = &[
     "uint32", "int64", "uint64", "string",
 ];
 
+/// The shipped `.msg` text of `type_name`, `package/msg/Type` or `package/Type`.
+pub fn text_of(type_name: &str) -> &'static str {
+    let (package, ty) = split(type_name);
+    definition(&format!("{package}/{ty}"))
+}
+
 fn definition(name: &str) -> &'static str {
     DEFINITIONS
         .iter()
@@ -167,19 +173,76 @@ pub fn schema_text(type_name: &str) -> String {
     out
 }
 
-/// `offered_qos_profiles` in rosbag2's integer form (Humble's; Jazzy reads it too, but
-/// Humble cannot read Jazzy's names): reliable, keep-last, automatic liveliness, no
-/// deadline or lifespan; volatile (depth 10), or transient local (depth 1) for a latched
-/// topic. Integers from rmw's `types.h`: history 1 keep_last; reliability 1 reliable;
-/// durability 1 transient_local, 2 volatile; liveliness 1 automatic.
+/// A topic's offered QoS, as rosbag2 records it: reliable, keep-last, automatic
+/// liveliness, no deadline or lifespan; volatile (depth 10), or transient local (depth 1)
+/// for a latched topic.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Qos {
+    /// Transient local, depth 1 (a latched topic), rather than volatile, depth 10.
+    pub latched: bool,
+}
+
+impl Qos {
+    fn depth(self) -> u32 {
+        if self.latched {
+            1
+        } else {
+            10
+        }
+    }
+
+    /// The profile's policies as rosbag2 writes them: rmw's integers (`types.h`: history
+    /// 1 keep_last; reliability 1 reliable; durability 1 transient_local, 2 volatile;
+    /// liveliness 1 automatic) before metadata version 9, their names from 9 on.
+    fn policies(self, names: bool) -> [(&'static str, String); 4] {
+        let pick = |int: u32, name: &str| {
+            if names {
+                name.to_string()
+            } else {
+                int.to_string()
+            }
+        };
+        let durability = if self.latched {
+            pick(1, "transient_local")
+        } else {
+            pick(2, "volatile")
+        };
+        [
+            ("history", pick(1, "keep_last")),
+            ("reliability", pick(1, "reliable")),
+            ("durability", durability),
+            ("liveliness", pick(1, "automatic")),
+        ]
+    }
+
+    /// One profile as a YAML block (yaml-cpp's layout), every line after the first
+    /// indented by `indent`, the first led by `- `.
+    pub fn yaml_item(self, names: bool, indent: &str) -> String {
+        let [history, reliability, durability, liveliness] = self.policies(names);
+        let zero =
+            |key: &str| format!("{indent}  {key}:\n{indent}    sec: 0\n{indent}    nsec: 0\n");
+        format!(
+            "- {}: {}\n{indent}  depth: {}\n{indent}  {}: {}\n{indent}  {}: {}\n{}{}{indent}  {}: {}\n{}{indent}  avoid_ros_namespace_conventions: false",
+            history.0,
+            history.1,
+            self.depth(),
+            reliability.0,
+            reliability.1,
+            durability.0,
+            durability.1,
+            zero("deadline"),
+            zero("lifespan"),
+            liveliness.0,
+            liveliness.1,
+            zero("liveliness_lease_duration"),
+        )
+    }
+}
+
+/// `offered_qos_profiles` of a channel, in rosbag2's integer form (Humble's; Jazzy reads
+/// it too, but Humble cannot read Jazzy's names).
 pub fn qos_yaml(latched: bool) -> String {
-    let (depth, durability) = if latched { (1, 1) } else { (10, 2) };
-    format!(
-        "- history: 1\n  depth: {depth}\n  reliability: 1\n  durability: {durability}\n  \
-         deadline:\n    sec: 0\n    nsec: 0\n  lifespan:\n    sec: 0\n    nsec: 0\n  \
-         liveliness: 1\n  liveliness_lease_duration:\n    sec: 0\n    nsec: 0\n  \
-         avoid_ros_namespace_conventions: false"
-    )
+    Qos { latched }.yaml_item(false, "")
 }
 
 #[cfg(test)]

@@ -9,9 +9,11 @@
 //! that joins the two poses), as an encoder odometry node computes them, in base_link; covariances are zero (not
 //! estimated). Time stamps are simulated time from 0: play with `use_sim_time`.
 
+pub mod bag;
 pub mod cdr;
 pub mod definitions;
 pub mod msg;
+pub mod type_hash;
 
 use super::error::RecordError;
 use super::logged;
@@ -39,6 +41,10 @@ pub const PLAN_MAX_POSES: usize = 5000;
 /// previous sample for the twists.
 pub struct Ros2 {
     world: World,
+    /// Whose rosbag2 the log follows: its `rosbag2` record and type hashes.
+    distro: bag::RosDistro,
+    /// The channels declared: topic, type, QoS; for the `rosbag2` record.
+    declared: Vec<(String, &'static str, definitions::Qos)>,
     clock_ticks: u64,
     /// The previous sample's time and poses (odometry, truth), for the twists.
     previous: Option<(f64, Pose, Pose)>,
@@ -107,15 +113,17 @@ fn mean_twist(from: Pose, to: Pose, dt: f64) -> msg::Twist {
 impl Profile for Ros2 {
     const MCAP_PROFILE: &'static str = "ros2";
 
-    fn new(world: &World) -> Self {
+    fn new(world: &World, format: &super::LogFormat) -> Self {
         Self {
             world: world.clone(),
+            distro: format.ros_distro,
+            declared: Vec::new(),
             clock_ticks: ((CLOCK_PERIOD_S / world.dt).round() as u64).max(1),
             previous: None,
         }
     }
 
-    fn declare(&self, sink: &mut Sink, topics: &Topics) -> Result<(), RecordError> {
+    fn declare(&mut self, sink: &mut Sink, topics: &Topics) -> Result<(), RecordError> {
         for channel in topics.ros2() {
             let mut metadata = BTreeMap::new();
             let (name, type_name, latched) = match &channel {
@@ -136,6 +144,12 @@ impl Profile for Ros2 {
                 "offered_qos_profiles".to_string(),
                 definitions::qos_yaml(latched),
             );
+            // Jazzy's rosbag2_storage_mcap writes the type's hash beside its QoS.
+            if self.distro.has_type_hashes() {
+                metadata.insert("topic_type_hash".to_string(), type_hash::rihs01(type_name));
+            }
+            self.declared
+                .push((name.to_string(), type_name, definitions::Qos { latched }));
             let text = definitions::schema_text(type_name);
             let spec = SchemaSpec {
                 name: type_name,
@@ -155,6 +169,31 @@ impl Profile for Ros2 {
         json: &str,
     ) -> Result<(), RecordError> {
         cdr::write(sink, topic, ns, &msg::Text { data: json })
+    }
+
+    /// rosbag2's record, as its MCAP plugin writes it when the bag is closed.
+    fn end(&mut self, sink: &mut Sink) -> Result<(), RecordError> {
+        let (first, last) = sink.span().unwrap_or((0, 0));
+        let counts = sink.counts();
+        let topics: Vec<bag::BagTopic> = self
+            .declared
+            .iter()
+            .map(|(name, ty, qos)| bag::BagTopic {
+                name: name.clone(),
+                type_name: ty.to_string(),
+                qos: *qos,
+                message_count: counts.get(name.as_str()).copied().unwrap_or(0),
+            })
+            .collect();
+        let metadata = bag::BagMetadata {
+            distro: self.distro,
+            starting_ns: first,
+            duration_ns: last - first,
+            message_count: topics.iter().map(|t| t.message_count).sum(),
+            topics,
+            files: Vec::new(),
+        };
+        sink.write_metadata(metadata.record())
     }
 
     fn start(&mut self, sink: &mut Sink) -> Result<(), RecordError> {
