@@ -3,6 +3,7 @@
 use crate::control::RunEnd;
 use crate::metrics;
 use crate::record::foxglove::Foxglove;
+use crate::record::live::Live;
 use crate::record::ros2::Ros2;
 use crate::record::sink::LogWrite;
 use crate::record::{LogFormat, LogProfile, Profile, Recorder};
@@ -78,6 +79,18 @@ pub fn run_recorded_with(
     format: LogFormat,
     watch: &mut dyn Observer,
 ) -> Result<RunOutcome, RunError> {
+    run_recorded_live(world, log, stop, format, None, watch)
+}
+
+/// [`run_recorded_with`], the log published on `live` as it is written (`run --live`).
+pub fn run_recorded_live(
+    world: &World,
+    log: crate::record::LogFile,
+    stop: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
+    format: LogFormat,
+    live: Option<&Live>,
+    watch: &mut dyn Observer,
+) -> Result<RunOutcome, RunError> {
     let file = std::io::BufWriter::new(log.writer().map_err(crate::record::RecordError::from)?);
     // An external controller's stderr goes beside the log: <log>.stderr.
     let options = SimOptions {
@@ -87,8 +100,10 @@ pub fn run_recorded_with(
         ..SimOptions::default()
     };
     let (mut outcome, sink) = match format.profile {
-        LogProfile::Foxglove => record::<Foxglove, _>(world, options, file, stop, &format, watch)?,
-        LogProfile::Ros2 => record::<Ros2, _>(world, options, file, stop, &format, watch)?,
+        LogProfile::Foxglove => {
+            record::<Foxglove, _>(world, options, file, stop, &format, live, watch)?
+        }
+        LogProfile::Ros2 => record::<Ros2, _>(world, options, file, stop, &format, live, watch)?,
     };
     // Flush before closing: a BufWriter dropped unflushed would swallow a write error.
     let io = |e: std::io::Error| RunError::Record(e.into());
@@ -110,11 +125,16 @@ fn record<P: Profile, W: LogWrite>(
     sink: W,
     stop: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
     format: &LogFormat,
+    live: Option<&Live>,
     watch: &mut dyn Observer,
 ) -> Result<(RunOutcome, W), RunError> {
     // Built before the log is started, so a run that cannot start leaves no log.
     let sim = Sim::with_options(world, options)?;
-    let mut recorder = Recorder::<W, P>::start_as(world, sink, stop, format)?;
+    let mut recorder =
+        Recorder::<W, P>::start_as(world, sink, stop.clone(), format, live.map(Live::mirror))?;
+    if let Some(live) = live {
+        live.wait_if_asked(stop.as_deref());
+    }
     let started = Instant::now();
     let ending = Ending::of(world);
     let trace = sim.run_judged(&mut (&mut recorder, watch), &|t| ending.verdict(t));
@@ -137,10 +157,36 @@ pub fn record_to_memory_with(
     let sink = std::io::Cursor::new(Vec::new());
     let quiet = &mut NoObserver;
     let (_, sink) = match format.profile {
-        LogProfile::Foxglove => record::<Foxglove, _>(world, options, sink, None, &format, quiet)?,
-        LogProfile::Ros2 => record::<Ros2, _>(world, options, sink, None, &format, quiet)?,
+        LogProfile::Foxglove => {
+            record::<Foxglove, _>(world, options, sink, None, &format, None, quiet)?
+        }
+        LogProfile::Ros2 => record::<Ros2, _>(world, options, sink, None, &format, None, quiet)?,
     };
     Ok(sink.into_inner())
+}
+
+/// A run published on `live` and recorded nowhere (`run --live --no-log`): the log's
+/// messages, written to nothing.
+pub fn run_live(
+    world: &World,
+    stop: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
+    format: LogFormat,
+    live: &Live,
+    watch: &mut dyn Observer,
+) -> Result<RunOutcome, RunError> {
+    let sink = crate::record::live::Discard::default();
+    let options = SimOptions {
+        stop: stop.clone(),
+        ..SimOptions::default()
+    };
+    let live = Some(live);
+    let (outcome, _) = match format.profile {
+        LogProfile::Foxglove => {
+            record::<Foxglove, _>(world, options, sink, stop, &format, live, watch)?
+        }
+        LogProfile::Ros2 => record::<Ros2, _>(world, options, sink, stop, &format, live, watch)?,
+    };
+    Ok(outcome)
 }
 
 /// The end of a run of `world`: the verdict the tracker is told, and the report, from

@@ -55,6 +55,18 @@ pub(crate) struct RunArgs {
     /// type hashes (jazzy) and its bag directory's metadata.yaml.
     #[arg(long, value_name = "humble|jazzy", conflicts_with = "no_log")]
     ros_distro: Option<crate::record::RosDistro>,
+    /// Publish the run live to Foxglove (its WebSocket protocol) on ADDR, default
+    /// 127.0.0.1:8765 (port 0: any free one, printed on stderr): the log's topics and
+    /// schemas, as they are written. The log is recorded as without it.
+    #[arg(long, value_name = "ADDR", num_args = 0..=1,
+          default_missing_value = crate::record::live::DEFAULT_ADDR)]
+    live: Option<String>,
+    /// With --live: simulated seconds per second of wall time, or `max` (unpaced).
+    #[arg(long, value_name = "R|max", requires = "live", default_value = "1")]
+    rate: crate::record::live::Rate,
+    /// With --live: start the run only once a client has subscribed to a topic.
+    #[arg(long, requires = "live")]
+    wait_client: bool,
 }
 
 impl RunArgs {
@@ -162,7 +174,47 @@ pub(crate) fn run(args: RunArgs, context: &super::Context) -> Result<Outcome> {
             bar.at(t_s);
         }
     });
-    let (outcome, log) = if args.no_log {
+    let format = crate::record::LogFormat {
+        profile: args.profile.unwrap_or_default(),
+        ros_distro: args.ros_distro.unwrap_or_default(),
+    };
+    if args.ros_distro.is_some() && format.profile != crate::record::LogProfile::Ros2 {
+        return Err(BadInput("--ros-distro applies to --profile ros2 only".into()).into());
+    }
+    // The live view: started before the run (a taken port is bad input), stopped after.
+    let live = match &args.live {
+        Some(addr) => Some(
+            crate::record::live::Live::start(addr)
+                .map_err(|e| BadInput(e.to_string()))?
+                .waiting_for_client(args.wait_client),
+        ),
+        None => None,
+    };
+    if let Some(live) = &live {
+        let waits = if args.wait_client {
+            " (waiting for a client to subscribe)"
+        } else {
+            ""
+        };
+        eprintln!("live: {}{waits}", live.url());
+    }
+    let mut pacer = live
+        .as_ref()
+        .map(|l| crate::record::live::Pacer::new(l, args.rate));
+    let mut pace = SimClock::new(&world, crate::record::live::LIVE_EVERY_S, |t_s| {
+        if let Some(p) = &mut pacer {
+            p.at(t_s);
+        }
+    });
+    let (outcome, log) = if let (true, Some(live)) = (args.no_log, &live) {
+        let watch = &mut (&mut clock, &mut pace);
+        let outcome = crate::run::run_live(&world, Some(stop.clone()), format, live, watch)
+            .map_err(|e| match e {
+                crate::run::RunError::Sim(e) => anyhow::Error::new(BadInput(e.to_string())),
+                other => anyhow::Error::new(other).context("the live view"),
+            })?;
+        (outcome, None)
+    } else if args.no_log {
         let options = crate::sim::SimOptions {
             stop: Some(stop.clone()),
             ..Default::default()
@@ -172,18 +224,13 @@ pub(crate) fn run(args: RunArgs, context: &super::Context) -> Result<Outcome> {
             .map_err(|e| BadInput(e.to_string()))?;
         (outcome, None)
     } else {
-        let format = crate::record::LogFormat {
-            profile: args.profile.unwrap_or_default(),
-            ros_distro: args.ros_distro.unwrap_or_default(),
-        };
-        if args.ros_distro.is_some() && format.profile != crate::record::LogProfile::Ros2 {
-            return Err(BadInput("--ros-distro applies to --profile ros2 only".into()).into());
-        }
         let ros2 = format.profile == crate::record::LogProfile::Ros2;
         let Claimed { log: claimed, bag } = claim_log(world.name(), args.out.as_deref(), ros2)?;
         let part = claimed.part().display().to_string();
+        let watch = &mut (&mut clock, &mut pace);
+        let stop = Some(stop.clone());
         let mut outcome =
-            crate::run::run_recorded_with(&world, claimed, Some(stop.clone()), format, &mut clock)
+            crate::run::run_recorded_live(&world, claimed, stop, format, live.as_ref(), watch)
                 .map_err(|e| match e {
                     crate::run::RunError::Sim(e) => anyhow::Error::new(BadInput(e.to_string())),
                     other => anyhow::Error::new(other).context(format!("recording {part}")),
@@ -199,6 +246,9 @@ pub(crate) fn run(args: RunArgs, context: &super::Context) -> Result<Outcome> {
     };
     // Cleared before the summary, which must not share a line with it.
     drop(bar);
+    if let Some(live) = live {
+        live.stop();
+    }
     let report = &outcome.report;
     let mut out = std::io::stdout().lock();
     if args.json {

@@ -7,6 +7,7 @@ pub mod error;
 pub mod export;
 pub mod file;
 pub mod foxglove;
+pub mod live;
 pub mod logged;
 pub mod pipe;
 pub mod profile;

@@ -42,6 +42,8 @@ pub struct Sink {
     counts: BTreeMap<Name, u64>,
     /// The first and the last message's log time, ns.
     span: Option<(u64, u64)>,
+    /// The live view's copy of the channels, which is given every message too.
+    live: Option<super::live::Mirror>,
     buffer: Vec<u8>,
 }
 
@@ -64,8 +66,14 @@ impl Sink {
             sequence: 0,
             counts: BTreeMap::new(),
             span: None,
+            live: None,
             buffer: Vec::with_capacity(4096),
         })
+    }
+
+    /// Publishes every channel declared from now on, and every message, on a live view.
+    pub fn mirror_to(&mut self, live: super::live::Mirror) {
+        self.live = Some(live);
     }
 
     fn mcap(&mut self) -> &mut mcap::Writer<Box<dyn LogWrite>> {
@@ -90,6 +98,10 @@ impl Sink {
         let w = self.mcap();
         let sid = w.add_schema(schema.name, schema.encoding, schema.data)?;
         let id = w.add_channel(sid, &topic, message_encoding, metadata)?;
+        if let Some(live) = &mut self.live {
+            let spec = (schema.name, schema.encoding, schema.data);
+            live.add(id, &topic, spec, message_encoding, metadata)?;
+        }
         self.ids.insert(topic.clone(), id);
         self.counts.insert(topic, 0);
         Ok(())
@@ -126,6 +138,10 @@ impl Sink {
         };
         if let Some(w) = self.writer.as_mut() {
             w.write_to_known_channel(&header, data)?;
+        }
+        // Published once it is in the log: the live view never changes what is written.
+        if let Some(live) = &self.live {
+            live.publish(channel_id, time_ns, data);
         }
         if let Some(count) = self.counts.get_mut(topic) {
             *count += 1;

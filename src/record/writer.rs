@@ -33,6 +33,8 @@ pub struct Recorder<W: LogWrite, P: Profile> {
     world: World,
     dt_ns: u64,
     flush_ticks: u64,
+    /// Ticks between hand-overs to the writer for a live view (none without one).
+    live_ticks: Option<u64>,
     collisions_logged: usize,
     /// Map cells at the last map sent.
     map_cells_sent: usize,
@@ -102,14 +104,16 @@ impl<W: LogWrite, P: Profile> Recorder<W, P> {
         Self::start_with(world, sensor_topics(world)?, sink, stop)
     }
 
-    /// [`Recorder::start`] written as `format` says (the ROS 2 distribution's rosbag2).
+    /// [`Recorder::start`] written as `format` says (the ROS 2 distribution's rosbag2),
+    /// and published on a live view as it is written, if `live` is given.
     pub fn start_as(
         world: &World,
         sink: W,
         stop: Option<Arc<AtomicBool>>,
         format: &super::LogFormat,
+        live: Option<super::live::Mirror>,
     ) -> Result<Self, RecordError> {
-        Self::start_formatted(world, sensor_topics(world)?, sink, stop, format)
+        Self::start_formatted(world, sensor_topics(world)?, sink, stop, format, live)
     }
 
     /// [`Recorder::start`] with `topics`: the built-in ones and the JSON topics declared
@@ -120,7 +124,7 @@ impl<W: LogWrite, P: Profile> Recorder<W, P> {
         sink: W,
         stop: Option<Arc<AtomicBool>>,
     ) -> Result<Self, RecordError> {
-        Self::start_formatted(world, topics, sink, stop, &Default::default())
+        Self::start_formatted(world, topics, sink, stop, &Default::default(), None)
     }
 
     fn start_formatted(
@@ -129,8 +133,17 @@ impl<W: LogWrite, P: Profile> Recorder<W, P> {
         sink: W,
         stop: Option<Arc<AtomicBool>>,
         format: &super::LogFormat,
+        live: Option<super::live::Mirror>,
     ) -> Result<Self, RecordError> {
         let mut sink = Sink::open(sink, P::MCAP_PROFILE)?;
+        // Handed over more often when watched, so the view moves smoothly; what is
+        // written, and when a chunk closes, is the same.
+        let live_ticks = live
+            .is_some()
+            .then(|| ((super::live::LIVE_EVERY_S / world.dt).round() as u64).max(1));
+        if let Some(live) = live {
+            sink.mirror_to(live);
+        }
         let mut profile = P::new(world, format);
         profile.declare(&mut sink, &topics)?;
         sink.write_metadata(run_metadata(world))?;
@@ -143,6 +156,7 @@ impl<W: LogWrite, P: Profile> Recorder<W, P> {
             dt_ns,
             // Every simulated second, or every tick where a tick is longer than that.
             flush_ticks: ((1.0 / world.dt).round() as u64).max(1),
+            live_ticks,
             collisions_logged: 0,
             map_cells_sent: 0,
             goal_logged: false,
@@ -241,6 +255,8 @@ impl<W: LogWrite, P: Profile> Recorder<W, P> {
         if now.is_multiple_of(self.flush_ticks) {
             self.periodic(t, state, false);
             self.pipe.push(Entry::Flush);
+            self.pipe.hand_over()?;
+        } else if self.live_ticks.is_some_and(|k| now.is_multiple_of(k)) {
             self.pipe.hand_over()?;
         }
         Ok(())
