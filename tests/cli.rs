@@ -514,7 +514,8 @@ fn a_long_run_off_a_terminal_prints_no_progress() {
 }
 
 /// What bash offers for the last of `words` (the word being typed, possibly empty),
-/// with tracksim's completion script loaded.
+/// with tracksim's completion script loaded, in the folder of the script (which holds
+/// nothing else unless a test puts it there).
 fn bash_completes(script: &Path, words: &[&str]) -> String {
     let quoted: Vec<String> = words.iter().map(|w| format!("'{w}'")).collect();
     let line = words.join(" ");
@@ -523,13 +524,14 @@ fn bash_completes(script: &Path, words: &[&str]) -> String {
     let cur = words[cword];
     let program = format!(
         "source '{}'\nCOMP_WORDS=({})\nCOMP_CWORD={cword}\nCOMP_LINE='{line}'\n\
-         COMP_POINT=${{#COMP_LINE}}\n_tracksim tracksim '{cur}' '{prev}'\n\
+         COMP_POINT=${{#COMP_LINE}}\n_tracksim_with_files tracksim '{cur}' '{prev}'\n\
          echo \"${{COMPREPLY[*]}}\"\n",
         script.display(),
         quoted.join(" ")
     );
     let o = Command::new("bash")
         .args(["--norc", "--noprofile", "-c", &program])
+        .current_dir(script.parent().unwrap())
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -585,5 +587,25 @@ fn bash_completes_the_values_of_plant_tracker_and_schema() {
         ""
     );
     assert!(String::from_utf8_lossy(&o.stdout).contains("-o default"));
+    // World arguments complete .toml files and folders; replay's log .mcap files and
+    // folders (bag directories); no other file.
+    for file in ["room.toml", "run.mcap", "notes.txt"] {
+        std::fs::write(dir.join(file), "").unwrap();
+    }
+    std::fs::create_dir_all(dir.join("bag")).unwrap();
+    let names = |words: &[&str]| -> Vec<String> {
+        let offered = bash_completes(&script, words);
+        let mut names: Vec<String> = offered
+            .split(' ')
+            .filter(|w| !w.is_empty() && !w.starts_with('-'))
+            .map(str::to_string)
+            .collect();
+        names.sort();
+        names
+    };
+    assert_eq!(names(&["tracksim", "run", "r"]), ["room.toml"]);
+    assert_eq!(names(&["tracksim", "check", "b"]), ["bag"]);
+    assert_eq!(names(&["tracksim", "replay", ""]), ["bag", "run.mcap"]);
+    assert_eq!(names(&["tracksim", "replay", "n"]), Vec::<String>::new());
     std::fs::remove_dir_all(&dir).unwrap();
 }

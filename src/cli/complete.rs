@@ -99,5 +99,45 @@ pub(super) fn script(
     command.build();
     let mut script = Vec::new();
     shell.try_generate(&command, &mut script)?;
+    if shell == clap_complete::Shell::Bash {
+        script = with_file_kinds(String::from_utf8(script)?).into_bytes();
+    }
     Ok(script)
+}
+
+/// Bash completes a world argument with `.toml` files and a log argument with `.mcap`
+/// files and folders (bag directories) beside the names clap's script offers. clap's
+/// generator has no hint for "files of one extension", so its completion function is
+/// wrapped by one that adds them; completing anything else is left as it was.
+const BASH_FILE_KINDS: &str = r#"
+# Added by tracksim: world files (.toml) and logs (.mcap, bag directories) by kind.
+_tracksim_with_files() {
+    _tracksim "$@"
+    local cur="${COMP_WORDS[COMP_CWORD]}" ext
+    [[ ${COMP_CWORD} -eq 2 && ${cur} != -* ]] || return 0
+    case "${COMP_WORDS[1]}" in
+        run|sweep|calibrate|check) ext=toml ;;
+        replay) ext=mcap ;;
+        *) return 0 ;;
+    esac
+    local files
+    mapfile -t files < <(compgen -f -X "!*.${ext}" -- "${cur}"; compgen -d -- "${cur}")
+    if (( ${#files[@]} )); then
+        COMPREPLY+=("${files[@]}")
+        compopt -o filenames 2>/dev/null
+    fi
+    return 0
+}
+"#;
+
+fn with_file_kinds(script: String) -> String {
+    let script = script.replace(
+        "complete -F _tracksim ",
+        "complete -F _tracksim_with_files ",
+    );
+    let at = script
+        .find("\nif [[ \"${BASH_VERSINFO")
+        .unwrap_or(script.len());
+    let (head, tail) = script.split_at(at);
+    format!("{head}{BASH_FILE_KINDS}{tail}")
 }
