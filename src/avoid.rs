@@ -62,33 +62,44 @@ const REVERSE_OK_M: f64 = 0.1;
 #[serde(default, deny_unknown_fields)]
 pub struct AvoidSpec {
     /// ρ0: returns nearer than this (beyond the robot's reach) repel, m.
+    #[schemars(extend("exclusiveMinimum" = 0))]
     pub influence_m: f64,
     /// R: distance from base_link to the chassis' front corners, m (Pioneer: 0.26).
+    #[schemars(range(min = 0.0))]
     pub robot_radius_m: f64,
     /// k: weight of the repulsion against the tracker's unit direction.
+    #[schemars(range(min = 0.0))]
     pub repulsion_gain: f64,
     /// Most turn the avoider asks for, rad/s.
+    #[schemars(range(min = 0.0))]
     pub max_turn_rad_s: f64,
     /// Time in which the avoider turns the heading onto the field's direction, s: W = δ/T.
     /// Well above To, because a real robot's heading lags its command (the firmware ramps
     /// the turn rate at RotAcc); at To a dynamic robot overshoots and weaves.
+    #[schemars(extend("exclusiveMinimum" = 0))]
     pub heading_time_s: f64,
     /// Path ahead at which slowing starts, m.
+    #[schemars(extend("exclusiveMinimum" = 0))]
     pub slow_m: f64,
     /// Path ahead at which V reaches zero, m (below `slow_m`).
+    #[schemars(range(min = 0.0))]
     pub stop_m: f64,
     /// Added to the chassis' half width for the corridor ahead, m.
+    #[schemars(range(min = 0.0))]
     pub corridor_margin_m: f64,
     /// Cap on V, m/s: the catch-up speed after a detour.
+    #[schemars(extend("exclusiveMinimum" = 0))]
     pub max_speed_m_s: f64,
     /// Cap on V at full activation (a = 1), m/s; the cap falls linearly in a from
     /// `max_speed_m_s`, so the robot slows as obstacles close in on any side.
+    #[schemars(range(min = 0.0))]
     pub near_speed_m_s: f64,
     /// b: the deceleration the robot is asked to stop at its goal with, m/s²: V is capped
     /// at √(2·b·g), g the distance to the reference's end. The tracker's approach asks
     /// for V ≈ g per second, 1.2 m/s² from the catch-up speed, which the firmware's
     /// TransDecel (0.3 m/s²) cannot give: without the cap the robot overshoots its goal
     /// by more than a metre. 0.25 leaves room for the command's latency. 0: no cap.
+    #[schemars(range(min = 0.0))]
     pub brake_m_s2: f64,
 }
 

@@ -24,32 +24,43 @@ pub struct RobotSpec {
     /// Total mass, kg. The maker gives 9 kg for the Pioneer 2DX base (Stage's model
     /// uses an estimated 15 kg); the paper's robot also carries a SICK LMS200, 4.5 kg by
     /// SICK's data sheet. We take 9 + 4.5 = 13.5 kg: the robot the paper drove.
+    #[schemars(range(min = crate::spec::check::range::MASS_KG.0, max = crate::spec::check::range::MASS_KG.1))]
     pub mass_kg: f64,
     /// Yaw inertia about the centre of mass, kg·m². `None`: a uniform plate of the
     /// chassis footprint, m(l² + w²)/12.
+    #[schemars(range(min = crate::spec::check::range::INERTIA_KG_M2.0, max = crate::spec::check::range::INERTIA_KG_M2.1))]
     pub inertia_kg_m2: Option<f64>,
     /// Chassis footprint, m: 0.44 × 0.38 (Stage `pioneer2dx` model, from the maker).
+    #[schemars(range(min = crate::spec::check::range::BODY_M.0, max = crate::spec::check::range::BODY_M.1))]
     pub length_m: f64,
     /// Chassis width, across base_link's y, m (see `length_m`).
+    #[schemars(range(min = crate::spec::check::range::BODY_M.0, max = crate::spec::check::range::BODY_M.1))]
     pub width_m: f64,
     /// Chassis centre ahead of base_link, m: −0.04 (Stage's `origin [-0.04 0 0 0]`).
+    #[schemars(range(min = crate::spec::check::range::OFFSET_M.0, max = crate::spec::check::range::OFFSET_M.1))]
     pub body_offset_x_m: f64,
     /// Centre of mass ahead of base_link, m. Estimate: a little behind the axle so the
     /// rear caster carries load (−0.03 m puts 15 % of the weight on it).
+    #[schemars(range(min = crate::spec::check::range::OFFSET_M.0, max = crate::spec::check::range::OFFSET_M.1))]
     pub com_x_m: f64,
     /// Drive wheel radius, m: 16.5 cm diameter tyres (maker).
+    #[schemars(range(min = crate::spec::check::range::WHEEL_RADIUS_M.0, max = crate::spec::check::range::WHEEL_RADIUS_M.1))]
     pub wheel_radius_m: f64,
     /// Distance between the wheels' contact points, m: 330 mm (the paper).
+    #[schemars(range(min = crate::spec::check::range::BODY_M.0, max = crate::spec::check::range::BODY_M.1))]
     pub track_m: f64,
     /// Rear caster contact ahead of base_link, m: −0.20 (estimate from the chassis
     /// outline: the caster sits near the rear edge, −0.04 − 0.22 + 0.06).
+    #[schemars(extend("minimum" = crate::spec::check::range::OFFSET_M.0, "exclusiveMaximum" = 0))]
     pub caster_x_m: f64,
     /// Spin inertia of one wheel as the motor sees it at the wheel, kg·m²: the tyre and
     /// hub (≈ 0.3 kg, ½ m r² ≈ 1.0e-3) plus the motor rotor through the gearbox (a
     /// Pittman GM9236-class rotor ≈ 7e-6 kg·m² × 19.7² ≈ 2.7e-3). Total ≈ 3.7e-3.
+    #[schemars(range(min = crate::spec::check::range::WHEEL_INERTIA_KG_M2.0, max = crate::spec::check::range::WHEEL_INERTIA_KG_M2.1))]
     pub wheel_inertia_kg_m2: f64,
     /// Encoder ticks per wheel revolution: 500-line encoders, ×4 quadrature, 19.7:1
     /// gearbox ⇒ 39 400 (≈ 76 ticks/mm at the rim; ARCOS's TicksMM for the P2DX).
+    #[schemars(range(min = 1))]
     pub encoder_ticks_per_rev: u32,
 }
 
@@ -109,20 +120,24 @@ pub struct DynamicsSpec {
     pub torque_limit: bool,
     /// Stall torque at the wheel, N·m: a Pittman GM9236-class 12 V motor stalls near
     /// 0.2 N·m; × 19.7 gearbox × ≈ 70 % efficiency ⇒ ≈ 2.8 N·m.
+    #[schemars(extend("exclusiveMinimum" = 0))]
     pub stall_torque_nm: f64,
     /// Wheel speed at which the available torque falls to zero, rad/s (the motor's
     /// no-load speed through the gearbox, ≈ 6000 rpm / 19.7 ≈ 32 rad/s, 2.6 m/s at the
     /// rim). 0 keeps the limit flat.
+    #[schemars(range(min = 0.0))]
     pub no_load_speed_rad_s: f64,
 
     /// Tyres slip: forces from slip velocities inside the friction circle. Off: the
     /// wheels roll without slipping and traction is unlimited.
     pub slip: bool,
     /// Tyre–floor friction coefficient: rubber on vinyl or sealed concrete, 0.6–0.8.
+    #[schemars(range(min = 0.0))]
     pub mu: f64,
     /// Slip stiffness, N per m/s of slip velocity, longitudinal and lateral: the
     /// force-dependent-slip model of ODE/Gazebo (slip = 1/stiffness). 1000 N·s/m gives
     /// 1 cm/s of slip under 10 N of traction.
+    #[schemars(extend("exclusiveMinimum" = 0))]
     pub tyre_stiffness_n_s_per_m: f64,
 
     /// Wheels have spin inertia (`RobotSpec::wheel_inertia_kg_m2`).
@@ -132,55 +147,72 @@ pub struct DynamicsSpec {
     pub accel_limits: bool,
     /// TransAcc = TransDecel = 300 mm/s²: the AROS manual's FLASH defaults (Pioneer 2/3
     /// H8-series manual, "Updating and Reconfiguring AROS").
+    #[schemars(extend("exclusiveMinimum" = 0))]
     pub trans_acc_m_s2: f64,
     /// TransDecel, m/s² (see `trans_acc_m_s2`).
+    #[schemars(extend("exclusiveMinimum" = 0))]
     pub trans_decel_m_s2: f64,
     /// RotAcc = RotDecel = 100 °/s²: the firmware default as Pioneer users' configurations
     /// report it (no vendor table at hand), and the acceleration bound of Martins'
     /// DiffSteer model of the Pioneer.
+    #[schemars(extend("exclusiveMinimum" = 0))]
     pub rot_acc_rad_s2: f64,
     /// RotDecel, rad/s² (see `rot_acc_rad_s2`).
+    #[schemars(extend("exclusiveMinimum" = 0))]
     pub rot_decel_rad_s2: f64,
     /// Top speeds. RotVelMax = 100 °/s: the firmware default as Pioneer users'
     /// configurations and the ROS p2os driver report it, and the turn-rate bound of
     /// Martins' DiffSteer model. TransVelMax = 1500 mm/s: the firmware's default (750 by
     /// the same reports) is below the 800 mm/s the paper drove and the 1.2 m/s of its
     /// catch-up, so its robot had it raised (SETV); the P2DX's rated top speed is 1.6 m/s.
+    #[schemars(extend("exclusiveMinimum" = 0))]
     pub trans_vel_max_m_s: f64,
     /// RotVelMax, rad/s (see `trans_vel_max_m_s`).
+    #[schemars(extend("exclusiveMinimum" = 0))]
     pub rot_vel_max_rad_s: f64,
 
     /// The onboard PID. Off: the wheels turn at exactly the speeds asked of them.
     pub pid: bool,
     /// Servo period, s (must be a whole number of physics ticks). ARCOS servos the
     /// motors every 5 ms (assumed; not in the sources at hand).
+    #[schemars(extend("exclusiveMinimum" = 0))]
     pub pid_period_s: f64,
     /// The firmware gains (Pioneer 3 manual defaults) in firmware units; see
     /// `plant/firmware.rs` for how they map onto torques.
+    #[schemars(range(min = 0.0))]
     pub trans_kp: f64,
     /// TransKv: the translation PID's gain on the speed error (its D term).
+    #[schemars(range(min = 0.0))]
     pub trans_kv: f64,
     /// TransKi: the translation PID's gain on the accumulated position error (its I term).
+    #[schemars(range(min = 0.0))]
     pub trans_ki: f64,
     /// RotKp: the rotation PID's gain on the position error (its P term).
+    #[schemars(range(min = 0.0))]
     pub rot_kp: f64,
     /// RotKv: the rotation PID's gain on the speed error (its D term).
+    #[schemars(range(min = 0.0))]
     pub rot_kv: f64,
     /// RotKi: the rotation PID's gain on the accumulated position error (its I term).
+    #[schemars(range(min = 0.0))]
     pub rot_ki: f64,
     /// PWM counts (of the 500 of full duty) per firmware output unit. Not published:
     /// fitted to Table 1 (README, "Calibration"), 0.016; see `plant/firmware.rs`.
+    #[schemars(extend("exclusiveMinimum" = 0))]
     pub pwm_per_unit: f64,
     /// The firmware's PwmMax: the largest pulse width it drives, counts of 500 (the
     /// default is not in the sources at hand: full duty).
+    #[schemars(extend("exclusiveMinimum" = 0, "maximum" = PWM_FULL_SCALE))]
     pub pwm_max: f64,
     /// The firmware's clamp on each mode's position error, encoder counts. Not
     /// published: fitted to Table 1, 21 counts (0.28 mm of wheel travel); see
     /// `plant/firmware.rs`.
+    #[schemars(range(min = 0.0))]
     pub following_error_limit_counts: f64,
     /// The firmware's clamp on each mode's accumulated position error, counts (not
     /// published). Unset: the I term is held within what the P term can give at the
     /// following-error limit (`plant/firmware.rs`).
+    #[schemars(range(min = 0.0))]
     pub integral_limit_counts: Option<f64>,
 
     /// The motors are voltage-driven: the back-EMF takes its share of the duty. Off: a
@@ -191,9 +223,11 @@ pub struct DynamicsSpec {
     /// Coulomb friction at the wheel, N·m. Estimate: a Pittman GM9236-class motor's
     /// no-load current (≈ 0.25 A) times its torque constant (≈ 0.02 N·m/A), through the
     /// 19.7:1 gearbox, ≈ 0.1 N·m; fitted to Table 1, 0.05 N·m.
+    #[schemars(range(min = 0.0))]
     pub coulomb_friction_nm: f64,
     /// Viscous friction at the wheel, N·m per rad/s (estimate: 2 % of the back-EMF's own
     /// drag, stall torque / no-load speed).
+    #[schemars(range(min = 0.0))]
     pub viscous_friction_nm_s: f64,
 
     /// Commands arrive in the firmware's units: V in whole mm/s, W in whole °/s (the
@@ -209,6 +243,7 @@ pub struct DynamicsSpec {
     /// Rolling resistance of the rear caster.
     pub caster_drag: bool,
     /// Rolling-resistance coefficient of a small hard caster on a hard floor, 0.02–0.05.
+    #[schemars(range(min = 0.0))]
     pub caster_rolling_coeff: f64,
 }
 

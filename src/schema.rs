@@ -58,6 +58,9 @@ pub fn world_with(registry: &Registry) -> Value {
     for (name, schema) in definitions {
         defs.entry(name).or_insert(schema);
     }
+    for schema in defs.values_mut() {
+        one_key_variants_as_properties(schema);
+    }
     if let Some(tracker) = defs
         .get_mut("TrackerFile")
         .and_then(|t| t["properties"].as_object_mut())
@@ -95,6 +98,48 @@ pub fn world_with(registry: &Registry) -> Value {
     root
 }
 
+/// A table that holds exactly one of several keys (an externally tagged enum, such as
+/// `[reference.line]` or `[reference.circle]`) as an object of those keys, at most and at
+/// least one of them, rather than schemars' `oneOf` of one-key objects. The two accept
+/// the same tables; but under `oneOf` a validator can only say that no variant matched,
+/// where under `properties` it names the key, and the field within it, that is wrong.
+fn one_key_variants_as_properties(schema: &mut Value) {
+    let Some(variants) = schema.get("oneOf").and_then(Value::as_array) else {
+        return;
+    };
+    let mut properties = serde_json::Map::new();
+    for variant in variants {
+        let Some(keys) = variant.get("properties").and_then(Value::as_object) else {
+            return;
+        };
+        let one_key = keys.len() == 1
+            && variant.get("additionalProperties") == Some(&Value::Bool(false))
+            && variant
+                .get("required")
+                .and_then(Value::as_array)
+                .map(Vec::len)
+                == Some(1);
+        if !one_key {
+            return;
+        }
+        let (key, inner) = keys.iter().next().expect("one key");
+        let mut inner = inner.clone();
+        if let (Some(text), Some(object)) = (variant.get("description"), inner.as_object_mut()) {
+            object.entry("description").or_insert(text.clone());
+        }
+        properties.insert(key.clone(), inner);
+    }
+    let object = schema
+        .as_object_mut()
+        .expect("a schema with oneOf is an object");
+    object.remove("oneOf");
+    object.insert("type".into(), json!("object"));
+    object.insert("properties".into(), Value::Object(properties));
+    object.insert("additionalProperties".into(), json!(false));
+    object.insert("minProperties".into(), json!(1));
+    object.insert("maxProperties".into(), json!(1));
+}
+
 /// A schema by its generator.
 pub type Generator = fn() -> Value;
 
@@ -103,8 +148,13 @@ pub fn report() -> Value {
     crate::spec::schema::of::<crate::report::RunReport>()
 }
 
+/// The suite's result, as `tracksim check --json` prints it.
+pub fn check() -> Value {
+    crate::spec::schema::of::<crate::study::check::SuiteReport>()
+}
+
 /// Every schema by name, as `tracksim schema NAME` and `schemas/NAME.schema.json` have it.
-pub const ALL: [(&str, Generator); 8] = [
+pub const ALL: [(&str, Generator); 9] = [
     ("world", world),
     ("control", crate::record::control::control_schema),
     ("wheels", crate::record::control::wheels_schema),
@@ -122,4 +172,5 @@ pub const ALL: [(&str, Generator); 8] = [
         crate::control::external::protocol::reply_schema,
     ),
     ("report", report),
+    ("check", check),
 ];

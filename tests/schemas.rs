@@ -248,3 +248,209 @@ fn the_world_schema_refuses_what_the_loader_refuses_by_a_bound_on_one_field() {
         }
     }
 }
+
+/// Every number of `value`, with its path (a table key, or `0` for an array's first item).
+fn numbers(value: &toml::Value, path: &mut Vec<String>, out: &mut Vec<(Vec<String>, toml::Value)>) {
+    match value {
+        toml::Value::Table(table) => {
+            for (key, item) in table {
+                path.push(key.clone());
+                numbers(item, path, out);
+                path.pop();
+            }
+        }
+        toml::Value::Array(items) => {
+            if let Some(first) = items.first() {
+                path.push("0".into());
+                numbers(first, path, out);
+                path.pop();
+            }
+        }
+        toml::Value::Integer(_) | toml::Value::Float(_) => out.push((path.clone(), value.clone())),
+        _ => {}
+    }
+}
+
+/// `world` with the number at `path` replaced by `value`.
+fn with_number(world: &toml::Value, path: &[String], value: toml::Value) -> toml::Value {
+    let mut edited = world.clone();
+    let mut at = &mut edited;
+    for key in path {
+        at = match at {
+            toml::Value::Array(items) => &mut items[key.parse::<usize>().unwrap()],
+            toml::Value::Table(table) => table.get_mut(key).unwrap(),
+            _ => unreachable!("a number has no fields"),
+        };
+    }
+    *at = value;
+    edited
+}
+
+/// The field a refusal names, as a path (`walls[0].thickness` → `walls.0.thickness`), and
+/// whether what it says is a bound on that field alone (a constant it must be above,
+/// below, within or one of), rather than a relation to another field.
+fn refused_by_a_bound(message: &str) -> Option<String> {
+    // file:line:col: field: what it must be
+    let rest = message.splitn(4, ':').nth(3)?.trim_start();
+    let (field, said) = rest.split_once(": ")?;
+    // "at least"/"at most" a number: not "at least one sample time To".
+    let number_after = |prefix: &str| {
+        said.strip_prefix(prefix)
+            .is_some_and(|r| r.starts_with(|c: char| c.is_ascii_digit() || c == '-'))
+    };
+    let bound = number_after("must be at least ")
+        || number_after("must be at most ")
+        || [
+            "must be > ",
+            "must be >= ",
+            "must be in [",
+            "must be in (",
+            "must be a finite number > 0",
+            "must be one of ",
+            "must be within ",
+        ]
+        .iter()
+        .any(|p| said.starts_with(p))
+        || said.ends_with("(< 0)");
+    bound.then(|| field.replace('[', ".").replace(']', ""))
+}
+
+/// The walk of the loader's bounds: every number of every built-in world, resolved on
+/// each plant (so every table a world can have, every default written out), set in turn
+/// to values at and past the usual bounds. Whenever the loader refuses the value by a
+/// bound on that field itself (its message states a constant, `world/limits.rs`'s and
+/// `spec::check::range`'s, for that field), the world schema must refuse it too. What
+/// the loader refuses by relating two fields (a duration in ticks, a rate in whole
+/// ticks, a start that overlaps a wall) is the loader's alone, and is not asked here.
+#[test]
+fn the_world_schema_refuses_every_value_the_loader_refuses_by_a_bound_on_its_field() {
+    use toml::Value::{Float, Integer};
+    let validator = jsonschema::validator_for(&shipped("world")).unwrap();
+    let mut misses = std::collections::BTreeSet::new();
+    let mut asked = 0;
+    for name in tracksim::world::builtin_names() {
+        for plant in ["physics", "kinematic", "identified"] {
+            let text = tracksim::world::builtin_text(name).unwrap();
+            let overrides = tracksim::world::Overrides {
+                plant: Some(plant.parse().unwrap()),
+                ..Default::default()
+            };
+            let world = tracksim::world::parse(name, "w.toml", text)
+                .unwrap()
+                .with_overrides(&overrides)
+                .unwrap();
+            let resolved: toml::Value = toml::from_str(&world.to_toml()).unwrap();
+            let as_json = serde_json::to_value(&resolved).unwrap();
+            let errors: Vec<String> = validator
+                .iter_errors(&as_json)
+                .map(|e| e.to_string())
+                .collect();
+            assert!(
+                errors.is_empty(),
+                "{name} on {plant}, resolved: {errors:#?}"
+            );
+            let mut found = Vec::new();
+            numbers(&resolved, &mut Vec::new(), &mut found);
+            for (path, was) in found {
+                let probes = match was {
+                    toml::Value::Integer(_) => {
+                        vec![Integer(-1), Integer(0), Integer(1), Integer(1_000_000_000)]
+                    }
+                    _ => vec![
+                        Float(-1.0),
+                        Float(0.0),
+                        Float(1e-9),
+                        Float(0.5),
+                        Float(1.5),
+                        Float(1e9),
+                        Float(1e30),
+                    ],
+                };
+                for value in probes {
+                    let edited = with_number(&resolved, &path, value.clone());
+                    let text = toml::to_string(&edited).unwrap();
+                    let Err(refusal) = tracksim::world::parse(name, "w.toml", &text) else {
+                        continue;
+                    };
+                    let refusal = refusal.to_string();
+                    if refused_by_a_bound(&refusal).as_deref() != Some(path.join(".").as_str()) {
+                        continue;
+                    }
+                    asked += 1;
+                    if validator.is_valid(&serde_json::to_value(&edited).unwrap()) {
+                        misses.insert(format!("{} = {value}: {refusal}", path.join(".")));
+                    }
+                }
+            }
+        }
+    }
+    eprintln!("{asked} values refused by a bound on their own field; the schema refused them too");
+    assert!(asked > 300, "only {asked} refusals by a bound were tried");
+    assert!(
+        misses.is_empty(),
+        "{} refused by the loader, not by the schema:\n{}",
+        misses.len(),
+        misses.into_iter().collect::<Vec<_>>().join("\n")
+    );
+}
+
+#[test]
+fn a_typo_inside_a_reference_table_is_reported_at_that_table_and_key() {
+    let validator = jsonschema::validator_for(&shipped("world")).unwrap();
+    let text = tracksim::world::builtin_text("lab").unwrap();
+    let mut world: toml::Value = toml::from_str(text).unwrap();
+    let line = world["reference"]["line"].as_table_mut().unwrap();
+    let vref = line.remove("vref").unwrap();
+    line.insert("vreff".into(), vref);
+    let json = serde_json::to_value(&world).unwrap();
+    let errors: Vec<(String, String)> = validator
+        .iter_errors(&json)
+        .map(|e| (e.instance_path().to_string(), e.to_string()))
+        .collect();
+    // Where an editor puts it: at /reference/line, naming the key, not "none of oneOf".
+    assert!(
+        errors
+            .iter()
+            .any(|(at, what)| at == "/reference/line" && what.contains("vreff")),
+        "{errors:#?}"
+    );
+    assert!(
+        errors.iter().all(|(_, what)| !what.contains("oneOf")),
+        "{errors:#?}"
+    );
+    // Two variants at once are refused, as the loader refuses them.
+    let mut two = serde_json::to_value(toml::from_str::<toml::Value>(text).unwrap()).unwrap();
+    two["reference"]["pose"] =
+        serde_json::json!({"x": 1.0, "y": 1.0, "theta_f": 0.0, "epsilon": 0.01});
+    assert!(!validator.is_valid(&two));
+    let edited = toml::to_string(&serde_json::from_value::<toml::Value>(two).unwrap()).unwrap();
+    assert!(tracksim::world::parse("lab", "lab.toml", &edited).is_err());
+}
+
+#[test]
+fn check_json_is_valid_against_the_check_schema() {
+    let validator = jsonschema::validator_for(&shipped("check")).unwrap();
+    // A suite with a case that passes and one that fails, as CI reads it.
+    let out = common::tracksim(&[
+        "check",
+        "line",
+        "closed_room",
+        "--plant",
+        "kinematic",
+        "--json",
+    ]);
+    assert_eq!(out.status.code(), Some(1));
+    let mut json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let errors: Vec<String> = validator
+        .iter_errors(&json)
+        .map(|e| e.to_string())
+        .collect();
+    assert!(errors.is_empty(), "{errors:#?}");
+    assert_eq!(json["runs"][1]["status"], "fail");
+    // Each case's report is a RunReport: the report schema's bounds hold inside it.
+    json["runs"][0]["report"]["collisions"] = serde_json::json!(-1);
+    assert!(!validator.is_valid(&json));
+    json["runs"][0]["report"]["collisions"] = serde_json::json!(0);
+    json["status"] = serde_json::json!("passed");
+    assert!(!validator.is_valid(&json));
+}

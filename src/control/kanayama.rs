@@ -45,14 +45,19 @@ use serde::{Deserialize, Serialize};
 #[serde(deny_unknown_fields, default)]
 pub struct KanayamaGains {
     /// Kx, s⁻¹.
+    #[schemars(extend("exclusiveMinimum" = 0))]
     pub kx: f64,
     /// Ky, m⁻².
+    #[schemars(extend("exclusiveMinimum" = 0))]
     pub ky: f64,
     /// Kθ, m⁻¹.
+    #[schemars(extend("exclusiveMinimum" = 0))]
     pub ktheta: f64,
     /// |v| bound, m/s.
+    #[schemars(extend("exclusiveMinimum" = 0))]
     pub v_max: f64,
     /// |ω| bound, rad/s.
+    #[schemars(extend("exclusiveMinimum" = 0))]
     pub w_max: f64,
 }
 

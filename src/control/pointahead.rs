@@ -45,10 +45,13 @@ use serde::{Deserialize, Serialize};
 #[serde(deny_unknown_fields, default)]
 pub struct PointAheadGains {
     /// a: how far ahead of the axle the controlled point is, m.
+    #[schemars(extend("exclusiveMinimum" = 0))]
     pub a: f64,
     /// k: the point error's convergence rate below saturation, s⁻¹ (kx = ky).
+    #[schemars(extend("exclusiveMinimum" = 0))]
     pub k: f64,
     /// l: the saturation of the correcting velocity, m/s (lx = ly).
+    #[schemars(extend("exclusiveMinimum" = 0))]
     pub l: f64,
 }
 

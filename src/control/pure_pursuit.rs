@@ -45,12 +45,16 @@ use serde::{Deserialize, Serialize};
 #[serde(deny_unknown_fields, default)]
 pub struct PurePursuitGains {
     /// L: the lookahead distance, m.
+    #[schemars(extend("exclusiveMinimum" = 0))]
     pub lookahead: f64,
     /// ks: the along-track speed gain, s⁻¹.
+    #[schemars(extend("exclusiveMinimum" = 0))]
     pub ks: f64,
     /// v bound, m/s.
+    #[schemars(extend("exclusiveMinimum" = 0))]
     pub v_max: f64,
     /// |ω| bound, rad/s.
+    #[schemars(extend("exclusiveMinimum" = 0))]
     pub w_max: f64,
 }
 

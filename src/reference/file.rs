@@ -24,29 +24,38 @@ pub enum ReferenceFile {
     Line {
         /// Start point A, m.
         #[serde(deserialize_with = "crate::spec::exact::array")]
+        #[schemars(inner(range(min = -crate::spec::check::MAX_COORDINATE_M, max = crate::spec::check::MAX_COORDINATE_M)))]
         a: [f64; 2],
         /// End point B, m.
         #[serde(deserialize_with = "crate::spec::exact::array")]
+        #[schemars(inner(range(min = -crate::spec::check::MAX_COORDINATE_M, max = crate::spec::check::MAX_COORDINATE_M)))]
         b: [f64; 2],
         /// Vref, m/s.
+        #[schemars(range(min = crate::spec::check::range::SPEED_M_S.0, max = crate::spec::check::range::SPEED_M_S.1))]
         vref: f64,
         /// From this time on (s), (xref, yref) stay where they are.
+        #[schemars(range(min = 0.0))]
         freeze_at: Option<f64>,
         /// ε for finishing once the line has stopped, m (see `Reference::stop_epsilon`).
         #[serde(default = "stop_epsilon")]
+        #[schemars(extend("exclusiveMinimum" = 0))]
         epsilon: f64,
     },
     /// A polyline through the points at constant speed; corners are not rounded.
     Waypoints {
         /// At least two, m; no two in a row equal.
         #[serde(deserialize_with = "crate::spec::exact::arrays")]
+        #[schemars(inner(inner(range(min = -crate::spec::check::MAX_COORDINATE_M, max = crate::spec::check::MAX_COORDINATE_M))))]
         points: Vec<[f64; 2]>,
         /// Vref, m/s, along the path.
+        #[schemars(range(min = crate::spec::check::range::SPEED_M_S.0, max = crate::spec::check::range::SPEED_M_S.1))]
         vref: f64,
         /// From this time on (s), (xref, yref) stay where they are.
+        #[schemars(range(min = 0.0))]
         freeze_at: Option<f64>,
         /// ε for finishing once the path has stopped, m.
         #[serde(default = "stop_epsilon")]
+        #[schemars(extend("exclusiveMinimum" = 0))]
         epsilon: f64,
     },
     /// Timed positions from a CSV file of `t, x, y` rows (s, m, m), straight between rows.
@@ -64,16 +73,20 @@ pub enum ReferenceFile {
         samples: Option<Vec<[f64; 3]>>,
         /// ε for finishing once the samples end, m.
         #[serde(default = "stop_epsilon")]
+        #[schemars(extend("exclusiveMinimum" = 0))]
         epsilon: f64,
     },
     /// Round a centre at constant speed (the paper's experiment 1).
     Circle {
         /// Centre, m.
         #[serde(deserialize_with = "crate::spec::exact::array")]
+        #[schemars(inner(range(min = -crate::spec::check::MAX_COORDINATE_M, max = crate::spec::check::MAX_COORDINATE_M)))]
         center: [f64; 2],
         /// Radius, m.
+        #[schemars(range(min = crate::spec::check::range::EXTENT_M.0, max = crate::spec::check::range::EXTENT_M.1))]
         radius: f64,
         /// Vref, m/s.
+        #[schemars(range(min = crate::spec::check::range::SPEED_M_S.0, max = crate::spec::check::range::SPEED_M_S.1))]
         vref: f64,
         /// Polar angle of the first reference point, rad.
         #[serde(default)]
@@ -82,20 +95,25 @@ pub enum ReferenceFile {
         #[serde(default = "ccw")]
         direction: Direction,
         /// From this time on (s), (xref, yref) stay where they are.
+        #[schemars(range(min = 0.0))]
         freeze_at: Option<f64>,
         /// ε for finishing once the circle has frozen, m.
         #[serde(default = "stop_epsilon")]
+        #[schemars(extend("exclusiveMinimum" = 0))]
         epsilon: f64,
     },
     /// A fixed point to reach, then a heading to turn to (PAPER.md step 5).
     Pose {
         /// The point, m.
+        #[schemars(range(min = -crate::spec::check::MAX_COORDINATE_M, max = crate::spec::check::MAX_COORDINATE_M))]
         x: f64,
         /// The point, m.
+        #[schemars(range(min = -crate::spec::check::MAX_COORDINATE_M, max = crate::spec::check::MAX_COORDINATE_M))]
         y: f64,
         /// θf, rad.
         theta_f: f64,
         /// ε, m.
+        #[schemars(extend("exclusiveMinimum" = 0))]
         epsilon: f64,
     },
 }

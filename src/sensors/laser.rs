@@ -40,6 +40,7 @@ pub struct LaserSpec {
     /// Pioneer's top plate near the front; 0.13 m ahead of the axle is an estimate from
     /// the chassis outline.
     #[serde(deserialize_with = "crate::spec::exact::array")]
+    #[schemars(inner(range(min = crate::spec::check::range::OFFSET_M.0, max = crate::spec::check::range::OFFSET_M.1)))]
     pub mount: [f64; 3],
     /// Standard deviation of the range noise, m.
     #[schemars(range(min = 0.0))]

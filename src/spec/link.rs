@@ -42,29 +42,37 @@ pub struct LinkSpec {
     pub mode: LinkMode,
     /// The firmware's SIP cycle, s. Unset: To in chained mode (the firmware is configured
     /// to the controller's period), ARCOS's default 100 ms in timer mode.
+    #[schemars(extend("exclusiveMinimum" = 0))]
     pub sip_cycle_s: Option<f64>,
     /// Serial line speed, bit/s. ARIA connects at 9600 and then switches to the robot
     /// type's `SwitchToBaudRate`, 38400 for a P2DX (`params/p2dx.p`), where the firmware
     /// can (AROS ≥ 1.9, ARCOS). At 9600 a 40-byte SIP takes 41.7 ms and its reply 18.8 ms:
     /// at To = 0.05 s the reply lands after the next SIP has left.
+    #[schemars(extend("enum" = BAUD_RATES))]
     pub baud: u32,
     /// Length of one SIP on the wire, bytes: a standard motor SIP is 30 bytes with no
     /// sonar reading (header, count, type, XPOS … DIGOUT, checksum: the fields ARIA's
     /// `ArRobot::processMotorPacket` reads) plus 3 per new sonar reading; ≈ 40 with the
     /// few readings a 100 ms cycle carries (more with later firmware's extra fields).
+    #[schemars(range(min = 1))]
     pub sip_bytes: u32,
     /// Bytes the host sends per cycle: VEL and RVEL, 9 bytes each.
+    #[schemars(range(min = 1))]
     pub command_bytes: u32,
     /// The host's scheduling jitter: each cycle's command leaves up to this much late
     /// (uniform, seeded), s.
+    #[schemars(range(min = 0.0, max = MAX_LINK_DELAY_S))]
     pub jitter_s: f64,
     /// The host's time from reading the pose to sending the command (the tracker's own
     /// cycle of work), s.
+    #[schemars(range(min = 0.0, max = MAX_LINK_DELAY_S))]
     pub host_compute_s: f64,
     /// Timer mode: the time from the firmware's first SIP to the host's first tick, s.
+    #[schemars(range(min = 0.0))]
     pub timer_phase_s: f64,
     /// Timer mode: how much faster the host's clock runs than the firmware's, parts per
     /// million (two quartz clocks: tens of ppm).
+    #[schemars(range(min = -MAX_CLOCK_DRIFT_PPM, max = MAX_CLOCK_DRIFT_PPM))]
     pub timer_drift_ppm: f64,
 }
 

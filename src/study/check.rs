@@ -519,37 +519,81 @@ fn without_skipped_on_testsuites(xml: String) -> String {
 }
 
 /// The suite's outcome as JSON: each case's id, status and report (or error).
-pub fn json(cases: &[Case], outcomes: &[Outcome]) -> serde_json::Value {
-    let runs: Vec<serde_json::Value> = cases
+pub fn json(cases: &[Case], outcomes: &[Outcome]) -> SuiteReport {
+    let runs = cases
         .iter()
         .zip(outcomes)
-        .map(|(case, outcome)| {
-            let mut v = serde_json::json!({
-                "id": case.id(),
-                "world": case.world.name,
-                "source": case.source,
-                "seed": case.world.seed,
-                "plant": case.world.plant,
-                "tracker": case.world.tracker,
-                "status": status(outcome).to_lowercase(),
-            });
-            match outcome {
-                Outcome::Ran(r) => {
-                    v["report"] = serde_json::to_value(r).expect("a report serialises")
-                }
-                Outcome::Error(e) => v["error"] = e.clone().into(),
-                Outcome::Skipped => {}
-            }
-            v
+        .map(|(case, outcome)| CaseReport {
+            id: case.id(),
+            world: case.world.name.clone(),
+            source: case.source.clone(),
+            seed: case.world.seed,
+            plant: case.world.plant.to_string(),
+            tracker: case.world.tracker.to_string(),
+            status: status(outcome).to_lowercase(),
+            report: match outcome {
+                Outcome::Ran(r) => Some((**r).clone()),
+                _ => None,
+            },
+            error: match outcome {
+                Outcome::Error(e) => Some(e.clone()),
+                _ => None,
+            },
         })
         .collect();
     let passed = outcomes.iter().filter(|o| o.passed()).count();
-    serde_json::json!({
-        "runs": runs,
-        "passed": passed,
-        "total": outcomes.len(),
-        "status": if passed == outcomes.len() { "pass" } else { "fail" },
-    })
+    SuiteReport {
+        runs,
+        passed,
+        total: outcomes.len(),
+        status: if passed == outcomes.len() {
+            "pass"
+        } else {
+            "fail"
+        }
+        .into(),
+    }
+}
+
+/// `check --json`: the suite's result, one object (`tracksim schema check`).
+#[derive(Debug, Clone, serde::Serialize, schemars::JsonSchema)]
+pub struct SuiteReport {
+    /// Each case of the suite, in order.
+    pub runs: Vec<CaseReport>,
+    /// Cases that passed.
+    pub passed: usize,
+    /// Cases in all.
+    pub total: usize,
+    /// `pass` when every case passed, else `fail`.
+    #[schemars(extend("enum" = ["pass", "fail"]))]
+    pub status: String,
+}
+
+/// One case of `check --json`: which world, seed, plant and tracker, and how it ended.
+#[derive(Debug, Clone, serde::Serialize, schemars::JsonSchema)]
+pub struct CaseReport {
+    /// The case's id (`WORLD-sSEED-PLANT-TRACKER`), as the JUnit report names it.
+    pub id: String,
+    /// The world's name.
+    pub world: String,
+    /// Where the world came from: a file, or the built-in name.
+    pub source: String,
+    /// The seed it ran with.
+    pub seed: u64,
+    /// The plant (a registry name).
+    pub plant: String,
+    /// The tracker (a registry name, or a named controller).
+    pub tracker: String,
+    /// `pass`, `fail`, `interrupted`, `error` (the run could not be made, or its
+    /// controller failed) or `skipped`.
+    #[schemars(extend("enum" = ["pass", "fail", "interrupted", "error", "skipped"]))]
+    pub status: String,
+    /// The RunReport, when the case ran.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub report: Option<RunReport>,
+    /// Why the case could not run.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub error: Option<String>,
 }
 
 /// `--seeds`: a comma list (`0,1,5`) or a half-open range `A..B` (`0..4` is 0, 1, 2, 3).

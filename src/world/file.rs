@@ -167,8 +167,10 @@ pub struct MapFile {
 #[serde(deny_unknown_fields)]
 pub struct StartFile {
     /// m.
+    #[schemars(range(min = -crate::spec::check::MAX_COORDINATE_M, max = crate::spec::check::MAX_COORDINATE_M))]
     pub x: f64,
     /// m.
+    #[schemars(range(min = -crate::spec::check::MAX_COORDINATE_M, max = crate::spec::check::MAX_COORDINATE_M))]
     pub y: f64,
     /// rad.
     pub theta: f64,
@@ -302,6 +304,7 @@ pub struct SimFile {
     /// The step of rapier's rigid-body solver (contacts, collisions), s, a whole number
     /// of ticks; the wheel model is sub-stepped at `dt` inside it.
     #[serde(default = "default_rigid_body_dt")]
+    #[schemars(extend("exclusiveMinimum" = 0))]
     pub rigid_body_dt: f64,
 }
 
@@ -327,18 +330,25 @@ impl Default for SimFile {
 #[serde(deny_unknown_fields)]
 pub struct Criteria {
     /// Max sample-instant error after settling, before the reference stops, m.
+    #[schemars(range(min = 0.0))]
     pub max_error_m: Option<f64>,
     /// RMS of the same samples, m.
+    #[schemars(range(min = 0.0))]
     pub rms_error_m: Option<f64>,
     /// Max error between samples over the same interval, m.
+    #[schemars(range(min = 0.0))]
     pub inter_sample_max_error_m: Option<f64>,
     /// Error at the last sample, m.
+    #[schemars(range(min = 0.0))]
     pub final_error_m: Option<f64>,
     /// |θ − θref| at the last sample (θf for a pose target), rad.
+    #[schemars(range(min = 0.0))]
     pub final_heading_error_rad: Option<f64>,
     /// Latest acceptable settle time, s.
+    #[schemars(range(min = 0.0))]
     pub settle_time_s: Option<f64>,
     /// Error at the end of the run, once the reference has frozen, m.
+    #[schemars(range(min = 0.0))]
     pub freeze_final_error_m: Option<f64>,
     /// Most sign changes of V allowed after the freeze (1 = may reverse once).
     pub freeze_max_v_sign_changes: Option<u32>,
@@ -346,8 +356,10 @@ pub struct Criteria {
     pub max_collisions: Option<u32>,
     /// The robot must come within this distance (m) of the reference's end point, by
     /// truth, at some sampling instant.
+    #[schemars(range(min = 0.0))]
     pub goal_tolerance_m: Option<f64>,
     /// The chassis must never come nearer than this to a wall or box, m (by truth).
+    #[schemars(range(min = 0.0))]
     pub min_clearance_m: Option<f64>,
 }
 
@@ -379,14 +391,18 @@ impl Criteria {
 #[serde(deny_unknown_fields, default)]
 pub struct SettleRule {
     /// The last this fraction of the tracking phase is taken as steady state.
+    #[schemars(extend("exclusiveMinimum" = 0, "maximum" = 1))]
     pub tail_fraction: f64,
     /// The steady-state band is this times the steady state's largest error…
+    #[schemars(range(min = 1.0))]
     pub margin: f64,
     /// …but never below this many metres (the exact plant settles to round-off).
+    #[schemars(range(min = 0.0))]
     pub floor_m: f64,
     /// The error must stay inside the band this long, s, for the robot to count as
     /// settled: a robot that starts on the path at rest first falls behind a moving
     /// reference, and that start-up is a transient too.
+    #[schemars(range(min = 0.0))]
     pub hold_s: f64,
 }
 

@@ -20,9 +20,11 @@ use serde::{Deserialize, Serialize};
 pub struct WallSpec {
     /// One end of the wall's centre line, (x, y) in the world frame, m.
     #[serde(deserialize_with = "crate::spec::exact::array")]
+    #[schemars(inner(range(min = -crate::spec::check::MAX_COORDINATE_M, max = crate::spec::check::MAX_COORDINATE_M)))]
     pub from: [f64; 2],
     /// The other end, (x, y) in the world frame, m.
     #[serde(deserialize_with = "crate::spec::exact::array")]
+    #[schemars(inner(range(min = -crate::spec::check::MAX_COORDINATE_M, max = crate::spec::check::MAX_COORDINATE_M)))]
     pub to: [f64; 2],
     /// The wall's thickness, m; each end is capped by half of it.
     #[serde(default = "default_thickness")]
@@ -40,9 +42,11 @@ fn default_thickness() -> f64 {
 pub struct BoxSpec {
     /// The box's centre, (x, y) in the world frame, m.
     #[serde(deserialize_with = "crate::spec::exact::array")]
+    #[schemars(inner(range(min = -crate::spec::check::MAX_COORDINATE_M, max = crate::spec::check::MAX_COORDINATE_M)))]
     pub center: [f64; 2],
     /// Side lengths along the box's own x and y, m.
     #[serde(deserialize_with = "crate::spec::exact::array")]
+    #[schemars(inner(range(min = crate::spec::check::range::EXTENT_M.0, max = crate::spec::check::range::EXTENT_M.1)))]
     pub size: [f64; 2],
     /// The box's heading: its x axis from the world's, rad.
     #[serde(default)]
@@ -52,9 +56,11 @@ pub struct BoxSpec {
     pub movable: bool,
     /// Mass of a movable box, kg.
     #[serde(default = "default_box_mass")]
+    #[schemars(range(min = crate::spec::check::range::BOX_MASS_KG.0, max = crate::spec::check::range::BOX_MASS_KG.1))]
     pub mass_kg: f64,
     /// Friction coefficient, against the robot and (movable boxes) the floor.
     #[serde(default = "default_box_friction")]
+    #[schemars(range(min = 0.0))]
     pub friction: f64,
 }
 
