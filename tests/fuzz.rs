@@ -75,6 +75,9 @@ const NASTY: &[&str] = &[
     "1e-9",
     "3601",
     "1000000",
+    // Past a link delay's bound (10 s) but within a world's duration: as a To, the
+    // chained link's SIP cycle (a refusal that once named `link.sip_cycle_s`, unwritten).
+    "12",
 ];
 
 #[derive(Debug, Clone)]
@@ -177,6 +180,13 @@ proptest! {
                 prop_assert!(message.starts_with(&path.display().to_string()), "{message}");
                 prop_assert!(!message.contains('\n'), "{message}");
                 prop_assert!(message.len() > path.display().to_string().len() + 4, "{message}");
+                // A world that was read is refused at a line:column: `w.toml:12:5: …`.
+                let after = &message[path.display().to_string().len()..];
+                let mut parts = after.splitn(4, ':');
+                let at = (parts.next(), parts.next(), parts.next());
+                let positioned = matches!(at, (Some(""), Some(l), Some(c))
+                    if l.parse::<u32>().is_ok() && c.parse::<u32>().is_ok());
+                prop_assert!(positioned, "{name} {edit:?}: no position: {message}");
             }
             Ok(w) if w.duration() / w.dt() <= RUN_TICKS => {
                 count(1);
@@ -261,4 +271,51 @@ proptest! {
         let replayed = std::panic::catch_unwind(|| tracksim::replay::load(&path).map(|_| ()));
         prop_assert!(replayed.is_ok(), "{edit:?}: replay panicked");
     }
+}
+
+/// Every refusal of a world that was read carries a line:column, over every edit of the
+/// number, line-drop and line-repeat kinds, of every built-in world, exhaustively (not
+/// sampled): each number replaced by each nasty value, each line dropped, each repeated.
+#[test]
+fn every_refusal_of_a_world_that_was_read_has_a_position() {
+    let dir = common::scratch("fuzz", "positions");
+    let path = dir.join("w.toml");
+    let prefix = path.display().to_string();
+    let (mut refused, mut unplaced) = (0, Vec::new());
+    for (name, _) in world::BUILTINS {
+        let text = world::builtin_text(name).unwrap();
+        let numbers = text.matches(|c: char| c.is_ascii_digit()).count();
+        let lines = text.lines().count();
+        let mut edits: Vec<WorldEdit> = Vec::new();
+        for k in 0..numbers {
+            edits.extend((0..NASTY.len()).map(|v| WorldEdit::Number(k, v)));
+        }
+        edits.extend((0..lines).map(WorldEdit::DropLine));
+        edits.extend((0..lines).map(WorldEdit::DupLine));
+        for edit in edits {
+            std::fs::write(&path, apply(text, &edit)).unwrap();
+            let Err(e) = world::load(path.to_str().unwrap()) else {
+                continue;
+            };
+            refused += 1;
+            let message = e.to_string();
+            let mut parts = message[prefix.len()..].splitn(4, ':');
+            let positioned = matches!((parts.next(), parts.next(), parts.next()),
+                (Some(""), Some(l), Some(c)) if l.parse::<u32>().is_ok() && c.parse::<u32>().is_ok());
+            if !positioned {
+                unplaced.push(format!("{name} {edit:?}: {message}"));
+            }
+        }
+    }
+    eprintln!("{refused} refusals, each at a line:column");
+    assert!(refused > 1000, "only {refused} refusals");
+    unplaced.sort();
+    unplaced.dedup();
+    assert!(
+        unplaced.is_empty(),
+        "{} of {refused} refusals without a position:\n{}",
+        unplaced.len(),
+        unplaced.join("\n")
+    );
+    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -322,3 +322,161 @@ fn a_navigation_summary_leads_with_its_criteria_and_labels_the_detour() {
         "{out}"
     );
 }
+
+/// `tracksim ARGS`, killed if it takes longer than `limit` (a hang fails the test, rather
+/// than hanging it): its exit code and stderr.
+fn within(limit: Duration, args: &[&str]) -> (Option<i32>, String) {
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_tracksim"))
+        .args(args)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let started = Instant::now();
+    loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            let mut err = String::new();
+            std::io::Read::read_to_string(&mut child.stderr.take().unwrap(), &mut err).unwrap();
+            return (status.code(), err);
+        }
+        if started.elapsed() > limit {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("tracksim {args:?} still running after {limit:?}: killed");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+/// `line` with its reference read from the CSV `file`, or with the map `yaml`.
+fn naming(name: &str, table: &str) -> PathBuf {
+    world(name, "line", |t| {
+        let reference = "[reference.line]\na = [-2.0, -5.0]\nb = [4.75, 3.25]\nvref = 0.37";
+        assert!(t.contains(reference));
+        if table.starts_with("[reference.csv]") {
+            t.replace(reference, table)
+        } else {
+            format!("{t}\n{table}\n")
+        }
+    })
+}
+
+#[test]
+fn a_fifo_or_a_device_named_by_a_world_is_refused_at_its_field_not_read() {
+    let fifo_dir = scratch("hardening", "named_fifo");
+    let fifo = fifo_dir.join("pipe");
+    let made = std::process::Command::new("mkfifo").arg(&fifo).status();
+    assert!(made.is_ok_and(|s| s.success()));
+    let fifo = fifo.display().to_string();
+    for (name, table, field, says) in [
+        (
+            "csv_fifo",
+            format!("[reference.csv]\nfile = \"{fifo}\""),
+            "reference.csv.file",
+            "is a FIFO",
+        ),
+        (
+            "csv_zero",
+            "[reference.csv]\nfile = \"/dev/zero\"".into(),
+            "reference.csv.file",
+            "is a character device",
+        ),
+        (
+            "csv_empty",
+            "[reference.csv]\nfile = \"\"".into(),
+            "reference.csv.file",
+            "must name a file, got an empty name",
+        ),
+        (
+            "map_fifo",
+            format!("[map]\nyaml = \"{fifo}\""),
+            "map.yaml",
+            "is a FIFO",
+        ),
+        (
+            "map_urandom",
+            "[map]\nyaml = \"/dev/urandom\"".into(),
+            "map.yaml",
+            "is a character device",
+        ),
+    ] {
+        let path = naming(name, &table);
+        let (code, err) = within(
+            Duration::from_secs(20),
+            &["run", path.to_str().unwrap(), "--no-log"],
+        );
+        assert_eq!(code, Some(2), "{name}: {err}");
+        // At the field's line:column: `…/csv_fifo.toml:10:8: reference.csv.file: …`.
+        let at = format!("{}:", path.display());
+        let rest = err
+            .trim_end()
+            .strip_prefix("error: ")
+            .unwrap_or(&err)
+            .strip_prefix(&at)
+            .unwrap_or("");
+        let mut parts = rest.splitn(3, ':');
+        assert!(
+            parts.next().is_some_and(|l| l.parse::<u32>().is_ok()),
+            "{name}: {err}"
+        );
+        assert!(
+            parts.next().is_some_and(|c| c.parse::<u32>().is_ok()),
+            "{name}: {err}"
+        );
+        assert!(
+            err.contains(&format!(": {field}: ")) && err.contains(says),
+            "{name}: {err}"
+        );
+    }
+    // A CSV past the size bound of world/limits.rs is refused at its field, unread.
+    let big = fifo_dir.join("big.csv");
+    let file = std::fs::File::create(&big).unwrap();
+    file.set_len(tracksim::world::limits::MAX_CSV_BYTES + 1)
+        .unwrap();
+    let path = naming(
+        "csv_big",
+        &format!("[reference.csv]\nfile = \"{}\"", big.display()),
+    );
+    let (code, err) = within(
+        Duration::from_secs(20),
+        &["run", path.to_str().unwrap(), "--no-log"],
+    );
+    assert_eq!(code, Some(2), "{err}");
+    assert!(
+        err.contains(": reference.csv.file: ") && err.contains("at most"),
+        "{err}"
+    );
+}
+
+#[test]
+fn a_to_past_the_chained_links_bound_names_tracker_to_where_it_is_written() {
+    // The chained link's SIP cycle is To; 12 s is past a link delay's bound (10 s). The
+    // refusal named `link.sip_cycle_s`, which the file does not have, with no position.
+    let path = world("to_12", "line", |t| {
+        t.replace("to = 0.1", "to = 12.0")
+            .replace("duration = 32.0", "duration = 40.0")
+    });
+    let text = std::fs::read_to_string(&path).unwrap();
+    let line = text
+        .lines()
+        .position(|l| l.starts_with("to = 12.0"))
+        .unwrap()
+        + 1;
+    let (code, err) = within(
+        Duration::from_secs(20),
+        &[
+            "run",
+            path.to_str().unwrap(),
+            "--no-log",
+            "--plant",
+            "physics",
+        ],
+    );
+    assert_eq!(code, Some(2), "{err}");
+    assert!(
+        err.contains(&format!("{}:{line}:", path.display())),
+        "{err}"
+    );
+    assert!(err.contains(": tracker.to: must be at most 10 s"), "{err}");
+    assert!(!err.contains("sip_cycle_s"), "{err}");
+}

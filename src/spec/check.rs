@@ -15,6 +15,9 @@ pub struct SpecError {
     pub field: String,
     /// What is wrong and what it must be.
     pub message: String,
+    /// The field is the world's own (`tracker.to`), not the spec's: where a value the
+    /// spec derives from another table is wrong, the error names what the user wrote.
+    pub in_world: bool,
 }
 
 impl SpecError {
@@ -23,12 +26,25 @@ impl SpecError {
         Self {
             field: field.into(),
             message: message.into(),
+            in_world: false,
+        }
+    }
+
+    /// An error of the world's own `field` (`tracker.to`), which [`SpecError::under`]
+    /// leaves as it is: for a spec's value that it takes from another table.
+    pub fn of_world(field: impl Into<String>, message: impl Into<String>) -> Self {
+        Self {
+            in_world: true,
+            ..Self::new(field, message)
         }
     }
 
     /// The same error seen from the table that holds the spec: `beams` under `laser` is
     /// `laser.beams`; an error of the whole spec (no field) becomes the table's.
     pub fn under(self, table: &str) -> Self {
+        if self.in_world {
+            return self;
+        }
         let field = if self.field.is_empty() {
             table.to_string()
         } else if self.field.starts_with('[') {

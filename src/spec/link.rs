@@ -213,7 +213,22 @@ impl LinkSpec {
         }
         let sip_cycle_s = self.sip_cycle(to)?;
         self.check_wire(sip_cycle_s, to)?;
-        let sip_ticks = nearest_ticks("sip_cycle_s", sip_cycle_s, dt)?;
+        // In chained mode with no cycle set, the SIP cycle is To: a bound on it is a
+        // bound on tracker.to, said so.
+        let from_to = self.mode == LinkMode::Chained && self.sip_cycle_s.is_none();
+        let sip_ticks = nearest_ticks("sip_cycle_s", sip_cycle_s, dt).map_err(|e| {
+            if from_to {
+                SpecError::of_world(
+                    "tracker.to",
+                    format!(
+                        "must be at most {MAX_LINK_DELAY_S} s with a chained link, whose SIP \
+                         cycle is To, got {sip_cycle_s}"
+                    ),
+                )
+            } else {
+                e
+            }
+        })?;
         if sip_ticks == 0 {
             return Err(SpecError::new(
                 "sip_cycle_s",

@@ -30,6 +30,16 @@ pub const MAX_BODIES: usize = 25_000;
 /// Cells of the obstacle map's grid a log stores (its bounding box: 2 000 × 2 000 cells,
 /// 100 m square at 5 cm). A larger map is still used by the avoider, but not logged.
 pub const MAX_GRID_CELLS: usize = 4_000_000;
+/// The largest world file read, bytes: 16 MiB (the lab is 1.5 kB).
+pub const MAX_WORLD_BYTES: u64 = 16 << 20;
+/// The largest CSV reference read, bytes: 64 MiB, five times [`MAX_SAMPLES`] rows of three
+/// 20-digit numbers.
+pub const MAX_CSV_BYTES: u64 = 64 << 20;
+/// The largest map YAML read, bytes: 1 MiB (map_server's are a few hundred bytes).
+pub const MAX_MAP_YAML_BYTES: u64 = 1 << 20;
+/// The largest map image read, bytes: 256 MiB, more than a PGM of
+/// [`super::occupancy::MAX_MAP_PIXELS`] pixels takes at 8 bits (100 MB) or 16 (200 MB).
+pub const MAX_MAP_IMAGE_BYTES: u64 = 256 << 20;
 /// How far from the origin anything may be, m: 100 km.
 pub use crate::spec::check::MAX_COORDINATE_M;
 

@@ -22,10 +22,13 @@ const TRACKER_KEYS: [&str; 6] = ["kind", "kx", "ky", "ktheta", "to", "pose_sourc
 pub(super) fn load(loader: &Loader, name_or_path: &str) -> Result<World, WorldError> {
     let path = Path::new(name_or_path);
     if path.is_file() {
-        let bytes = std::fs::read(path).map_err(|source| WorldError::Read {
-            path: path.to_owned(),
-            source,
-        })?;
+        let bytes =
+            super::named_file::read_bounded(path, super::limits::MAX_WORLD_BYTES).map_err(|e| {
+                WorldError::Read {
+                    path: path.to_owned(),
+                    source: e.into_io(),
+                }
+            })?;
         let text = utf8(path, bytes)?;
         let name = path
             .file_stem()
@@ -342,13 +345,15 @@ fn read_named_files(
         ..
     } = &mut file.reference
     {
+        let field = |message: String| source.at_field("reference.csv.file".into(), message);
+        if csv.is_empty() {
+            return Err(field(super::named_file::NamedFileError::Empty.to_string()));
+        }
         let path = base.join(&*csv);
-        let text = std::fs::read_to_string(&path).map_err(|e| {
-            source.at_field(
-                "reference.csv.file".into(),
-                format!("cannot read {}: {e}", path.display()),
-            )
-        })?;
+        let bytes = super::named_file::read_bounded(&path, super::limits::MAX_CSV_BYTES)
+            .map_err(|e| field(e.to_string()))?;
+        let text = String::from_utf8(bytes)
+            .map_err(|e| field(format!("{}: not UTF-8 text: {e}", path.display())))?;
         let rows = crate::reference::csv::parse(&path, &text).map_err(|e| {
             WorldError::Bad(FieldError {
                 origin: e.path.clone(),
@@ -370,6 +375,10 @@ fn read_map(
     source: &Source<'_>,
     base: &Path,
 ) -> Result<occupancy::MapRects, WorldError> {
+    if map.yaml.is_empty() {
+        let empty = super::named_file::NamedFileError::Empty.to_string();
+        return Err(source.at_field("map.yaml".into(), empty));
+    }
     occupancy::load(&base.join(&map.yaml))
         .map_err(|e| source.at_field("map.yaml".into(), e.to_string()))
 }

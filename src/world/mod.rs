@@ -17,6 +17,7 @@ pub mod file;
 pub mod geometry;
 pub mod limits;
 mod load;
+pub mod named_file;
 pub mod occupancy;
 mod span;
 

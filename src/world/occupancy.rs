@@ -106,6 +106,9 @@ pub const MAX_MAP_RECTS: usize = 20_000;
 /// Why a map cannot be loaded.
 #[derive(Debug, thiserror::Error)]
 pub enum MapError {
+    /// The YAML or its image is not a regular file, is too large, or cannot be read.
+    #[error("{0}")]
+    File(#[from] super::named_file::NamedFileError),
     /// The YAML or its image cannot be read or decoded.
     #[error("{path}: {message}")]
     Read {
@@ -141,9 +144,12 @@ pub enum MapError {
 /// Reads `yaml` and its image and merges the occupied cells.
 pub fn load(yaml: &Path) -> Result<MapRects, MapError> {
     let path = yaml.display().to_string();
-    let text = std::fs::read_to_string(yaml).map_err(|e| MapError::Read {
-        path: path.clone(),
-        message: e.to_string(),
+    let read = |at: &Path, max| super::named_file::read_bounded(at, max).map_err(MapError::File);
+    let text = String::from_utf8(read(yaml, super::limits::MAX_MAP_YAML_BYTES)?).map_err(|e| {
+        MapError::Read {
+            path: path.clone(),
+            message: format!("not UTF-8 text: {e}"),
+        }
     })?;
     let spec: MapYaml = serde_saphyr::from_str(&text).map_err(|e| {
         let (line, column) = e.location().map_or((1, 1), |l| (l.line(), l.column()));
@@ -198,8 +204,9 @@ pub fn load(yaml: &Path) -> Result<MapRects, MapError> {
         ));
     }
     let image_path = yaml.parent().unwrap_or(Path::new(".")).join(&spec.image);
-    let image = image::ImageReader::open(&image_path)
-        .and_then(|r| r.with_guessed_format())
+    let bytes = read(&image_path, super::limits::MAX_MAP_IMAGE_BYTES)?;
+    let image = image::ImageReader::new(std::io::Cursor::new(&bytes))
+        .with_guessed_format()
         .map_err(|e| MapError::Read {
             path: image_path.display().to_string(),
             message: e.to_string(),
@@ -214,8 +221,8 @@ pub fn load(yaml: &Path) -> Result<MapRects, MapError> {
             format!("{w} × {h} pixels; at most {MAX_MAP_PIXELS}"),
         ));
     }
-    let grey = image::ImageReader::open(&image_path)
-        .and_then(|r| r.with_guessed_format())
+    let grey = image::ImageReader::new(std::io::Cursor::new(&bytes))
+        .with_guessed_format()
         .map_err(|e| e.to_string())
         .and_then(|r| r.decode().map_err(|e| e.to_string()))
         .map_err(|message| MapError::Read {
