@@ -33,6 +33,7 @@ pub mod figure;
 pub mod map;
 pub mod metrics;
 pub mod names;
+pub mod output;
 pub mod page;
 pub mod plant;
 pub mod pose;

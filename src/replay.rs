@@ -278,7 +278,7 @@ impl Replay {
             }
             let text = csv_of(&rows);
             let path = dir.join(file);
-            std::fs::write(&path, text).map_err(werr(&path))?;
+            crate::output::write_whole(&path, text).map_err(werr(&path))?;
             written.push(path.display().to_string());
         }
         Ok(written)

@@ -86,11 +86,12 @@ pub(crate) fn calibrate(args: CalibrateArgs, context: &super::Context) -> Result
     if let Some(dir) = args.out.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     }
-    std::fs::write(&args.out, fitted.toml_fragment())
+    crate::output::write_whole(&args.out, fitted.toml_fragment())
         .with_context(|| format!("writing {}", args.out.display()))?;
     let tables = calibrate::markdown(&fitted);
     let md = args.out.with_file_name("calibration.md");
-    std::fs::write(&md, &tables).with_context(|| format!("writing {}", md.display()))?;
+    crate::output::write_whole(&md, &tables)
+        .with_context(|| format!("writing {}", md.display()))?;
     let mut out = std::io::stdout().lock();
     if args.json {
         writeln!(out, "{}", serde_json::to_string_pretty(&fitted)?)?;

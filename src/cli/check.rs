@@ -71,9 +71,11 @@ pub(crate) fn check(args: CheckArgs, context: &super::Context) -> Result<Outcome
         check::SuiteError::World(w) => anyhow::Error::new(w),
         other => BadInput(other.to_string()).into(),
     })?;
-    // Outputs claimed before any run: a --junit that cannot be written is found now.
+    // Outputs checked before any run: a --junit that cannot be written is found now,
+    // and the previous report is kept until the new one is whole.
     if let Some(junit) = &args.junit {
-        std::fs::write(junit, "").with_context(|| format!("writing {}", junit.display()))?;
+        crate::output::check_writable(junit)
+            .with_context(|| format!("writing {}", junit.display()))?;
     }
     if let Some(dir) = &args.logs {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
@@ -98,7 +100,7 @@ pub(crate) fn check(args: CheckArgs, context: &super::Context) -> Result<Outcome
     })?;
     bar.finish();
     if let Some(junit) = &args.junit {
-        std::fs::write(junit, check::junit(&cases, &outcomes, &ran))
+        crate::output::write_whole(junit, check::junit(&cases, &outcomes, &ran))
             .with_context(|| format!("writing {}", junit.display()))?;
     }
     let text = if args.json {

@@ -80,7 +80,7 @@ pub fn write(drawn: &[Drawn], dir: &Path, formats: &[Format]) -> Result<Vec<Path
             let bytes = format
                 .export(&d.svg)
                 .map_err(|e| failed(&path, e.to_string()))?;
-            std::fs::write(&path, bytes).map_err(|e| failed(&path, e.to_string()))?;
+            crate::output::write_whole(&path, bytes).map_err(|e| failed(&path, e.to_string()))?;
             files.push(path);
         }
     }

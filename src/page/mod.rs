@@ -66,7 +66,7 @@ fn write_page(
     page: &str,
 ) -> Result<std::path::PathBuf, crate::figure::FigureError> {
     let path = dir.join(REPORT);
-    std::fs::write(&path, page).map_err(|e| crate::figure::FigureError {
+    crate::output::write_whole(&path, page).map_err(|e| crate::figure::FigureError {
         action: "writing",
         path: path.display().to_string(),
         reason: e.to_string(),

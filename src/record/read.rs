@@ -482,9 +482,27 @@ fn keep(out: &mut LogContents, record: Record<'_>) {
     }
 }
 
-/// Writes what `contents` holds into a new, valid MCAP file at `out`.
+/// Writes what `contents` holds into a new, valid MCAP file at `out`, through
+/// `out.part` ([`crate::output`]): a recovery that fails (a full disk) leaves nothing
+/// under `out`, so it can be tried again.
 pub fn recover(contents: &LogContents, out: &Path) -> Result<(), mcap::McapError> {
-    let file = std::io::BufWriter::new(std::fs::File::create(out)?);
+    let mut failure = None;
+    let written = crate::output::write_with(out, |file| {
+        recover_onto(contents, file).map_err(|e| {
+            let io = std::io::Error::other(e.to_string());
+            failure = Some(e);
+            io
+        })
+    });
+    match (written, failure) {
+        (Ok(()), _) => Ok(()),
+        (Err(_), Some(e)) => Err(e),
+        (Err(e), None) => Err(e.into()),
+    }
+}
+
+fn recover_onto(contents: &LogContents, file: &mut std::fs::File) -> Result<(), mcap::McapError> {
+    let file = std::io::BufWriter::new(file);
     let mut w = mcap::WriteOptions::new()
         .compression(Some(mcap::Compression::Zstd))
         .library(format!(
@@ -523,5 +541,7 @@ pub fn recover(contents: &LogContents, out: &Path) -> Result<(), mcap::McapError
         }
     }
     w.finish()?;
+    // The buffer flushed here, so that a write error is this function's, not lost.
+    w.into_inner().into_inner().map_err(|e| e.into_error())?;
     Ok(())
 }

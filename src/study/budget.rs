@@ -93,7 +93,7 @@ pub fn run<B: Bar>(
         )?;
         budget.tables.push((name, rows));
     }
-    std::fs::write(out.join(BUDGET_FILE), budget.markdown())?;
+    crate::output::write_whole(&out.join(BUDGET_FILE), budget.markdown())?;
     Ok(budget)
 }
 

@@ -646,8 +646,8 @@ pub fn write_tables_of(
 ) -> std::io::Result<Vec<Row>> {
     let rows = table(results, registry);
     std::fs::create_dir_all(out)?;
-    std::fs::write(out.join("table.md"), markdown(&rows))?;
-    std::fs::write(out.join("table.csv"), csv(&rows))?;
+    crate::output::write_whole(&out.join("table.md"), markdown(&rows))?;
+    crate::output::write_whole(&out.join("table.csv"), csv(&rows))?;
     Ok(rows)
 }
 

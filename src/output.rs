@@ -1,0 +1,78 @@
+//! Outputs written whole or not at all: each file (a JUnit report, a table, a figure, a
+//! report page, a recovered log, a calibration) is written to `<name>.part`, synced, and
+//! renamed over `<name>`. A kill or a full disk leaves the previous file, or none, under
+//! the final name, never a truncated one; a `.part` left by a killed run is written over
+//! by the next.
+//!
+//! The logs of runs have their own, stricter scheme ([`crate::record::LogFile`]): a
+//! recording is precious, an output is made again from its inputs.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// `name` → `name.part`.
+pub fn part_of(path: &Path) -> PathBuf {
+    let mut name = path.as_os_str().to_owned();
+    name.push(".part");
+    PathBuf::from(name)
+}
+
+/// Writes `bytes` as `path`, through `path.part`; on an error the `.part` is removed and
+/// `path` is as it was.
+pub fn write_whole(path: &Path, bytes: impl AsRef<[u8]>) -> std::io::Result<()> {
+    write_with(path, |file| file.write_all(bytes.as_ref()))
+}
+
+/// Writes `path` by `write` onto its `.part`, then syncs and renames it; on an error the
+/// `.part` is removed and `path` is as it was.
+pub fn write_with(
+    path: &Path,
+    write: impl FnOnce(&mut std::fs::File) -> std::io::Result<()>,
+) -> std::io::Result<()> {
+    let part = part_of(path);
+    let written = std::fs::File::create(&part).and_then(|mut file| {
+        write(&mut file)?;
+        file.sync_all()
+    });
+    match written.and_then(|()| std::fs::rename(&part, path)) {
+        Ok(()) => Ok(()),
+        Err(e) => {
+            let _ = std::fs::remove_file(&part);
+            Err(e)
+        }
+    }
+}
+
+/// Whether `path` could be written, found before the work that makes it: its `.part`
+/// made and removed. `path` itself is not touched.
+pub fn check_writable(path: &Path) -> std::io::Result<()> {
+    let part = part_of(path);
+    std::fs::File::create(&part)?;
+    std::fs::remove_file(&part)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_failed_write_leaves_the_previous_file_and_no_part() {
+        let dir = std::env::temp_dir().join(format!("tracksim-output-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("report.xml");
+        write_whole(&path, "first").unwrap();
+        let failed = write_with(&path, |file| {
+            file.write_all(b"half")?;
+            Err(std::io::Error::other("the disk is full"))
+        });
+        assert!(failed.is_err());
+        assert_eq!(std::fs::read_to_string(&path).unwrap(), "first");
+        assert!(!part_of(&path).exists());
+        check_writable(&path).unwrap();
+        assert_eq!(std::fs::read_to_string(&path).unwrap(), "first");
+        write_whole(&path, "second").unwrap();
+        assert_eq!(std::fs::read_to_string(&path).unwrap(), "second");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}
