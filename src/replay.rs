@@ -99,6 +99,40 @@ pub struct Replay {
     pub outcome: RunOutcome,
 }
 
+/// What is lost from the damaged log `contents`.
+fn damage_report(contents: &LogContents) -> crate::report::DamageReport {
+    use crate::record::read::Damage;
+    let found = contents
+        .damage
+        .iter()
+        .map(|d| {
+            let (kind, at_byte) = match d {
+                Damage::NotMcap => ("not_mcap", 0),
+                Damage::Truncated { at_byte } => ("truncated", *at_byte),
+                Damage::Corrupt { at_byte, .. } => ("corrupt", *at_byte),
+                Damage::TrailingData { at_byte, .. } => ("trailing_data", *at_byte),
+            };
+            crate::report::DamageFound {
+                kind,
+                at_byte,
+                what: d.to_string(),
+            }
+        })
+        .collect();
+    let read = contents.messages.len() as u64;
+    crate::report::DamageReport {
+        found,
+        chunks_read: contents.chunks_read,
+        chunks_lost: contents
+            .stated
+            .map(|(_, chunks)| chunks.saturating_sub(contents.chunks_read)),
+        messages_read: read,
+        messages_lost: contents
+            .stated
+            .map(|(messages, _)| messages.saturating_sub(read)),
+    }
+}
+
 fn secs(ns: u64) -> f64 {
     ns as f64 * 1e-9
 }
@@ -117,6 +151,13 @@ pub fn load_with(
     path: &Path,
     registry: &std::sync::Arc<crate::registry::Registry>,
 ) -> Result<Replay, ReplayError> {
+    let (p, contents) = read(path)?;
+    judge_contents(&p, contents, registry)
+}
+
+/// What is readable of the log at `path` (a file, or a bag directory's one MCAP), whether
+/// or not it is a tracksim run's: what `--recover` writes. Returns the file's name too.
+pub fn read(path: &Path) -> Result<(String, LogContents), ReplayError> {
     // A rosbag2 bag directory is read through the one MCAP it holds.
     let path =
         &crate::record::bag_dir::log_in(path).map_err(|e| ReplayError::Bag(e.to_string()))?;
@@ -129,7 +170,16 @@ pub fn load_with(
         path: p.clone(),
         source,
     })?;
-    from_contents(&p, contents, registry)
+    Ok((p, contents))
+}
+
+/// The replay of `contents`, read from the log named `p`.
+pub fn judge_contents(
+    p: &str,
+    contents: LogContents,
+    registry: &std::sync::Arc<crate::registry::Registry>,
+) -> Result<Replay, ReplayError> {
+    from_contents(p, contents, registry)
 }
 
 /// A telemetry message of `topic`, decoded from its JSON.
@@ -156,7 +206,7 @@ fn from_contents(
     contents: LogContents,
     registry: &std::sync::Arc<crate::registry::Registry>,
 ) -> Result<Replay, ReplayError> {
-    let Some(meta) = contents.metadata("tracksim") else {
+    let Some(meta) = contents.run_metadata().map(std::borrow::Cow::into_owned) else {
         return Err(match contents.damage_text() {
             Some(damage) => ReplayError::Unreadable {
                 path: p.into(),
@@ -223,6 +273,11 @@ fn from_contents(
     };
     let mut outcome = judge(&world, trace, 0.0);
     outcome.report.log = Some(p.to_string());
+    // A damaged log's report is of what is intact, and says so in its status.
+    if contents.is_damaged() {
+        outcome.report.status = crate::report::Status::Damaged;
+        outcome.report.damage = Some(damage_report(&contents));
+    }
     Ok(Replay {
         contents,
         world,

@@ -18,6 +18,35 @@ pub enum Status {
     /// The tracker's fault: an external controller that would not start, exited, replied
     /// nonsense or too late (`controller_fault` says which). Its log is complete up to then.
     Error,
+    /// Only of a replay: the log is damaged, and the report is of what is intact in it
+    /// (`damage` says what is lost).
+    Damaged,
+}
+
+/// What is lost from a damaged log, in a replay's report.
+#[derive(Debug, Clone, PartialEq, Serialize, schemars::JsonSchema)]
+pub struct DamageReport {
+    /// Each thing wrong with the file, in file order.
+    pub found: Vec<DamageFound>,
+    /// Chunks read whole (their CRC held).
+    pub chunks_read: u64,
+    /// Chunks lost, by the summary's count; null where the summary is lost too.
+    pub chunks_lost: Option<u64>,
+    /// Messages read.
+    pub messages_read: u64,
+    /// Messages lost, by the summary's count; null where the summary is lost too.
+    pub messages_lost: Option<u64>,
+}
+
+/// One thing wrong with a log file.
+#[derive(Debug, Clone, PartialEq, Serialize, schemars::JsonSchema)]
+pub struct DamageFound {
+    /// `not_mcap`, `truncated`, `corrupt` or `trailing_data`.
+    pub kind: &'static str,
+    /// Where in the file, bytes from its start.
+    pub at_byte: u64,
+    /// What it is, in words.
+    pub what: String,
 }
 
 /// Which side of its limit a criterion's value must be.
@@ -118,6 +147,9 @@ pub struct RunReport {
     /// received, its last lines of stderr.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub controller_fault: Option<String>,
+    /// Only of a replay of a damaged log: what is lost (`status` is then `damaged`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub damage: Option<DamageReport>,
 }
 
 fn check(name: &'static str, limit: Option<f64>, value: Option<f64>) -> Option<Verdict> {
@@ -291,6 +323,7 @@ impl Status {
             Status::Fail => "FAIL",
             Status::Interrupted => "INTERRUPTED",
             Status::Error => "ERROR (the controller's fault)",
+            Status::Damaged => "DAMAGED (a report of what is intact)",
         }
     }
 }

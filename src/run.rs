@@ -281,6 +281,7 @@ fn judge_measured(
         metrics,
         controller: trace.controller.clone(),
         controller_fault: trace.counters.controller_fault.clone(),
+        damage: None,
     };
     let report = if report.status == Status::Error {
         report

@@ -172,3 +172,48 @@ fn recover_refuses_to_write_onto_its_input() {
     assert_eq!(out.status.code(), Some(2));
     assert_eq!(std::fs::read(&path).unwrap(), bytes);
 }
+
+#[test]
+fn replay_json_of_a_damaged_log_says_damaged_and_what_is_lost() {
+    let dir = scratch("damage", "json");
+    let (_, bytes) = lab_log(&dir);
+    let chunks = chunk_offsets(&bytes);
+    let mut b = bytes.clone();
+    b[chunks[1] + 200] ^= 0xff;
+    let path = dir.join("flipped.mcap");
+    std::fs::write(&path, &b).unwrap();
+    let out = tracksim(&["replay", path.to_str().unwrap(), "--json"]);
+    assert_eq!(out.status.code(), Some(2));
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(json["status"], "damaged", "{json}");
+    let damage = &json["damage"];
+    assert_eq!(damage["found"][0]["kind"], "corrupt");
+    assert_eq!(damage["found"][0]["at_byte"], chunks[1] as u64);
+    assert_eq!(damage["chunks_lost"], 1);
+    let whole = read(&bytes).messages.len() as u64;
+    let lost = damage["messages_lost"].as_u64().unwrap();
+    assert!(
+        lost > 0 && damage["messages_read"].as_u64().unwrap() + lost == whole,
+        "{damage}"
+    );
+    // The report schema knows the status and the damage.
+    let schema: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/schemas/report.schema.json"
+        ))
+        .unwrap(),
+    )
+    .unwrap();
+    let validator = jsonschema::validator_for(&schema).unwrap();
+    let errors: Vec<String> = validator
+        .iter_errors(&json)
+        .map(|e| e.to_string())
+        .collect();
+    assert!(errors.is_empty(), "{errors:#?}");
+    // A clean log's report has no damage and its own status.
+    let clean = tracksim(&["replay", dir.join("lab.mcap").to_str().unwrap(), "--json"]);
+    let json: serde_json::Value = serde_json::from_slice(&clean.stdout).unwrap();
+    assert_eq!(json["status"], "pass");
+    assert!(json.get("damage").is_none());
+}

@@ -220,6 +220,10 @@ fn verify_passes_on_a_fresh_log_and_names_the_first_difference_otherwise() {
     let toml = meta.1.get_mut("world").unwrap();
     assert!(toml.contains("vref = 0.3"));
     *toml = toml.replace("vref = 0.3", "vref = 0.31");
+    // The attachment that repeats it (and would be read first) left out, as in a log of
+    // 0.2.0, which has only the record.
+    assert_eq!(contents.attachments.len(), 1);
+    contents.attachments.clear();
     let tampered = dir.join("tampered.mcap");
     recover(&contents, &tampered).unwrap();
     let o = tracksim(&["replay", tampered.to_str().unwrap(), "--verify"]);

@@ -43,16 +43,7 @@ pub(crate) struct ReplayArgs {
 
 pub(crate) fn replay(args: ReplayArgs, context: &super::Context) -> Result<Outcome> {
     // A log that cannot be read or understood is bad input, like a bad world file.
-    let loaded = crate::replay::load_with(&args.log, context.registry())
-        .map_err(|e| BadInput(e.to_string()))?;
-    if args.format.is_some() && args.plots.is_none() && args.report.is_none() {
-        return Err(BadInput(
-            "--format: there are no figures to write without --plots or --report".into(),
-        )
-        .into());
-    }
-    let formats = super::parse_formats(args.format.as_deref().unwrap_or("svg"))?;
-    let mut out = std::io::stdout().lock();
+    let (name, contents) = crate::replay::read(&args.log).map_err(|e| BadInput(e.to_string()))?;
     if let (Some(a), Some(b)) = (&args.recover, &args.export_ros2) {
         if a == b {
             return Err(BadInput(format!(
@@ -62,17 +53,37 @@ pub(crate) fn replay(args: ReplayArgs, context: &super::Context) -> Result<Outco
             .into());
         }
     }
+    // Recovered first, from whatever is readable: a log whose run metadata is lost, or
+    // that is not a tracksim run's at all, still has its intact messages written.
     if let Some(dest) = &args.recover {
         refuse_existing("--recover", dest)?;
-        crate::record::read::recover(&loaded.contents, dest)
+        if contents.messages.is_empty() {
+            let why = contents
+                .damage_text()
+                .unwrap_or_else(|| "no messages".into());
+            return Err(
+                BadInput(format!("{name}: {why}; no message is readable to recover")).into(),
+            );
+        }
+        crate::record::read::recover(&contents, dest)
             .with_context(|| format!("writing {}", dest.display()))?;
         writeln!(
-            out,
+            std::io::stdout().lock(),
             "recovered {} messages into {}",
-            loaded.contents.messages.len(),
+            contents.messages.len(),
             dest.display()
         )?;
     }
+    let loaded = crate::replay::judge_contents(&name, contents, context.registry())
+        .map_err(|e| BadInput(e.to_string()))?;
+    if args.format.is_some() && args.plots.is_none() && args.report.is_none() {
+        return Err(BadInput(
+            "--format: there are no figures to write without --plots or --report".into(),
+        )
+        .into());
+    }
+    let formats = super::parse_formats(args.format.as_deref().unwrap_or("svg"))?;
+    let mut out = std::io::stdout().lock();
     if let Some(dest) = &args.export_ros2 {
         let distro = args.ros_distro.unwrap_or_default();
         let written = export(&loaded, &args.log, dest, distro)?;

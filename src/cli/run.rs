@@ -264,5 +264,7 @@ pub(crate) fn run(args: RunArgs, context: &super::Context) -> Result<Outcome> {
         Status::Fail => Outcome::Fail,
         Status::Interrupted => Outcome::Interrupted,
         Status::Error => Outcome::ControllerFault,
+        // A run is never of a damaged log; only a replay's report says so.
+        Status::Damaged => Outcome::Damaged,
     })
 }

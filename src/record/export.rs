@@ -161,6 +161,9 @@ pub fn export_ros2_as<W: LogWrite>(
         next_clock += clock_ticks;
     }
     profile.end(&mut sink)?;
+    if let Some(pairs) = contents.run_metadata() {
+        sink.attach_run_metadata(&pairs)?;
+    }
     Ok(sink.finish::<W>()?)
 }
 

@@ -1,12 +1,15 @@
 //! Reading a log safely: CRCs checked, record lengths capped, damage named, and every
 //! intact chunk kept.
 //!
-//! The file is walked record by record at the top level. A chunk's messages are kept only
-//! once its CRC has been checked, so a corrupt chunk contributes nothing, and the walk
-//! goes on after it: the chunk's length still frames it. A record whose length cannot be
-//! right (it runs past the end of a finished file) is corrupt framing; the walk then
-//! resynchronises on the next chunk whose CRC holds, as `mcap recover` does. No length
-//! field can make the reader allocate more than [`RECORD_LENGTH_LIMIT`].
+//! The file is walked record by record at the top level, and no length or opcode is
+//! trusted without a check. A chunk is accepted only by its CRC; another record only if
+//! it parses and the next record starts where its length says (a known opcode whose
+//! length fits the file); a footer only where the closing magic follows it. Anything
+//! that does not check out is reported where it is, and the walk resynchronises on the
+//! next record that does (a chunk whose CRC holds, or a metadata or attachment record
+//! that parses whole), as `mcap recover` does: one flipped byte costs at most the chunk
+//! that holds it. No length field can make the reader allocate more than
+//! [`RECORD_LENGTH_LIMIT`].
 //!
 //! What is wrong is classified ([`Damage`]), and all of it is reported: not an MCAP file
 //! at all; truncated (a run killed part-way, a partial copy); corrupt at a byte; data
@@ -17,6 +20,9 @@ use mcap::sans_io::linear_reader::{LinearReadEvent, LinearReader, LinearReaderOp
 use std::collections::BTreeMap;
 use std::io::Read;
 use std::path::Path;
+
+/// The name of the run's metadata record, and of the attachment that repeats it.
+pub const RUN_METADATA: &str = "tracksim";
 
 /// No record (or chunk, compressed or not) may be longer than this: 256 MiB.
 pub const RECORD_LENGTH_LIMIT: usize = 256 * 1024 * 1024;
@@ -57,6 +63,17 @@ pub struct LoggedMessage {
     /// When it was published: the same simulated time as `log_time`.
     pub publish_time: u64,
     /// Its payload, encoded as its channel says.
+    pub data: Vec<u8>,
+}
+
+/// An attachment record of a log, as read (its CRC checked).
+#[derive(Debug, Clone, PartialEq)]
+pub struct LoggedAttachment {
+    /// Its name (`tracksim`: the run's metadata again, where its CRC guards it).
+    pub name: String,
+    /// Its media type.
+    pub media_type: String,
+    /// Its bytes.
     pub data: Vec<u8>,
 }
 
@@ -125,6 +142,13 @@ pub struct LogContents {
     pub messages: Vec<LoggedMessage>,
     /// Every metadata record, as (name, its key–value pairs), in file order.
     pub metadata: Vec<(String, BTreeMap<String, String>)>,
+    /// Every attachment record whose CRC holds, in file order.
+    pub attachments: Vec<LoggedAttachment>,
+    /// Chunks read whole (their CRC held).
+    pub chunks_read: u64,
+    /// What the summary's Statistics record says the log holds: (messages, chunks), if it
+    /// was read.
+    pub stated: Option<(u64, u64)>,
     /// Everything wrong with the file, in file order; empty for a clean log.
     pub damage: Vec<Damage>,
     /// The file's length, bytes.
@@ -160,6 +184,22 @@ impl LogContents {
         self.messages
             .iter()
             .filter(move |m| self.topic(m.channel_id) == Some(topic))
+    }
+
+    /// The run's metadata (the resolved world, its name, seed, plant, version): from the
+    /// `tracksim` attachment written at the end of the log, whose CRC guards it, or else
+    /// from the `tracksim` metadata record at its start (a log of 0.2.0 has only that).
+    /// Either survives damage to the other.
+    pub fn run_metadata(&self) -> Option<std::borrow::Cow<'_, BTreeMap<String, String>>> {
+        let attached = self
+            .attachments
+            .iter()
+            .filter(|a| a.name == RUN_METADATA && a.media_type == "application/json")
+            .find_map(|a| serde_json::from_slice::<BTreeMap<String, String>>(&a.data).ok());
+        match attached {
+            Some(map) => Some(std::borrow::Cow::Owned(map)),
+            None => self.metadata(RUN_METADATA).map(std::borrow::Cow::Borrowed),
+        }
     }
 
     /// The key–value pairs of the metadata record `name` (`world`), if the log has it.
@@ -286,7 +326,7 @@ fn scan(bytes: &[u8]) -> LogContents {
                 at_byte: pos as u64,
                 reason: "a record's length runs past the end of the file".into(),
             });
-            match resync(bytes, pos + 1) {
+            match resync(bytes, pos + 1, finished) {
                 Some(next) => {
                     pos = next;
                     continue;
@@ -295,7 +335,12 @@ fn scan(bytes: &[u8]) -> LogContents {
             }
         };
         let opcode = bytes[pos];
-        if opcode == mcap::records::op::FOOTER {
+        // A footer is one only where the closing magic follows it (or the file was cut
+        // there): a flipped chunk opcode that reads as a footer must not end the walk.
+        let footer_here = opcode == mcap::records::op::FOOTER
+            && (bytes.get(end..end + MAGIC.len()) == Some(&MAGIC[..])
+                || (!finished && end + MAGIC.len() > len));
+        if footer_here {
             check_summary_section(bytes, pos, end, &mut out);
             let after = end;
             if bytes.len() < after + MAGIC.len() || bytes[after..after + MAGIC.len()] != MAGIC {
@@ -315,14 +360,46 @@ fn scan(bytes: &[u8]) -> LogContents {
         if opcode == mcap::records::op::DATA_END {
             check_data_section(bytes, pos, end, &mut out);
         }
-        match decode(&bytes[pos..end]) {
-            Ok(part) => merge(&mut out, part),
-            Err(reason) => out.damage.push(Damage::Corrupt {
-                at_byte: pos as u64,
-                reason,
-            }),
+        // Accepted by its CRC (a chunk, an attachment), or by its length being exactly
+        // what its fields take (anything else, a footer's opcode out of place included).
+        let checked = decode(&bytes[pos..end]).and_then(|part| {
+            if opcode == mcap::records::op::FOOTER {
+                Err("a footer where the log goes on".into())
+            } else if length_checks_out(bytes, pos, end, finished) {
+                Ok(part)
+            } else {
+                Err(format!(
+                    "a record (opcode 0x{opcode:02x}) whose length is not what its fields take"
+                ))
+            }
+        });
+        match checked {
+            Ok(part) => {
+                if opcode == mcap::records::op::CHUNK {
+                    out.chunks_read += 1;
+                }
+                merge(&mut out, part);
+                pos = end;
+            }
+            Err(reason) => {
+                out.damage.push(Damage::Corrupt {
+                    at_byte: pos as u64,
+                    reason,
+                });
+                // Its length is not trusted either: on to the next record that checks out.
+                match resync(bytes, pos + 1, finished) {
+                    Some(next) => pos = next,
+                    None => {
+                        if !finished {
+                            out.damage.push(Damage::Truncated {
+                                at_byte: len as u64,
+                            });
+                        }
+                        break;
+                    }
+                }
+            }
         }
-        pos = end;
     }
     out
 }
@@ -381,11 +458,142 @@ fn check_summary_section(bytes: &[u8], pos: usize, end: usize, out: &mut LogCont
     }
 }
 
-/// The next offset after `from` where a chunk starts whose CRC holds: where reading
-/// resumes after corrupt framing. Other records are too short to be told from noise.
-fn resync(bytes: &[u8], from: usize) -> Option<usize> {
+/// Whether the record at `pos`, framed to `end`, is as long as its length says: a
+/// message, whose data runs to its end, by the next record starting there; any other
+/// record by its length being exactly what its fields take, length prefixes and all
+/// ([`natural_length`]). A chunk's or an attachment's CRC is checked besides, when it is
+/// decoded: a CRC over its data does not cover its length.
+fn length_checks_out(bytes: &[u8], pos: usize, end: usize, finished: bool) -> bool {
+    use mcap::records::op;
+    match bytes[pos] {
+        op::MESSAGE => next_record_at(bytes, end, finished),
+        opcode => {
+            natural_length(opcode, &bytes[pos + RECORD_PREFIX..end])
+                == Some(end - pos - RECORD_PREFIX)
+        }
+    }
+}
+
+/// The length a record's fields take, by the MCAP spec's layout of opcode `opcode`, read
+/// from `body` (its length prefixes); `None` if they run past it or the opcode is unknown.
+fn natural_length(opcode: u8, body: &[u8]) -> Option<usize> {
+    use mcap::records::op;
+    struct Fields<'a>(&'a [u8], usize);
+    impl Fields<'_> {
+        fn skip(&mut self, n: usize) -> Option<()> {
+            self.1 = self.1.checked_add(n).filter(|&at| at <= self.0.len())?;
+            Some(())
+        }
+        fn prefixed(&mut self) -> Option<()> {
+            let n = u32::from_le_bytes(self.0.get(self.1..self.1 + 4)?.try_into().ok()?);
+            self.skip(4)?;
+            self.skip(n as usize)
+        }
+        fn prefixed_long(&mut self) -> Option<()> {
+            let n = u64::from_le_bytes(self.0.get(self.1..self.1 + 8)?.try_into().ok()?);
+            self.skip(8)?;
+            self.skip(usize::try_from(n).ok()?)
+        }
+    }
+    let mut f = Fields(body, 0);
+    match opcode {
+        op::HEADER => {
+            f.prefixed()?;
+            f.prefixed()?;
+        }
+        op::FOOTER => f.skip(20)?,
+        op::SCHEMA => {
+            f.skip(2)?;
+            f.prefixed()?;
+            f.prefixed()?;
+            f.prefixed()?;
+        }
+        op::CHANNEL => {
+            f.skip(4)?;
+            f.prefixed()?;
+            f.prefixed()?;
+            f.prefixed()?;
+        }
+        op::MESSAGE_INDEX => {
+            f.skip(2)?;
+            f.prefixed()?;
+        }
+        op::CHUNK => {
+            f.skip(8 + 8 + 8 + 4)?;
+            f.prefixed()?;
+            f.prefixed_long()?;
+        }
+        op::ATTACHMENT => {
+            f.skip(16)?;
+            f.prefixed()?;
+            f.prefixed()?;
+            f.prefixed_long()?;
+            f.skip(4)?;
+        }
+        op::CHUNK_INDEX => {
+            f.skip(32)?;
+            f.prefixed()?;
+            f.skip(8)?;
+            f.prefixed()?;
+            f.skip(16)?;
+        }
+        op::ATTACHMENT_INDEX => {
+            f.skip(40)?;
+            f.prefixed()?;
+            f.prefixed()?;
+        }
+        op::STATISTICS => {
+            f.skip(8 + 2 + 4 * 4 + 16)?;
+            f.prefixed()?;
+        }
+        op::METADATA => {
+            f.prefixed()?;
+            f.prefixed()?;
+        }
+        op::METADATA_INDEX => {
+            f.skip(16)?;
+            f.prefixed()?;
+        }
+        op::SUMMARY_OFFSET => f.skip(17)?,
+        op::DATA_END => f.skip(4)?,
+        _ => return None,
+    }
+    Some(f.1)
+}
+
+/// The record at `at` is where one should start: the end of a file that was cut there, or
+/// a known opcode whose length fits the file (or runs past the end of one that was cut).
+fn next_record_at(bytes: &[u8], at: usize, finished: bool) -> bool {
+    let len = bytes.len();
+    if at == len || len - at < RECORD_PREFIX {
+        return !finished || bytes.get(at..) == Some(&MAGIC[..]);
+    }
+    let opcode = bytes[at];
+    if !(mcap::records::op::HEADER..=mcap::records::op::DATA_END).contains(&opcode) {
+        return false;
+    }
+    let n = u64::from_le_bytes(
+        bytes[at + 1..at + RECORD_PREFIX]
+            .try_into()
+            .unwrap_or_default(),
+    );
+    let fits = usize::try_from(n)
+        .ok()
+        .filter(|&n| n <= RECORD_LENGTH_LIMIT)
+        .and_then(|n| (at + RECORD_PREFIX).checked_add(n))
+        .is_some_and(|end| end <= len);
+    fits || (!finished && n <= RECORD_LENGTH_LIMIT as u64)
+}
+
+/// The next offset after `from` where a record starts that checks out: a chunk or an
+/// attachment whose CRC holds, a footer followed by the closing magic, or any other
+/// record that parses and is exactly as long as its fields take (the metadata, the
+/// summary's schemas and channels). Where reading resumes after damage.
+fn resync(bytes: &[u8], from: usize, finished: bool) -> Option<usize> {
+    use mcap::records::op;
     (from..bytes.len().saturating_sub(RECORD_PREFIX)).find(|&p| {
-        if bytes[p] != mcap::records::op::CHUNK {
+        let opcode = bytes[p];
+        if !(op::FOOTER..=op::DATA_END).contains(&opcode) {
             return false;
         }
         let n = u64::from_le_bytes(
@@ -393,14 +601,19 @@ fn resync(bytes: &[u8], from: usize) -> Option<usize> {
                 .try_into()
                 .unwrap_or_default(),
         );
-        let fits = usize::try_from(n)
+        let Some(end) = usize::try_from(n)
             .ok()
             .filter(|&n| n <= RECORD_LENGTH_LIMIT)
             .and_then(|n| (p + RECORD_PREFIX).checked_add(n))
-            .is_some_and(|end| end <= bytes.len());
-        fits && {
-            let end = p + RECORD_PREFIX + n as usize;
-            decode(&bytes[p..end]).is_ok()
+            .filter(|&end| end <= bytes.len())
+        else {
+            return false;
+        };
+        match opcode {
+            op::FOOTER => bytes.get(end..end + MAGIC.len()) == Some(&MAGIC[..]),
+            // A message stands only inside a chunk in tracksim's logs: not a place to resume.
+            op::MESSAGE => false,
+            _ => length_checks_out(bytes, p, end, finished) && decode(&bytes[p..end]).is_ok(),
         }
     })
 }
@@ -441,6 +654,8 @@ fn merge(out: &mut LogContents, part: LogContents) {
     out.channels.extend(part.channels);
     out.messages.extend(part.messages);
     out.metadata.extend(part.metadata);
+    out.attachments.extend(part.attachments);
+    out.stated = part.stated.or(out.stated);
     if !part.profile.is_empty() {
         out.profile = part.profile;
     }
@@ -477,7 +692,14 @@ fn keep(out: &mut LogContents, record: Record<'_>) {
             data: data.into_owned(),
         }),
         Record::Metadata(m) => out.metadata.push((m.name, m.metadata)),
+        // Parsed only once its CRC holds (mcap's parse_record checks it).
+        Record::Attachment { header, data, .. } => out.attachments.push(LoggedAttachment {
+            name: header.name,
+            media_type: header.media_type,
+            data: data.into_owned(),
+        }),
         Record::Header(h) => out.profile = h.profile,
+        Record::Statistics(s) => out.stated = Some((s.message_count, u64::from(s.chunk_count))),
         _ => {}
     }
 }
@@ -529,6 +751,15 @@ fn recover_onto(contents: &LogContents, file: &mut std::fs::File) -> Result<(), 
             metadata: metadata.clone(),
         })?;
     }
+    for a in &contents.attachments {
+        w.attach(&mcap::Attachment {
+            log_time: 0,
+            create_time: 0,
+            name: a.name.clone(),
+            media_type: a.media_type.clone(),
+            data: std::borrow::Cow::Borrowed(&a.data),
+        })?;
+    }
     for m in &contents.messages {
         if let Some(&channel_id) = channel_ids.get(&m.channel_id) {
             let header = mcap::records::MessageHeader {
@@ -544,4 +775,44 @@ fn recover_onto(contents: &LogContents, file: &mut std::fs::File) -> Result<(), 
     // The buffer flushed here, so that a write error is this function's, not lost.
     w.into_inner().into_inner().map_err(|e| e.into_error())?;
     Ok(())
+}
+
+#[cfg(test)]
+mod layout_tests {
+    use super::*;
+
+    #[test]
+    fn every_record_of_a_log_is_exactly_as_long_as_its_fields_take() {
+        let world = crate::world::load("circle").unwrap();
+        for profile in [
+            super::super::LogProfile::Foxglove,
+            super::super::LogProfile::Ros2,
+        ] {
+            let bytes = crate::run::record_to_memory(&world, profile).unwrap();
+            let mut pos = MAGIC.len();
+            let mut seen = std::collections::BTreeSet::new();
+            while pos + RECORD_PREFIX <= bytes.len() {
+                let opcode = bytes[pos];
+                let n = u64::from_le_bytes(bytes[pos + 1..pos + RECORD_PREFIX].try_into().unwrap())
+                    as usize;
+                let body = &bytes[pos + RECORD_PREFIX..pos + RECORD_PREFIX + n];
+                assert_eq!(
+                    natural_length(opcode, body),
+                    Some(n),
+                    "opcode 0x{opcode:02x} at {pos}"
+                );
+                seen.insert(opcode);
+                pos += RECORD_PREFIX + n;
+                if opcode == mcap::records::op::FOOTER {
+                    break;
+                }
+            }
+            // Every kind a tracksim log has at the top level was checked.
+            for op in [
+                0x01, 0x02, 0x03, 0x04, 0x06, 0x07, 0x08, 0x09, 0x0a, 0x0b, 0x0c, 0x0d, 0x0e, 0x0f,
+            ] {
+                assert!(seen.contains(&op), "no record 0x{op:02x} in the log");
+            }
+        }
+    }
 }

@@ -87,6 +87,30 @@ impl Sink {
         Ok(self.mcap().write_metadata(&metadata)?)
     }
 
+    /// Writes an attachment (at simulated time 0, so the bytes depend on nothing else).
+    pub fn attach(&mut self, name: &str, media_type: &str, data: &[u8]) -> Result<(), RecordError> {
+        let attachment = mcap::Attachment {
+            log_time: 0,
+            create_time: 0,
+            name: name.into(),
+            media_type: media_type.into(),
+            data: std::borrow::Cow::Borrowed(data),
+        };
+        Ok(self.mcap().attach(&attachment)?)
+    }
+
+    /// The run's metadata again, as the `tracksim` attachment (JSON of the same pairs):
+    /// written at the end of the log, far from the metadata record at its start, and
+    /// guarded by its own CRC, so that one flipped byte cannot take both
+    /// ([`super::read::LogContents::run_metadata`]).
+    pub fn attach_run_metadata(
+        &mut self,
+        pairs: &BTreeMap<String, String>,
+    ) -> Result<(), RecordError> {
+        let json = serde_json::to_vec(pairs).expect("string pairs serialise");
+        self.attach(super::read::RUN_METADATA, "application/json", &json)
+    }
+
     /// Declares `topic` with its schema, message encoding and channel metadata.
     pub fn add_channel(
         &mut self,

@@ -309,6 +309,7 @@ impl<W: LogWrite, P: Profile> Recorder<W, P> {
         }
         let (mut sink, mut profile) = self.pipe.finish()?;
         profile.end(&mut sink)?;
+        sink.attach_run_metadata(&run_metadata(&self.world).metadata)?;
         sink.finish::<W>()
     }
 }

@@ -339,6 +339,7 @@ fn status(outcome: &Outcome) -> &'static str {
             Status::Pass => "PASS",
             Status::Fail => "FAIL",
             Status::Interrupted => "INTERRUPTED",
+            Status::Damaged => "DAMAGED",
             Status::Error => "ERROR",
         },
         Outcome::Error(_) => "ERROR",
