@@ -1,8 +1,9 @@
 //! Outputs written whole or not at all: each file (a JUnit report, a table, a figure, a
-//! report page, a recovered log, a calibration) is written to `<name>.part`, synced, and
-//! renamed over `<name>`. A kill or a full disk leaves the previous file, or none, under
-//! the final name, never a truncated one; a `.part` left by a killed run is written over
-//! by the next.
+//! report page, a recovered log, a calibration) is written to `<name>.<pid>-<n>.part`,
+//! synced, and renamed over `<name>`. A kill or a full disk leaves the previous file, or
+//! none, under the final name, never a truncated one. The `.part` is the writer's own, so
+//! that two processes writing one output (shards of a sweep finishing its tables) each
+//! rename a whole file; the last one's stands.
 //!
 //! The logs of runs have their own, stricter scheme ([`crate::record::LogFile`]): a
 //! recording is precious, an output is made again from its inputs.
@@ -10,11 +11,18 @@
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-/// `name` → `name.part`.
+/// `name` → `name.<pid>-<n>.part`: a name of this writer's alone.
 pub fn part_of(path: &Path) -> PathBuf {
+    static NEXT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    let n = NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
     let mut name = path.as_os_str().to_owned();
-    name.push(".part");
+    name.push(format!(".{}-{n}.part", std::process::id()));
     PathBuf::from(name)
+}
+
+/// Whether `path` is the `.part` of an output being written ([`part_of`]).
+pub fn is_part(path: &Path) -> bool {
+    path.extension().is_some_and(|e| e == "part")
 }
 
 /// Writes `bytes` as `path`, through `path.part`; on an error the `.part` is removed and
@@ -68,7 +76,10 @@ mod tests {
         });
         assert!(failed.is_err());
         assert_eq!(std::fs::read_to_string(&path).unwrap(), "first");
-        assert!(!part_of(&path).exists());
+        let parts = std::fs::read_dir(&dir)
+            .unwrap()
+            .filter(|e| is_part(&e.as_ref().unwrap().path()));
+        assert_eq!(parts.count(), 0);
         check_writable(&path).unwrap();
         assert_eq!(std::fs::read_to_string(&path).unwrap(), "first");
         write_whole(&path, "second").unwrap();

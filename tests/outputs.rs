@@ -7,6 +7,13 @@ use common::{assert_exit, scratch, tracksim};
 use std::process::Command;
 use std::time::{Duration, Instant};
 
+/// Whether a `.part` of an output is left in `dir`.
+fn part_left(dir: &std::path::Path) -> bool {
+    std::fs::read_dir(dir)
+        .unwrap()
+        .any(|e| e.unwrap().path().extension().is_some_and(|x| x == "part"))
+}
+
 /// `tracksim ARGS` with its files capped at `kib` KiB (RLIMIT_FSIZE, as a full disk):
 /// SIGXFSZ ignored, so a write past the cap fails with EFBIG instead of killing it.
 fn with_file_cap(kib: u64, args: &[&str]) -> std::process::Output {
@@ -58,7 +65,7 @@ fn a_recovery_that_fails_on_a_full_disk_leaves_no_file_and_can_be_tried_again() 
         "a failed recovery left {} bytes under its name",
         std::fs::metadata(&out).map_or(0, |m| m.len())
     );
-    assert!(!dir.join("rec.mcap.part").exists());
+    assert!(!part_left(&dir));
     // Nothing is in the way of trying again.
     let again = tracksim(&[
         "replay",
@@ -119,7 +126,7 @@ fn a_killed_check_keeps_the_previous_junit_report() {
         text.starts_with("<?xml") && text.trim_end().ends_with("</testsuites>"),
         "{text}"
     );
-    assert!(!dir.join("report.xml.part").exists());
+    assert!(!part_left(&dir));
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -154,6 +161,6 @@ fn a_table_or_figure_that_cannot_be_written_whole_leaves_the_previous_one() {
         std::fs::read_to_string(csv.join("control.csv")).unwrap(),
         "previous"
     );
-    assert!(!csv.join("control.csv.part").exists());
+    assert!(!part_left(&csv));
     let _ = std::fs::remove_dir_all(&dir);
 }

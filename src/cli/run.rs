@@ -146,6 +146,24 @@ fn claim_log(world: &str, out: Option<&Path>, ros2: bool) -> Result<Claimed> {
         .map(|log| Claimed { log, bag: None })
 }
 
+/// The live view of `--live`: started before the run (a taken port is bad input), its URL
+/// on stderr; stopped after the run.
+fn start_live(addr: Option<&str>, wait_client: bool) -> Result<Option<crate::record::live::Live>> {
+    let Some(addr) = addr else {
+        return Ok(None);
+    };
+    let live = crate::record::live::Live::start(addr)
+        .map_err(|e| BadInput(e.to_string()))?
+        .waiting_for_client(wait_client);
+    let waits = if wait_client {
+        " (waiting for a client to subscribe)"
+    } else {
+        ""
+    };
+    eprintln!("live: {}{waits}", live.url());
+    Ok(Some(live))
+}
+
 pub(crate) fn run(args: RunArgs, context: &super::Context) -> Result<Outcome> {
     let world = context
         .loader()
@@ -181,23 +199,7 @@ pub(crate) fn run(args: RunArgs, context: &super::Context) -> Result<Outcome> {
     if args.ros_distro.is_some() && format.profile != crate::record::LogProfile::Ros2 {
         return Err(BadInput("--ros-distro applies to --profile ros2 only".into()).into());
     }
-    // The live view: started before the run (a taken port is bad input), stopped after.
-    let live = match &args.live {
-        Some(addr) => Some(
-            crate::record::live::Live::start(addr)
-                .map_err(|e| BadInput(e.to_string()))?
-                .waiting_for_client(args.wait_client),
-        ),
-        None => None,
-    };
-    if let Some(live) = &live {
-        let waits = if args.wait_client {
-            " (waiting for a client to subscribe)"
-        } else {
-            ""
-        };
-        eprintln!("live: {}{waits}", live.url());
-    }
+    let live = start_live(args.live.as_deref(), args.wait_client)?;
     let mut pacer = live
         .as_ref()
         .map(|l| crate::record::live::Pacer::new(l, args.rate));

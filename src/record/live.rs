@@ -28,6 +28,10 @@ pub const DEFAULT_ADDR: &str = "127.0.0.1:8765";
 /// checks): 20 updates a second at `--rate 1`.
 pub const LIVE_EVERY_S: f64 = 0.05;
 
+/// How long `--wait-client` waits, after a client's first subscription, for no new one
+/// before the run starts.
+pub const SETTLE: Duration = Duration::from_millis(250);
+
 /// Why the live view cannot start.
 #[derive(Debug, thiserror::Error)]
 pub enum LiveError {
@@ -158,13 +162,23 @@ impl Live {
     }
 
     /// Before the run, once its channels are declared: if asked to, waits until a client
-    /// has subscribed to one, or `stop` is set.
+    /// has subscribed, and then until its subscriptions have settled (none new for
+    /// [`SETTLE`]: a client subscribes to its topics one by one), or `stop` is set.
     pub fn wait_if_asked(&self, stop: Option<&AtomicBool>) {
-        while self.wait_client
-            && self.subscriptions.load(Ordering::Relaxed) == 0
-            && !stop.is_some_and(|s| s.load(Ordering::Relaxed))
-        {
+        let stopped = || stop.is_some_and(|s| s.load(Ordering::Relaxed));
+        if !self.wait_client {
+            return;
+        }
+        while self.subscriptions.load(Ordering::Relaxed) == 0 && !stopped() {
             std::thread::sleep(Duration::from_millis(20));
+        }
+        let (mut seen, mut since) = (self.subscriptions.load(Ordering::Relaxed), Instant::now());
+        while since.elapsed() < SETTLE && !stopped() {
+            std::thread::sleep(Duration::from_millis(20));
+            let now = self.subscriptions.load(Ordering::Relaxed);
+            if now != seen {
+                (seen, since) = (now, Instant::now());
+            }
         }
     }
 

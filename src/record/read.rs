@@ -21,8 +21,7 @@ use std::collections::BTreeMap;
 use std::io::Read;
 use std::path::Path;
 
-/// The name of the run's metadata record, and of the attachment that repeats it.
-pub const RUN_METADATA: &str = "tracksim";
+pub use super::sink::RUN_METADATA;
 
 /// No record (or chunk, compressed or not) may be longer than this: 256 MiB.
 pub const RECORD_LENGTH_LIMIT: usize = 256 * 1024 * 1024;
@@ -341,20 +340,7 @@ fn scan(bytes: &[u8]) -> LogContents {
             && (bytes.get(end..end + MAGIC.len()) == Some(&MAGIC[..])
                 || (!finished && end + MAGIC.len() > len));
         if footer_here {
-            check_summary_section(bytes, pos, end, &mut out);
-            let after = end;
-            if bytes.len() < after + MAGIC.len() || bytes[after..after + MAGIC.len()] != MAGIC {
-                out.damage.push(Damage::Truncated {
-                    at_byte: len as u64,
-                });
-            } else if after + MAGIC.len() < len {
-                let rest = &bytes[after + MAGIC.len()..];
-                out.damage.push(Damage::TrailingData {
-                    at_byte: (after + MAGIC.len()) as u64,
-                    bytes: rest.len() as u64,
-                    another_log: rest.starts_with(&MAGIC),
-                });
-            }
+            end_at_footer(bytes, pos, end, &mut out);
             break;
         }
         if opcode == mcap::records::op::DATA_END {
@@ -402,6 +388,25 @@ fn scan(bytes: &[u8]) -> LogContents {
         }
     }
     out
+}
+
+/// The footer at `pos`..`end`: the summary section's CRC, and what follows the closing
+/// magic (nothing, a cut, or trailing data).
+fn end_at_footer(bytes: &[u8], pos: usize, end: usize, out: &mut LogContents) {
+    let len = bytes.len();
+    check_summary_section(bytes, pos, end, out);
+    if len < end + MAGIC.len() || bytes[end..end + MAGIC.len()] != MAGIC {
+        out.damage.push(Damage::Truncated {
+            at_byte: len as u64,
+        });
+    } else if end + MAGIC.len() < len {
+        let rest = &bytes[end + MAGIC.len()..];
+        out.damage.push(Damage::TrailingData {
+            at_byte: (end + MAGIC.len()) as u64,
+            bytes: rest.len() as u64,
+            another_log: rest.starts_with(&MAGIC),
+        });
+    }
 }
 
 /// The data section's CRC (in DataEnd, over every byte before it), if the writer kept one.

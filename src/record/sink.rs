@@ -16,6 +16,9 @@ use std::any::Any;
 use std::collections::BTreeMap;
 use std::io::{Seek, Write};
 
+/// The name of the run's metadata record, and of the attachment that repeats it.
+pub const RUN_METADATA: &str = "tracksim";
+
 /// What a log can be written to: a file, or memory; it moves to the writer thread, and
 /// is handed back as its own type at the end (`Any`).
 pub trait LogWrite: Write + Seek + Send + Any {}
@@ -102,13 +105,13 @@ impl Sink {
     /// The run's metadata again, as the `tracksim` attachment (JSON of the same pairs):
     /// written at the end of the log, far from the metadata record at its start, and
     /// guarded by its own CRC, so that one flipped byte cannot take both
-    /// ([`super::read::LogContents::run_metadata`]).
+    /// (`LogContents::run_metadata` in `record::read`).
     pub fn attach_run_metadata(
         &mut self,
         pairs: &BTreeMap<String, String>,
     ) -> Result<(), RecordError> {
         let json = serde_json::to_vec(pairs).expect("string pairs serialise");
-        self.attach(super::read::RUN_METADATA, "application/json", &json)
+        self.attach(RUN_METADATA, "application/json", &json)
     }
 
     /// Declares `topic` with its schema, message encoding and channel metadata.
