@@ -173,15 +173,6 @@ pub fn read(path: &Path) -> Result<(String, LogContents), ReplayError> {
     Ok((p, contents))
 }
 
-/// The replay of `contents`, read from the log named `p`.
-pub fn judge_contents(
-    p: &str,
-    contents: LogContents,
-    registry: &std::sync::Arc<crate::registry::Registry>,
-) -> Result<Replay, ReplayError> {
-    from_contents(p, contents, registry)
-}
-
 /// A telemetry message of `topic`, decoded from its JSON.
 fn telemetry<T: serde::de::DeserializeOwned>(
     p: &str,
@@ -201,7 +192,9 @@ fn telemetry<T: serde::de::DeserializeOwned>(
     serde_json::from_slice(&json).map_err(|e| bad(e.to_string()))
 }
 
-fn from_contents(
+/// The replay of `contents`, read from the log named `p`: its world from the run's
+/// metadata, its report recomputed from its samples.
+pub fn judge_contents(
     p: &str,
     contents: LogContents,
     registry: &std::sync::Arc<crate::registry::Registry>,

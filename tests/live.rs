@@ -68,7 +68,8 @@ fn watch(url: &str, topics: &[&str]) -> (Received, Vec<Advertised>) {
         "foxglove.sdk.v1"
     );
     let mut channels: BTreeMap<u64, Advertised> = BTreeMap::new();
-    let mut subscribed: BTreeMap<u32, String> = BTreeMap::new();
+    // Subscription id → (topic, channel id).
+    let mut subscribed: BTreeMap<u32, (String, u64)> = BTreeMap::new();
     let mut received = Received::new();
     loop {
         let message = match ws.read() {
@@ -80,6 +81,27 @@ fn watch(url: &str, topics: &[&str]) -> (Received, Vec<Advertised>) {
         match message {
             Message::Text(text) => {
                 let op: Value = serde_json::from_str(&text).unwrap();
+                // A subscription the server could not match yet to a channel it has just
+                // advertised (the crate's server races its own advertisement): asked again.
+                if op["op"] == "status" {
+                    let said = op["message"].as_str().unwrap_or("");
+                    eprintln!("live server status: {said}");
+                    if let Some(id) = said
+                        .strip_prefix("Unknown channel ID: ")
+                        .and_then(|n| n.trim().parse::<u64>().ok())
+                    {
+                        let again: Vec<Value> = subscribed
+                            .iter()
+                            .filter(|(_, (_, channel))| *channel == id)
+                            .map(|(sub, _)| serde_json::json!({"id": sub, "channelId": id}))
+                            .collect();
+                        std::thread::sleep(std::time::Duration::from_millis(20));
+                        let subscribe =
+                            serde_json::json!({"op": "subscribe", "subscriptions": again});
+                        ws.send(Message::text(subscribe.to_string())).unwrap();
+                    }
+                    continue;
+                }
                 if op["op"] != "advertise" {
                     continue;
                 }
@@ -89,7 +111,7 @@ fn watch(url: &str, topics: &[&str]) -> (Received, Vec<Advertised>) {
                     let topic = c["topic"].as_str().unwrap().to_string();
                     if topics.contains(&topic.as_str()) {
                         let sub = subscribed.len() as u32 + 1;
-                        subscribed.insert(sub, topic.clone());
+                        subscribed.insert(sub, (topic.clone(), id));
                         subscriptions.push(serde_json::json!({"id": sub, "channelId": id}));
                     }
                     channels.insert(
@@ -112,7 +134,7 @@ fn watch(url: &str, topics: &[&str]) -> (Received, Vec<Advertised>) {
             Message::Binary(data) if data.first() == Some(&1) => {
                 let sub = u32::from_le_bytes(data[1..5].try_into().unwrap());
                 let time = u64::from_le_bytes(data[5..13].try_into().unwrap());
-                let topic = subscribed[&sub].clone();
+                let topic = subscribed[&sub].0.clone();
                 received
                     .entry(topic)
                     .or_default()

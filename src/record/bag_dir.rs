@@ -130,8 +130,7 @@ pub fn create_unique(parent: &Path, stem: &str) -> Result<PathBuf, BagError> {
 }
 
 /// Writes the `metadata.yaml` of the bag directory that holds the finished log `mcap`
-/// (through a `.part` and a rename, so the file is whole or absent), read back from the
-/// log itself.
+/// (whole or not at all, [`crate::output`]), read back from the log itself.
 pub fn write_metadata_file(mcap: &Path, distro: RosDistro) -> Result<(), BagError> {
     let contents = crate::record::read::read_log(mcap).map_err(io_at(mcap))?;
     let name = mcap
@@ -139,11 +138,8 @@ pub fn write_metadata_file(mcap: &Path, distro: RosDistro) -> Result<(), BagErro
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
     let metadata = metadata_of(&contents, distro, vec![name]);
-    let dir = mcap.parent().unwrap_or(Path::new("."));
-    let path = dir.join(METADATA_FILE);
-    let part = dir.join(format!("{METADATA_FILE}.part"));
-    std::fs::write(&part, metadata.metadata_yaml()).map_err(io_at(&part))?;
-    std::fs::rename(&part, &path).map_err(io_at(&path))
+    let path = mcap.parent().unwrap_or(Path::new(".")).join(METADATA_FILE);
+    crate::output::write_whole(&path, metadata.metadata_yaml()).map_err(io_at(&path))
 }
 
 /// The log a path names: itself, or if it is a folder, the one `.mcap` in it (a bag
