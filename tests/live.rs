@@ -29,8 +29,27 @@ struct Advertised {
     schema_encoding: String,
 }
 
+/// A started tracksim, killed and reaped if the test ends without waiting for it (a
+/// panicking assertion must not leave a server waiting for a client for ever).
+struct Running(Child);
+
+impl Running {
+    fn wait(&mut self) -> std::process::ExitStatus {
+        self.0.wait().unwrap()
+    }
+}
+
+impl Drop for Running {
+    fn drop(&mut self) {
+        if self.0.try_wait().ok().flatten().is_none() {
+            let _ = self.0.kill();
+            let _ = self.0.wait();
+        }
+    }
+}
+
 /// `tracksim run ARGS` started, and the URL it printed for its live view.
-fn start(args: &[&str]) -> (Child, String, std::thread::JoinHandle<String>) {
+fn start(args: &[&str]) -> (Running, String, std::thread::JoinHandle<String>) {
     let mut child = Command::new(env!("CARGO_BIN_EXE_tracksim"))
         .args(args)
         .stdout(Stdio::piped())
@@ -38,6 +57,7 @@ fn start(args: &[&str]) -> (Child, String, std::thread::JoinHandle<String>) {
         .spawn()
         .unwrap();
     let mut stderr = BufReader::new(child.stderr.take().unwrap());
+    let child = Running(child);
     let mut line = String::new();
     stderr.read_line(&mut line).unwrap();
     let url = line
@@ -175,7 +195,7 @@ fn a_client_of_live_decodes_scan_and_tf_with_the_advertised_schemas_and_the_log_
     ]);
     assert!(url.starts_with("ws://127.0.0.1:"), "{url}");
     let (received, channels) = watch(&url, &["/scan", "/tf"]);
-    let status = child.wait().unwrap();
+    let status = child.wait();
     let stderr = stderr.join().unwrap();
     assert_eq!(status.code(), Some(0), "{stderr}");
 
@@ -282,12 +302,7 @@ fn live_without_a_log_publishes_and_a_taken_port_is_bad_input() {
     ]);
     assert_exit(&taken, 2);
     let (received, _) = watch(&url, &["/control"]);
-    assert_eq!(
-        child.wait().unwrap().code(),
-        Some(0),
-        "{}",
-        stderr.join().unwrap()
-    );
+    assert_eq!(child.wait().code(), Some(0), "{}", stderr.join().unwrap());
     let control = &received["/control"];
     assert!(!control.is_empty());
     for (_, payload) in control {
@@ -298,5 +313,29 @@ fn live_without_a_log_publishes_and_a_taken_port_is_bad_input() {
     assert_exit(
         &common::tracksim(&["run", "line", "--no-log", "--rate", "2"]),
         2,
+    );
+}
+
+#[test]
+fn a_run_waiting_for_a_client_that_never_comes_is_not_left_running() {
+    // What a failing test leaves: a server waiting for a client. The guard kills it.
+    let (child, _url, stderr) = start(&[
+        "run",
+        "line",
+        "--plant",
+        "kinematic",
+        "--live",
+        "127.0.0.1:0",
+        "--wait-client",
+        "--no-log",
+    ]);
+    let pid = child.0.id();
+    assert!(Path::new(&format!("/proc/{pid}")).exists());
+    drop(child);
+    let _ = stderr.join();
+    // Reaped: no process of that id is left (a zombie would still have its /proc entry).
+    assert!(
+        !Path::new(&format!("/proc/{pid}")).exists(),
+        "tracksim {pid} survived"
     );
 }
