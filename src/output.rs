@@ -51,9 +51,15 @@ pub fn write_with(
     }
 }
 
-/// Whether `path` could be written, found before the work that makes it: its `.part`
-/// made and removed. `path` itself is not touched.
+/// Whether `path` could be written, found before the work that makes it: not a folder,
+/// device or pipe (which the rename would fail on, or replace), and its `.part` made and
+/// removed. `path` itself is not touched.
 pub fn check_writable(path: &Path) -> std::io::Result<()> {
+    if std::fs::symlink_metadata(path).is_ok_and(|m| !m.is_file()) {
+        return Err(std::io::Error::other(
+            "not a regular file (a folder, a device or a pipe)",
+        ));
+    }
     let part = part_of(path);
     std::fs::File::create(&part)?;
     std::fs::remove_file(&part)
@@ -82,6 +88,10 @@ mod tests {
         assert_eq!(parts.count(), 0);
         check_writable(&path).unwrap();
         assert_eq!(std::fs::read_to_string(&path).unwrap(), "first");
+        assert!(
+            check_writable(&dir).is_err(),
+            "a folder is not written over"
+        );
         write_whole(&path, "second").unwrap();
         assert_eq!(std::fs::read_to_string(&path).unwrap(), "second");
         let _ = std::fs::remove_dir_all(&dir);

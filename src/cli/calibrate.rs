@@ -108,19 +108,12 @@ pub(crate) fn calibrate(args: CalibrateArgs, context: &super::Context) -> Result
 }
 
 /// Whether `out` can be written, found before the fit rather than after it: its folder
-/// made, the file opened for writing without changing it (or made, then removed).
+/// made, and a `.part` beside it made and removed, as the output will be written
+/// ([`crate::output`]); `out` itself is not touched.
 fn writable(out: &std::path::Path) -> Result<()> {
     if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     }
-    let existed = out.exists();
-    std::fs::OpenOptions::new()
-        .append(true)
-        .create(true)
-        .open(out)
-        .with_context(|| format!("--out {}: cannot be written", out.display()))?;
-    if !existed {
-        let _ = std::fs::remove_file(out);
-    }
-    Ok(())
+    crate::output::check_writable(out)
+        .with_context(|| format!("--out {}: cannot be written", out.display()))
 }

@@ -12,18 +12,15 @@ use std::path::{Path, PathBuf};
 /// topics from the channels, and `files` as given.
 pub fn metadata_of(contents: &LogContents, distro: RosDistro, files: Vec<String>) -> BagMetadata {
     let counts = contents.counts();
-    let first = contents
+    let (first, last) = contents
         .messages
         .iter()
-        .map(|m| m.log_time)
-        .min()
-        .unwrap_or(0);
-    let last = contents
-        .messages
-        .iter()
-        .map(|m| m.log_time)
-        .max()
-        .unwrap_or(0);
+        .fold(None, |span: Option<(u64, u64)>, m| {
+            Some(span.map_or((m.log_time, m.log_time), |(a, b)| {
+                (a.min(m.log_time), b.max(m.log_time))
+            }))
+        })
+        .unwrap_or((0, 0));
     let topics = contents
         .channels
         .values()
