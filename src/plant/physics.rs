@@ -99,14 +99,9 @@ impl PhysicsPlant {
         let (robot, spec) = (*robot, *spec);
 
         let (wheel_load, caster_load) = robot.normal_loads();
-        let inertia = if spec.wheel_inertia {
-            robot.wheel_inertia_kg_m2.max(NEGLIGIBLE_WHEEL_INERTIA)
-        } else {
-            NEGLIGIBLE_WHEEL_INERTIA
-        };
         let tyre = Tyre {
             radius: robot.wheel_radius_m,
-            inertia,
+            inertia: Self::spin_inertia(&robot, &spec),
             stiffness: spec.tyre_stiffness_n_s_per_m,
             max_force: spec.mu * wheel_load,
         };
@@ -136,6 +131,15 @@ impl PhysicsPlant {
             odometry: Odometry::new(start, robot.wheel_radius_m, robot.track_m),
             max_slip_m_per_s: 0.0,
             turn_at: (start.theta, Rotation::of(start.theta)),
+        }
+    }
+
+    /// The spin inertia a wheel has while its tyre slips, kg·m².
+    pub fn spin_inertia(robot: &RobotSpec, spec: &DynamicsSpec) -> f64 {
+        if spec.wheel_inertia {
+            robot.wheel_inertia_kg_m2.max(NEGLIGIBLE_WHEEL_INERTIA)
+        } else {
+            NEGLIGIBLE_WHEEL_INERTIA
         }
     }
 
@@ -211,6 +215,7 @@ impl PhysicsPlant {
                 }
             };
             wheel.omega = step.omega;
+            wheel.angle += step.mean_omega * dt;
             wheel.torque = torques[i];
             wheel.slip_velocity = step.slip_velocity;
             let [slip_along, slip_across] = step.slip_velocity;
@@ -241,9 +246,6 @@ impl PhysicsPlant {
             com_velocity,
             omega,
         };
-        for w in &mut self.wheels {
-            w.angle += w.omega * dt;
-        }
     }
 
     /// One tick under the rolling constraint (slip off).
