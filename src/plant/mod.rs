@@ -10,6 +10,7 @@ pub mod identified;
 pub mod kinematic;
 pub mod link;
 pub mod physics;
+pub mod servo_stability;
 pub mod tyre;
 
 pub use entry::{Clock, PaperTable, PlantCapabilities, PlantContext, PlantEntry};

@@ -18,6 +18,10 @@ pub struct SpecError {
     /// The field is the world's own (`tracker.to`), not the spec's: where a value the
     /// spec derives from another table is wrong, the error names what the user wrote.
     pub in_world: bool,
+    /// Other fields of the world that the error is as much of, in order (a bound set by
+    /// several values together): the loader places it at the first of `field` and these
+    /// that the file writes, and names that one.
+    pub also: Vec<String>,
 }
 
 impl SpecError {
@@ -27,6 +31,15 @@ impl SpecError {
             field: field.into(),
             message: message.into(),
             in_world: false,
+            also: Vec::new(),
+        }
+    }
+
+    /// The same error, as much of each of `fields` (see [`SpecError::also`]).
+    pub fn or_at(self, fields: impl IntoIterator<Item = String>) -> Self {
+        Self {
+            also: fields.into_iter().collect(),
+            ..self
         }
     }
 

@@ -8,7 +8,7 @@ use super::geometry;
 use super::limits;
 use super::{Loader, Names, World};
 use crate::names::{PlantName, TrackerName};
-use crate::plant::PlantCapabilities;
+use crate::plant::{servo_stability, PlantCapabilities};
 use crate::pose::Pose;
 use crate::robot::DynamicsSpec;
 use crate::scene::Obstacle;
@@ -50,6 +50,9 @@ pub(super) fn world(
     file.dynamics.check().map_err(|e| e.under("dynamics"))?;
     let capabilities = capabilities(&file.plant.kind, "plant.kind", loader)?;
     let pid_ticks = servo_ticks(&file.dynamics, dt, capabilities.has_servo)?;
+    if capabilities.has_servo {
+        servo_stability::check(&file.robot, &file.dynamics, dt)?;
+    }
     // Checked on every plant, so a world's [link] is good whichever plant runs it.
     let resolved_link = file.link.resolve(to, dt).map_err(|e| e.under("link"))?;
     let link = if capabilities.has_link {

@@ -10,6 +10,7 @@ use super::{builtin, check, occupancy, Loader, Names, World};
 use crate::control::ControllerSpec;
 use crate::names::TrackerName;
 use crate::reference::ReferenceFile;
+use crate::spec::check::SpecError;
 use crate::spec::settings::SettingsError;
 use serde::Deserialize;
 use std::path::Path;
@@ -113,6 +114,17 @@ impl Source<'_> {
         self.bad(offset, field, message)
     }
 
+    /// A check's error, at the first of its fields that the text writes (else at its
+    /// own field, placed where the text has it or a table on the way to it).
+    fn at_spec_error(&self, e: SpecError) -> WorldError {
+        let field = std::iter::once(&e.field)
+            .chain(&e.also)
+            .find(|f| self.index.writes(f))
+            .unwrap_or(&e.field)
+            .clone();
+        self.at_field(field, e.message)
+    }
+
     /// A check's error at `field`, placed where the text has it.
     fn at_field(&self, field: String, message: String) -> WorldError {
         let offset = self.index.offset_of(&field);
@@ -183,7 +195,7 @@ pub(super) fn parse_in(
         }
     }
     read_named_files(&mut file, &source, base)?;
-    check::world(name, file, loader, base).map_err(|bad| source.at_field(bad.field, bad.message))
+    check::world(name, file, loader, base).map_err(|bad| source.at_spec_error(bad))
 }
 
 /// Removes from `[tracker]` every key that is not one of its fixed fields (each tracker's

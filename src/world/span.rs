@@ -79,10 +79,22 @@ impl<'a> SpanIndex<'a> {
     ///
     /// A segment may index an array: `walls[2].thickness`.
     pub fn offset_of(&self, path: &str) -> Option<usize> {
+        self.lookup(path).map(|(offset, _)| offset)
+    }
+
+    /// Whether the text writes a value at the dotted `path` itself (not only a table on
+    /// the way to it).
+    pub fn writes(&self, path: &str) -> bool {
+        self.lookup(path).is_some_and(|(_, whole)| whole)
+    }
+
+    /// The offset [`SpanIndex::offset_of`] gives, and whether it is of the whole path.
+    fn lookup(&self, path: &str) -> Option<(usize, bool)> {
         let root = self.root()?;
         let mut table = root.get_ref();
         let mut found = None;
-        for segment in path.split('.') {
+        let segments = path.split('.').count();
+        for (depth, segment) in path.split('.').enumerate() {
             let (key, index) = match segment.split_once('[') {
                 Some((key, rest)) => (key, rest.trim_end_matches(']').parse::<usize>().ok()),
                 None => (segment, None),
@@ -96,7 +108,7 @@ impl<'a> SpanIndex<'a> {
                     None => break,
                 }
             }
-            found = Some(value.span().start);
+            found = Some((value.span().start, depth + 1 == segments));
             match value.get_ref() {
                 DeValue::Table(t) => table = t,
                 _ => break,
