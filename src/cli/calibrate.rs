@@ -39,6 +39,42 @@ pub(crate) struct CalibrateArgs {
     /// Print the result as JSON instead of the tables.
     #[arg(long)]
     json: bool,
+    /// Sample the parameter vectors consistent with Table 1 instead of fitting its best
+    /// point: posterior.json and calibration.md beside --out (README, "Calibration with
+    /// error bars").
+    #[arg(long)]
+    uncertainty: bool,
+    /// With --uncertainty: fix Table 1's relative spread σ at S instead of sampling it.
+    #[arg(long, value_name = "S", requires = "uncertainty", value_parser = table_sigma)]
+    table_sigma: Option<f64>,
+    /// With --uncertainty: design runs (× 8 Vref) the emulator is fitted on.
+    #[arg(long, default_value_t = 400, requires = "uncertainty", value_parser = clap::value_parser!(u64).range(46..=100_000))]
+    design: u64,
+    /// With --uncertainty: design runs held out to measure the emulator's error.
+    #[arg(long, default_value_t = 100, requires = "uncertainty", value_parser = clap::value_parser!(u64).range(2..=100_000))]
+    held_out: u64,
+    /// With --uncertainty: walkers of the ensemble sampler.
+    #[arg(long, default_value_t = 64, requires = "uncertainty", value_parser = clap::value_parser!(u64).range(18..=10_000))]
+    walkers: u64,
+    /// With --uncertainty: steps of each walker (the first half is burn-in).
+    #[arg(long, default_value_t = 20_000, requires = "uncertainty", value_parser = clap::value_parser!(u64).range(100..=10_000_000))]
+    steps: u64,
+    /// With --uncertainty: posterior samples run (× 8 Vref × 2 To) for the bands.
+    #[arg(long, default_value_t = 64, requires = "uncertainty", value_parser = clap::value_parser!(u64).range(8..=100_000))]
+    samples: u64,
+    /// With --uncertainty: the seed of the design, the sampler and the bands.
+    #[arg(long, default_value_t = 0, requires = "uncertainty")]
+    seed: u64,
+}
+
+/// σ of `--table-sigma`: a relative spread, 0 < S ≤ 1.
+fn table_sigma(s: &str) -> std::result::Result<f64, String> {
+    let v: f64 = s.parse().map_err(|e| format!("{e}"))?;
+    if v > 0.0 && v <= 1.0 {
+        Ok(v)
+    } else {
+        Err(format!("must be a relative spread in (0, 1], got {s}"))
+    }
 }
 
 pub(crate) fn calibrate(args: CalibrateArgs, context: &super::Context) -> Result<Outcome> {
@@ -60,6 +96,9 @@ pub(crate) fn calibrate(args: CalibrateArgs, context: &super::Context) -> Result
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(jobs_or_cores(args.jobs))
         .build()?;
+    if args.uncertainty {
+        return uncertainty(&args, &world, sets, &pool);
+    }
     let bar = progress::Progress::spinner("calibrate");
     let calibration = Calibration {
         world_name: world.name().to_string(),
@@ -116,4 +155,78 @@ fn writable(out: &std::path::Path) -> Result<()> {
     }
     crate::output::check_writable(out)
         .with_context(|| format!("--out {}: cannot be written", out.display()))
+}
+
+/// `calibrate --uncertainty`: the posterior, written to posterior.json and calibration.md
+/// beside `--out`.
+fn uncertainty(
+    args: &CalibrateArgs,
+    world: &crate::world::World,
+    sets: Vec<crate::study::sweep::Setting>,
+    pool: &rayon::ThreadPool,
+) -> Result<Outcome> {
+    use crate::study::posterior::SamplerSettings;
+    use crate::study::uncertainty::{self, Uncertainty};
+    let started = std::time::Instant::now();
+    let bar = progress::Progress::spinner("calibrate --uncertainty");
+    let count = |n: u64| usize::try_from(n).unwrap_or(usize::MAX);
+    let job = Uncertainty {
+        world_name: world.name().to_string(),
+        world_text: world.to_toml(),
+        registry: world.registry().clone(),
+        sets,
+        design: count(args.design),
+        held_out: count(args.held_out),
+        sampler: SamplerSettings {
+            walkers: count(args.walkers),
+            steps: count(args.steps),
+            kept: 4000,
+            seed: args.seed,
+        },
+        samples: count(args.samples),
+        table_sigma: args.table_sigma,
+        pool,
+        progress: &|what| bar.tell(what),
+    };
+    let posterior = job.run().map_err(|e| match e {
+        uncertainty::UncertaintyError::World(w) => anyhow::Error::new(BadInput(w)),
+        other => other.into(),
+    })?;
+    bar.finish();
+    let json = args.out.with_file_name("posterior.json");
+    let md = args.out.with_file_name("calibration.md");
+    let mut text = serde_json::to_string_pretty(&posterior)?;
+    text.push('\n');
+    crate::output::write_whole(&json, &text)
+        .with_context(|| format!("writing {}", json.display()))?;
+    let tables = uncertainty::markdown(&posterior);
+    crate::output::write_whole(&md, &tables)
+        .with_context(|| format!("writing {}", md.display()))?;
+    let mut out = std::io::stdout().lock();
+    if args.json {
+        writeln!(out, "{text}")?;
+    } else {
+        write!(out, "{tables}")?;
+        writeln!(out, "wrote {} and {}", json.display(), md.display())?;
+    }
+    eprintln!(
+        "calibrate --uncertainty: {:.1} s wall",
+        started.elapsed().as_secs_f64()
+    );
+    let inside = posterior.bands.iter().all(|b| b.inside != Some(false));
+    let converged = posterior.chain.marginals.iter().all(|m| m.r_hat < 1.05);
+    Ok(match (inside, converged) {
+        (true, true) => Outcome::Pass,
+        _ => {
+            eprintln!(
+                "calibrate --uncertainty: {}",
+                if converged {
+                    "a Table 1 entry lies outside its 5–95 % band"
+                } else {
+                    "R̂ ≥ 1.05 for a parameter: the chain has not converged (more --steps)"
+                }
+            );
+            Outcome::Fail
+        }
+    })
 }

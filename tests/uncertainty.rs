@@ -1,0 +1,122 @@
+//! `calibrate --uncertainty` (issue 28): a seeded posterior of Table 1, its bands from
+//! real runs, and its file byte for byte.
+
+mod common;
+use common::{scratch, tracksim};
+use std::path::Path;
+
+/// A small posterior into `dir` (its exit code and posterior.json): `steps` per walker,
+/// `extra` flags added.
+fn small(dir: &Path, seed: &str, steps: &str, extra: &[&str]) -> (Option<i32>, String) {
+    let out = dir.join("dynamics.toml");
+    let mut args = vec![
+        "calibrate",
+        "--uncertainty",
+        "--design",
+        "60",
+        "--held-out",
+        "16",
+        "--walkers",
+        "24",
+        "--steps",
+        steps,
+        "--seed",
+        seed,
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    args.extend_from_slice(extra);
+    let o = tracksim(&args);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        matches!(o.status.code(), Some(0 | 1)),
+        "{:?}: {stderr}",
+        o.status
+    );
+    let json = std::fs::read_to_string(dir.join("posterior.json")).unwrap();
+    assert!(dir.join("calibration.md").is_file());
+    (o.status.code(), json)
+}
+
+#[test]
+fn a_small_seeded_posterior_has_every_table_1_entry_inside_its_band() {
+    let dir = scratch("uncertainty", "table1");
+    let (_, json) = small(&dir, "7", "600", &["--samples", "16"]);
+    let p: serde_json::Value = serde_json::from_str(&json).unwrap();
+    let bands = p["bands"].as_array().unwrap();
+    // Eight Vref at each of To = 0.1 and 0.05 s; Table 1 is at 0.1.
+    assert_eq!(bands.len(), 16);
+    for b in bands.iter().filter(|b| b["to"] == 0.1) {
+        let [lo, mid, hi] = [0, 1, 2].map(|k| b["band_mm"][k].as_f64().unwrap());
+        let paper = b["paper_mm"].as_f64().unwrap();
+        assert!(lo <= mid && mid <= hi, "{b}");
+        assert!(
+            lo <= paper && paper <= hi,
+            "Table 1 {paper} mm outside {lo}–{hi}: {b}"
+        );
+        assert_eq!(b["inside"], true);
+    }
+    // To = 0.05 s is predicted, not compared: no paper figure, no verdict.
+    for b in bands.iter().filter(|b| b["to"] == 0.05) {
+        assert!(b["paper_mm"].is_null() && b["inside"].is_null(), "{b}");
+    }
+    // Every parameter and σ has its diagnostics; every kept sample is inside the priors.
+    let marginals = p["chain"]["marginals"].as_array().unwrap();
+    assert_eq!(marginals.len(), 9);
+    for m in marginals {
+        assert!(m["r_hat"].as_f64().unwrap() >= 0.9, "{m}");
+    }
+    let priors = p["parameters"].as_array().unwrap();
+    for s in p["chain"]["samples"].as_array().unwrap() {
+        for (v, prior) in s.as_array().unwrap().iter().zip(priors) {
+            let (v, lo, hi) = (
+                v.as_f64().unwrap(),
+                prior["bounds"][0].as_f64().unwrap(),
+                prior["bounds"][1].as_f64().unwrap(),
+            );
+            assert!(lo <= v && v <= hi, "{v} outside {prior}");
+        }
+        let sigma = s[8].as_f64().unwrap();
+        assert!((0.01..=0.3).contains(&sigma), "σ {sigma}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn same_seed_same_posterior_byte_for_byte() {
+    let (a, b, c) = (
+        scratch("uncertainty", "seed-a"),
+        scratch("uncertainty", "seed-b"),
+        scratch("uncertainty", "seed-c"),
+    );
+    let (_, first) = small(&a, "3", "200", &["--samples", "8"]);
+    let (_, again) = small(&b, "3", "200", &["--samples", "8"]);
+    assert!(first == again, "same seed, different posterior.json");
+    let (_, other) = small(&c, "4", "200", &["--samples", "8"]);
+    assert_ne!(first, other, "the seed changes nothing");
+    for d in [a, b, c] {
+        let _ = std::fs::remove_dir_all(d);
+    }
+}
+
+#[test]
+fn a_fixed_table_sigma_is_every_samples_sigma() {
+    let dir = scratch("uncertainty", "fixed");
+    let (_, json) = small(
+        &dir,
+        "1",
+        "200",
+        &["--table-sigma", "0.08", "--samples", "8"],
+    );
+    let p: serde_json::Value = serde_json::from_str(&json).unwrap();
+    assert_eq!(p["table_sigma"], 0.08);
+    for s in p["chain"]["samples"].as_array().unwrap() {
+        assert_eq!(s[8], 0.08);
+    }
+    // Not a spread: bad input, nothing run.
+    for bad in ["0", "-0.1", "2", "x"] {
+        let o = tracksim(&["calibrate", "--uncertainty", "--table-sigma", bad]);
+        assert_eq!(o.status.code(), Some(2), "{bad}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
