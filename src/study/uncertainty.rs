@@ -7,8 +7,8 @@
 //! 95 % quantiles carry Monte Carlo standard errors (a seeded bootstrap over the
 //! samples). Nothing is fitted at To = 0.05 s: it is run at the same samples.
 //!
-//! Sensitivities split each band's log-variance: σ's share is E[σ²] over the total, and
-//! each parameter's the first-order correlation ratio η² = Var(E[ln m | θᵢ]) / Var(ln m)
+//! Sensitivities split each band's log-variance: σ's share is E(σ²) over the total, and
+//! each parameter's the first-order correlation ratio η² = Var(E(ln m | θᵢ)) / Var(ln m)
 //! of the model's log error on that parameter (four quantile bins of the samples), scaled
 //! to the model's share. A first-order split need not sum to the whole: the rest is the
 //! parameters' interactions and the bins' noise.
