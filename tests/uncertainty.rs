@@ -118,5 +118,17 @@ fn a_fixed_table_sigma_is_every_samples_sigma() {
         let o = tracksim(&["calibrate", "--uncertainty", "--table-sigma", bad]);
         assert_eq!(o.status.code(), Some(2), "{bad}");
     }
+    // A `--set` the world refuses is the user's error, found before any run.
+    let out = dir.join("bad").join("dynamics.toml");
+    let o = tracksim(&[
+        "calibrate",
+        "--uncertainty",
+        "--set",
+        "dynamics.nonsense=1",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(!out.with_file_name("posterior.json").exists());
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -213,10 +213,8 @@ impl Uncertainty<'_> {
 
     /// Everything: design, emulator, posterior, bands.
     pub fn run(&self) -> Result<PosteriorFile, UncertaintyError> {
-        (self.progress)("design runs");
-        let (emulator, design_failed) = self.emulator()?;
-        (self.progress)("sampling the posterior on the emulator");
-        let table_mm: Vec<f64> = TABLE_1.iter().map(|(_, e)| e * 1e3).collect();
+        // The world with the `--set` values alone: an error there is the user's, and
+        // found before any run (a design point the loader refuses is only a failed point).
         let base = self
             .study(&[])
             .world(&GridPoint {
@@ -228,6 +226,10 @@ impl Uncertainty<'_> {
                 seed: 0,
             })
             .map_err(UncertaintyError::World)?;
+        (self.progress)("design runs");
+        let (emulator, design_failed) = self.emulator()?;
+        (self.progress)("sampling the posterior on the emulator");
+        let table_mm: Vec<f64> = TABLE_1.iter().map(|(_, e)| e * 1e3).collect();
         let (robot, dynamics, dt) = (*base.robot(), *base.dynamics(), base.dt());
         let admissible = move |u: &[f64]| {
             let (mut r, mut d) = (robot, dynamics);
