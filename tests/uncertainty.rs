@@ -132,3 +132,61 @@ fn a_fixed_table_sigma_is_every_samples_sigma() {
     assert!(!out.with_file_name("posterior.json").exists());
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_sweep_at_posterior_samples_has_every_table_1_entry_inside_its_band() {
+    let dir = scratch("uncertainty", "sweep");
+    small(&dir, "2", "300", &["--samples", "8"]);
+    let posterior = dir.join("posterior.json");
+    let out = dir.join("sweep");
+    let o = tracksim(&[
+        "sweep",
+        "circle",
+        "--plant",
+        "physics",
+        "--tracker",
+        "scaglia2010",
+        "--to",
+        "0.1",
+        "--posterior",
+        posterior.to_str().unwrap(),
+        "--samples",
+        "12",
+        "--json",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(
+        matches!(o.status.code(), Some(0 | 1)),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let rows: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let rows = rows.as_array().unwrap();
+    assert_eq!(rows.len(), 8);
+    for r in rows {
+        // Each cell ran once at each of the 12 samples.
+        assert_eq!(r["seeds"], 12, "{r}");
+        let [lo, mid, hi] = [0, 1, 2].map(|k| 1e3 * r["max_error_band_m"][k].as_f64().unwrap());
+        let paper = r["paper_mm"].as_f64().unwrap();
+        assert!(lo <= mid && mid <= hi, "{r}");
+        assert!(
+            lo <= paper && paper <= hi,
+            "Table 1 {paper} mm outside {lo}–{hi}"
+        );
+        assert!(r["max_error_band_se_m"][2].as_f64().unwrap() >= 0.0);
+    }
+    let csv = std::fs::read_to_string(out.join("table.csv")).unwrap();
+    assert!(csv.lines().next().unwrap().ends_with(
+        "band_p05_mm,band_p50_mm,band_p95_mm,band_p05_se_mm,band_p50_se_mm,band_p95_se_mm"
+    ));
+    // A file that is not a posterior is bad input.
+    let o = tracksim(&[
+        "sweep",
+        "circle",
+        "--posterior",
+        out.join("table.csv").to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    let _ = std::fs::remove_dir_all(&dir);
+}

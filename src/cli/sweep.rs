@@ -68,6 +68,14 @@ pub(crate) struct SweepArgs {
     /// alone (and all off), tabulated per Vref.
     #[arg(long)]
     budget: bool,
+    /// Run every point at posterior samples of `calibrate --uncertainty`'s posterior.json:
+    /// the tables gain its posterior predictive band (5, 50, 95 %, with Monte Carlo
+    /// standard errors), the JSON rows `max_error_band_m`.
+    #[arg(long, value_name = "FILE", conflicts_with = "budget")]
+    posterior: Option<PathBuf>,
+    /// With --posterior: the samples each point runs at, evenly over the file's.
+    #[arg(long, default_value_t = 64, requires = "posterior", value_parser = clap::value_parser!(u64).range(1..=10_000))]
+    samples: u64,
     #[command(flatten)]
     figures: FigureArgs,
 }
@@ -226,7 +234,20 @@ fn plan(args: &SweepArgs, context: &super::Context) -> Result<Plan> {
     })
     .map_err(bad)?;
     let study = sweep::Study::of(&world, sets);
-    let points = shard.select(grid::grid(world.name(), &axes, &study.variant_id()));
+    let mut all = grid::grid(world.name(), &axes, &study.variant_id());
+    if let Some(path) = &args.posterior {
+        let draws = posterior_draws(path, args.samples)?;
+        if all.len().saturating_mul(draws.len()) as u64 > grid::MAX_POINTS {
+            return Err(bad(grid::GridError::TooLarge(format!(
+                "{} points × {} samples",
+                all.len(),
+                draws.len()
+            )))
+            .into());
+        }
+        all = grid::at_posterior(all, &draws);
+    }
+    let points = shard.select(all);
     Ok(Plan {
         study,
         points,
@@ -365,4 +386,57 @@ impl budget::Bar for progress::Progress {
     fn finish(&self) {
         progress::Progress::finish(self);
     }
+}
+
+/// `--samples` posterior samples of `path` (calibrate --uncertainty's posterior.json),
+/// evenly over the file's, as the sets and σ each point runs at.
+fn posterior_draws(path: &Path, samples: u64) -> Result<Vec<grid::PosteriorDraw>> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| BadInput(format!("--posterior {}: {e}", path.display())))?;
+    // Only what a draw needs: the parameters and the samples.
+    #[derive(serde::Deserialize)]
+    struct Samples {
+        samples: Vec<Vec<f64>>,
+    }
+    #[derive(serde::Deserialize)]
+    struct Posterior {
+        parameters: Vec<crate::study::uncertainty::PriorOf>,
+        chain: Samples,
+    }
+    let file: Posterior = serde_json::from_str(&text)
+        .map_err(|e| BadInput(format!("--posterior {}: {e}", path.display())))?;
+    let fields: Vec<(String, String)> = file
+        .parameters
+        .iter()
+        .map(|p| {
+            let (table, name) = p.field.split_once('.').unwrap_or(("dynamics", &p.field));
+            (table.to_string(), name.to_string())
+        })
+        .collect();
+    let all = &file.chain.samples;
+    let n = usize::try_from(samples)
+        .unwrap_or(usize::MAX)
+        .min(all.len());
+    if n == 0 || all.iter().any(|s| s.len() != fields.len() + 1) {
+        return Err(BadInput(format!(
+            "--posterior {}: no samples of {} parameters and σ",
+            path.display(),
+            fields.len()
+        ))
+        .into());
+    }
+    Ok((0..n)
+        .map(|k| {
+            let s = &all[k * all.len() / n];
+            grid::PosteriorDraw {
+                index: k,
+                sets: fields
+                    .iter()
+                    .zip(s)
+                    .map(|((table, name), v)| (table.clone(), name.clone(), format!("{v:e}")))
+                    .collect(),
+                sigma: s[fields.len()],
+            }
+        })
+        .collect())
 }

@@ -5,7 +5,9 @@ use super::{document, figure, number};
 use crate::figure::style::tick;
 use crate::figure::sweep::{LostRun, SweepStyle};
 use crate::figure::Drawn;
-use crate::study::sweep::{row_cells, PointResult, Row, StudyRecord, COLUMNS};
+use crate::study::sweep::{
+    band_cells, row_cells, PointResult, Row, StudyRecord, BAND_COLUMNS, COLUMNS,
+};
 use maud::{html, Markup};
 
 /// What a sweep's page shows.
@@ -117,9 +119,14 @@ fn beside_the_paper(rows: &[Row]) -> Markup {
 
 /// The whole table, as `table.csv` has it.
 fn results_table(rows: &[Row]) -> Markup {
+    // `sweep --posterior`'s band columns, as `table.csv` has them.
+    let banded = rows.iter().any(|r| r.max_error_band_m.is_some());
     html! {
         table #results {
-            tr { @for (csv, heading) in COLUMNS { th data-column=(csv) { (heading) } } }
+            tr {
+                @for (csv, heading) in COLUMNS { th data-column=(csv) { (heading) } }
+                @if banded { @for (csv, heading) in BAND_COLUMNS { th data-column=(csv) { (heading) } } }
+            }
             @for r in rows {
                 @let (names, figures) = row_cells(r);
                 tr.fail[r.ours.failed > 0] {
@@ -128,6 +135,7 @@ fn results_table(rows: &[Row]) -> Markup {
                         // The ratio is dimensionless; three decimals read better.
                         (number(*v, if k == 6 { 3 } else { 4 }))
                     }
+                    @if banded { @for v in band_cells(r) { (number(v, 4)) } }
                 }
             }
         }

@@ -288,6 +288,7 @@ impl Calibration<'_> {
                     // Table 1 was measured with the paper's controller.
                     tracker: crate::names::TrackerName::SCAGLIA2010,
                     seed,
+                    posterior: None,
                 })
             })
             .collect();
@@ -348,6 +349,7 @@ impl Calibration<'_> {
                 plant: crate::names::PlantName::PHYSICS,
                 tracker: crate::names::TrackerName::SCAGLIA2010,
                 seed: 0,
+                posterior: None,
             })
             .map_err(CalibrateError::World)?;
         let current = serde_json::to_value(base.dynamics).expect("dynamics serialise");

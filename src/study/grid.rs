@@ -67,6 +67,36 @@ pub struct GridPoint {
     pub tracker: TrackerName,
     /// The run's seed.
     pub seed: u64,
+    /// The posterior sample it runs at (`sweep --posterior`): its values, set on the
+    /// world after the sweep's own, and its σ.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub posterior: Option<PosteriorDraw>,
+}
+
+/// One posterior sample a point runs at (`sweep --posterior`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PosteriorDraw {
+    /// Its index among the samples the sweep runs (the id's `-p<index>`).
+    pub index: usize,
+    /// Its parameter values, as `--set` values.
+    pub sets: Vec<super::sweep::Setting>,
+    /// Table 1's relative spread σ at this sample: the predictive draw is the run's max
+    /// error times exp(σ·z).
+    pub sigma: f64,
+}
+
+/// Every point of `points` once at each of `draws`, its id suffixed `-p<index>`.
+pub fn at_posterior(points: Vec<GridPoint>, draws: &[PosteriorDraw]) -> Vec<GridPoint> {
+    points
+        .into_iter()
+        .flat_map(|p| {
+            draws.iter().map(move |d| GridPoint {
+                id: format!("{}-p{}", p.id, d.index),
+                posterior: Some(d.clone()),
+                ..p.clone()
+            })
+        })
+        .collect()
 }
 
 fn numbers(text: &str) -> Option<Vec<f64>> {
@@ -196,6 +226,7 @@ pub fn grid(world: &str, axes: &Axes, variant: &str) -> Vec<GridPoint> {
                             plant: plant.clone(),
                             tracker: tracker.clone(),
                             seed,
+                            posterior: None,
                         });
                     }
                 }

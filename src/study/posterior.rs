@@ -245,8 +245,9 @@ pub struct Marginal {
     pub width_over_prior: f64,
     /// Split-R̂ over the walkers.
     pub r_hat: f64,
-    /// Effective sample size after burn-in.
-    pub ess: f64,
+    /// Effective sample size after burn-in; `None` where the chain is too short for an
+    /// estimate of its autocorrelation time.
+    pub ess: Option<f64>,
 }
 
 /// The sampled posterior.
@@ -342,7 +343,7 @@ pub fn run(model: &TableModel<'_>, settings: SamplerSettings) -> Chain {
             quantiles: [s; 3],
             width_over_prior: 0.0,
             r_hat: 1.0,
-            ess: f64::NAN,
+            ess: None,
         });
     }
     Chain {
@@ -391,14 +392,14 @@ pub fn split_r_hat(traces: &[Vec<f64>]) -> f64 {
 }
 
 /// Walkers × steps over the integrated autocorrelation time of the walkers' mean trace
-/// (NaN where the trace is too short for `hammer-and-sample`'s estimate).
-pub fn effective_sample_size(traces: &[Vec<f64>]) -> f64 {
+/// (`None` where the trace is too short for `hammer-and-sample`'s estimate).
+pub fn effective_sample_size(traces: &[Vec<f64>]) -> Option<f64> {
     let steps = traces[0].len();
     let mean: Vec<f64> = (0..steps)
         .map(|s| traces.iter().map(|t| t[s]).sum::<f64>() / traces.len() as f64)
         .collect();
     hammer_and_sample::auto_corr_time(mean.iter().copied(), None, Some(20))
-        .map_or(f64::NAN, |tau| (traces.len() * steps) as f64 / tau.max(1.0))
+        .map(|tau| (traces.len() * steps) as f64 / tau.max(1.0))
 }
 
 fn correlations(states: &[&Vec<f64>], dims: usize) -> Vec<Vec<f64>> {
@@ -475,7 +476,7 @@ mod tests {
         }
         let sigma = chain.marginals.last().unwrap();
         assert!(sigma.quantiles[1] < 0.05, "{sigma:?}");
-        // Same seed, same chain (as JSON: an ESS too short to estimate is NaN, null there).
+        // Same seed, same chain.
         let json = |c: &Chain| serde_json::to_string(c).unwrap();
         assert_eq!(json(&run(&model, settings)), json(&chain));
     }

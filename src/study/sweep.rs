@@ -74,7 +74,8 @@ impl Study {
     /// plant, Vref, To and seed.
     pub fn world(&self, point: &GridPoint) -> Result<world::World, String> {
         let mut table: toml::Table = toml::from_str(&self.world_text).map_err(|e| e.to_string())?;
-        for (section, name, value) in &self.sets {
+        let drawn = point.posterior.iter().flat_map(|d| &d.sets);
+        for (section, name, value) in self.sets.iter().chain(drawn) {
             let parsed: toml::Table = toml::from_str(&format!("v = {value}"))
                 .map_err(|e| format!("--set {section}.{name}: {e}"))?;
             let entry = table
@@ -213,7 +214,13 @@ impl<'p> Run<'p> {
 /// world draws no random number share the first one's run; every other point is a run
 /// of its own.
 fn plan_runs<'p>(study: &Study, todo: &[&'p GridPoint]) -> Vec<Run<'p>> {
-    type Cell = (crate::names::TrackerName, crate::names::PlantName, u64, u64);
+    type Cell = (
+        crate::names::TrackerName,
+        crate::names::PlantName,
+        u64,
+        u64,
+        Option<usize>,
+    );
     // Per cell seen: the index of its shared run, or `None` where each seed runs.
     let mut cells: BTreeMap<Cell, Option<usize>> = BTreeMap::new();
     let mut plan: Vec<Run<'p>> = Vec::new();
@@ -223,6 +230,8 @@ fn plan_runs<'p>(study: &Study, todo: &[&'p GridPoint]) -> Vec<Run<'p>> {
             p.plant.clone(),
             p.to.to_bits(),
             p.vref.to_bits(),
+            // Each posterior sample is a world of its own.
+            p.posterior.as_ref().map(|d| d.index),
         );
         match cells.get(&cell) {
             Some(Some(run)) => plan[*run].sharing.push(p),
@@ -458,6 +467,43 @@ pub struct Row {
     pub paper_mm: Option<f64>,
     /// Our figure ([`Row::compared_mm`]) over the paper's.
     pub ratio: Option<f64>,
+    /// `sweep --posterior`: the posterior predictive band of the max error by the
+    /// tracker's pose, m: its 5, 50 and 95 % quantiles over the cell's runs, each run's
+    /// max error times exp(σ·z) for its sample's σ ([`posterior_band`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_error_band_m: Option<[f64; 3]>,
+    /// Their Monte Carlo standard errors (a bootstrap over the runs), m.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_error_band_se_m: Option<[f64; 3]>,
+}
+
+/// The posterior predictive band of a cell's runs at posterior samples, m, and its Monte
+/// Carlo standard errors; `None` if no run of the cell was at a sample. Each run's z is
+/// drawn from a stream of its seed and its sample's index, so a band is the same for
+/// the same runs, in whatever order or shards they ran.
+pub fn posterior_band(results: &[&PointResult]) -> Option<([f64; 3], [f64; 3])> {
+    use rand::SeedableRng;
+    use rand_distr::Distribution;
+    let draws: Vec<f64> = results
+        .iter()
+        .filter(|r| r.status == "done")
+        .filter_map(|r| {
+            let d = r.point.posterior.as_ref()?;
+            let m = field(r, "max_error_m")?;
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(r.point.seed);
+            rng.set_stream(d.index as u64 + 1);
+            let z: f64 = rand_distr::StandardNormal.sample(&mut rng);
+            Some(m * (d.sigma * z).exp())
+        })
+        .collect();
+    if draws.is_empty() {
+        return None;
+    }
+    let mut sorted = draws.clone();
+    sorted.sort_by(f64::total_cmp);
+    let band = [0.05, 0.5, 0.95].map(|p| super::posterior::quantile(&sorted, p));
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0);
+    Some((band, super::uncertainty::bootstrap_se(&sorted, &mut rng)))
 }
 
 fn field(r: &PointResult, name: &str) -> Option<f64> {
@@ -505,7 +551,10 @@ pub fn table(results: &[PointResult], registry: &crate::registry::Registry) -> V
             let paper_table = paper::capabilities_of(registry, &p.plant).paper_table;
             let paper_mm = paper::figure_for(paper_table, p.vref, p.to).map(|e| e * 1e3);
             let compared = compared_mm(paper_table, mean_mm, inter_sample_mm);
+            let band = posterior_band(&rs);
             Row {
+                max_error_band_m: band.map(|b| b.0),
+                max_error_band_se_m: band.map(|b| b.1),
                 runs: rs.iter().filter(|r| !r.shared).count()
                     + usize::from(rs.iter().any(|r| r.shared)),
                 tracker: p.tracker.clone(),
@@ -580,15 +629,53 @@ fn cells(r: &Row, number: impl Fn(Option<f64>) -> String) -> Vec<String> {
 
 /// The table as Markdown, one row a cell, under the [`COLUMNS`] headings.
 pub fn markdown(rows: &[Row]) -> String {
+    let banded = rows.iter().any(|r| r.max_error_band_m.is_some());
+    let headings: Vec<&str> = COLUMNS
+        .iter()
+        .map(|c| c.1)
+        .chain(
+            banded
+                .then_some(BAND_COLUMNS.map(|c| c.1))
+                .into_iter()
+                .flatten(),
+        )
+        .collect();
     let mut s = format!(
         "| {} |\n|{}\n",
-        COLUMNS.map(|c| c.1).join(" | "),
-        "---|".repeat(COLUMNS.len())
+        headings.join(" | "),
+        "---|".repeat(headings.len())
     );
     for r in rows {
-        s.push_str(&format!("| {} |\n", cells(r, cell).join(" | ")));
+        let mut row = cells(r, cell);
+        if banded {
+            row.extend(band_cells(r).map(cell));
+        }
+        s.push_str(&format!("| {} |\n", row.join(" | ")));
     }
     s
+}
+
+/// The columns `sweep --posterior` adds to the tables: (CSV name, heading), mm.
+pub const BAND_COLUMNS: [(&str, &str); 6] = [
+    ("band_p05_mm", "band 5 % (mm)"),
+    ("band_p50_mm", "band 50 %"),
+    ("band_p95_mm", "band 95 %"),
+    ("band_p05_se_mm", "MC s.e. 5 %"),
+    ("band_p50_se_mm", "MC s.e. 50 %"),
+    ("band_p95_se_mm", "MC s.e. 95 %"),
+];
+
+/// A row's band cells in [`BAND_COLUMNS`] order, mm.
+pub fn band_cells(r: &Row) -> [Option<f64>; 6] {
+    let at = |b: Option<[f64; 3]>, k: usize| b.map(|b| 1e3 * b[k]);
+    [
+        at(r.max_error_band_m, 0),
+        at(r.max_error_band_m, 1),
+        at(r.max_error_band_m, 2),
+        at(r.max_error_band_se_m, 0),
+        at(r.max_error_band_se_m, 1),
+        at(r.max_error_band_se_m, 2),
+    ]
 }
 
 /// A figure as `table.csv` writes it: in full (Rust's shortest round-trip form), empty
@@ -603,10 +690,17 @@ pub fn csv_number(v: Option<f64>) -> String {
 /// or a tracker's name, a reason) is quoted.
 pub fn csv(rows: &[Row]) -> String {
     let write = || -> csv::Result<Vec<u8>> {
+        let banded = rows.iter().any(|r| r.max_error_band_m.is_some());
         let mut csv = csv::Writer::from_writer(Vec::new());
-        csv.write_record(COLUMNS.map(|c| c.0))?;
+        let header = COLUMNS.iter().map(|c| c.0);
+        let band = banded.then_some(BAND_COLUMNS.map(|c| c.0));
+        csv.write_record(header.chain(band.into_iter().flatten()))?;
         for r in rows {
-            csv.write_record(cells(r, csv_number))?;
+            let mut row = cells(r, csv_number);
+            if banded {
+                row.extend(band_cells(r).map(csv_number));
+            }
+            csv.write_record(row)?;
         }
         csv.into_inner().map_err(|e| e.into_error().into())
     };

@@ -164,6 +164,7 @@ impl Uncertainty<'_> {
                         plant: crate::names::PlantName::PHYSICS,
                         tracker: crate::names::TrackerName::SCAGLIA2010,
                         seed: seed(k),
+                        posterior: None,
                     };
                     // A world refused with these values (a servo it cannot hold) is
                     // a failed point, outside the prior's support.
@@ -224,6 +225,7 @@ impl Uncertainty<'_> {
                 plant: crate::names::PlantName::PHYSICS,
                 tracker: crate::names::TrackerName::SCAGLIA2010,
                 seed: 0,
+                posterior: None,
             })
             .map_err(UncertaintyError::World)?;
         (self.progress)("design runs");
@@ -324,7 +326,7 @@ fn bands_of(to: f64, samples: &[Vec<f64>], runs: &[Vec<Option<f64>>], seed: u64)
 }
 
 /// Bootstrap standard errors of the 5, 50 and 95 % quantiles (200 resamples).
-fn bootstrap_se(draws: &[f64], rng: &mut ChaCha8Rng) -> [f64; 3] {
+pub(super) fn bootstrap_se(draws: &[f64], rng: &mut ChaCha8Rng) -> [f64; 3] {
     if draws.len() < 2 {
         return [f64::NAN; 3];
     }
@@ -412,7 +414,7 @@ pub fn markdown(f: &PosteriorFile) -> String {
     };
     for m in &f.chain.marginals {
         s += &format!(
-            "| {} | {} | {:.4e} | {:.4e} | {:.4e} | {:.2} | {:.3} | {:.0} |\n",
+            "| {} | {} | {:.4e} | {:.4e} | {:.4e} | {:.2} | {:.3} | {} |\n",
             m.name,
             prior(&m.name),
             m.quantiles[0],
@@ -420,7 +422,7 @@ pub fn markdown(f: &PosteriorFile) -> String {
             m.quantiles[2],
             m.width_over_prior,
             m.r_hat,
-            m.ess
+            m.ess.map_or_else(|| "—".into(), |e| format!("{e:.0}"))
         );
     }
     let loose: Vec<&str> = f
