@@ -464,3 +464,70 @@ fn a_movable_box_is_pushed_and_the_contact_counted() {
         last.pose_in_world.x
     );
 }
+
+/// Issue 28, item 4: why the identified `pioneer2_pc` model and the physics plant
+/// disagree by 2–4× on the circle. Measured, nothing fitted: each plant's steady gains
+/// under the circle's own command (V, V/R with R = 1 m), and its circle error.
+#[test]
+fn the_two_models_disagree_by_the_physics_servos_persistent_mismatch() {
+    let physics = physics_world("circle", |t| t);
+    let identified_circle = |vref: f64| {
+        let text = format!(
+            "{}\n[plant]\nkind = \"identified\"\n[identified]\nset = \"pioneer2_pc\"\n",
+            world::builtin_text("circle").unwrap()
+        );
+        let w = world::parse("circle", "<test>", &text)
+            .unwrap()
+            .with_overrides(&Overrides {
+                vref: Some(vref),
+                ..Overrides::default()
+            })
+            .unwrap();
+        run(&w).unwrap().report.metrics.max_error_m.unwrap()
+    };
+    eprintln!("| Vref | physics gain v / w | pioneer2_pc gain v / w | physics error (mm) | pioneer2_pc error (mm) | ratio |");
+    let mut rows = Vec::new();
+    for vref in [0.1, 0.4, 0.8] {
+        let (v, w) = (vref, vref / 1.0);
+        let ours = (
+            step_response(&physics, v, w, false, 8.0).gain,
+            step_response(&physics, v, w, true, 8.0).gain,
+        );
+        let theirs = (
+            identified_step("pioneer2_pc", v, w, false, 8.0).gain,
+            identified_step("pioneer2_pc", v, w, true, 8.0).gain,
+        );
+        let e_ours = circle_error(vref, 0.1, 0, |t| t);
+        let e_theirs = identified_circle(vref);
+        eprintln!(
+            "| {vref} | {:.3} / {:.3} | {:.3} / {:.3} | {:.1} | {:.1} | {:.2} |",
+            ours.0,
+            ours.1,
+            theirs.0,
+            theirs.1,
+            1e3 * e_ours,
+            1e3 * e_theirs,
+            e_ours / e_theirs
+        );
+        // The physics servo's persistent forward mismatch is the larger, by 4× or more
+        // (its turning gain under this command is within a few per cent of 1: it is not
+        // the turn that differs).
+        assert!(
+            (1.0 - ours.0).abs() > 4.0 * (1.0 - theirs.0).abs(),
+            "{vref}: {ours:?} {theirs:?}"
+        );
+        rows.push((e_ours, e_theirs));
+    }
+    // A persistent mismatch makes an error that grows from an offset (Coulomb friction)
+    // slower than the speed; a lag's grows faster. So the factor shrinks with speed.
+    let growth = |k: usize| {
+        let (slow, fast) = (rows[0], rows[2]);
+        if k == 0 {
+            fast.0 / slow.0
+        } else {
+            fast.1 / slow.1
+        }
+    };
+    assert!(growth(0) < 8.0 && growth(1) > 8.0, "{rows:?}");
+    assert!(rows[0].0 / rows[0].1 > rows[2].0 / rows[2].1, "{rows:?}");
+}

@@ -49,6 +49,9 @@ pub fn check_size(
 /// The most values a range may expand to: a sweep is a study, not a denial of service.
 const MAX_STEPS: f64 = 10_000.0;
 
+/// A `--set` value: (table, name, TOML value).
+pub type Setting = (String, String, String);
+
 /// One run of the sweep.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct GridPoint {
@@ -79,7 +82,7 @@ pub struct PosteriorDraw {
     /// Its index among the samples the sweep runs (the id's `-p<index>`).
     pub index: usize,
     /// Its parameter values, as `--set` values.
-    pub sets: Vec<super::sweep::Setting>,
+    pub sets: Vec<Setting>,
     /// Table 1's relative spread σ at this sample: the predictive draw is the run's max
     /// error times exp(σ·z).
     pub sigma: f64,

@@ -365,6 +365,27 @@ pub fn quantile(sorted: &[f64], p: f64) -> f64 {
     sorted[i] + frac * (next - sorted[i])
 }
 
+/// Bootstrap standard errors of the 5, 50 and 95 % quantiles (200 resamples).
+pub fn bootstrap_se(draws: &[f64], rng: &mut ChaCha8Rng) -> [f64; 3] {
+    if draws.len() < 2 {
+        return [f64::NAN; 3];
+    }
+    let mut stats: [Vec<f64>; 3] = Default::default();
+    for _ in 0..200 {
+        let mut r: Vec<f64> = (0..draws.len())
+            .map(|_| draws[rng.random_range(0..draws.len())])
+            .collect();
+        r.sort_by(f64::total_cmp);
+        for (k, p) in [0.05, 0.5, 0.95].into_iter().enumerate() {
+            stats[k].push(quantile(&r, p));
+        }
+    }
+    stats.map(|s| {
+        let mean = s.iter().sum::<f64>() / s.len() as f64;
+        (s.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (s.len() - 1) as f64).sqrt()
+    })
+}
+
 /// Split-R̂: each trace cut in two halves, the halves as chains.
 pub fn split_r_hat(traces: &[Vec<f64>]) -> f64 {
     let halves: Vec<&[f64]> = traces

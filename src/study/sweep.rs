@@ -16,8 +16,7 @@ use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-/// A `--set` value: (table, name, TOML value).
-pub type Setting = (String, String, String);
+pub use super::grid::Setting;
 
 /// What a sweep runs: a world's text, where it came from, and the `--set` values.
 #[derive(Debug, Clone)]
@@ -503,7 +502,7 @@ pub fn posterior_band(results: &[&PointResult]) -> Option<([f64; 3], [f64; 3])> 
     sorted.sort_by(f64::total_cmp);
     let band = [0.05, 0.5, 0.95].map(|p| super::posterior::quantile(&sorted, p));
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0);
-    Some((band, super::uncertainty::bootstrap_se(&sorted, &mut rng)))
+    Some((band, super::posterior::bootstrap_se(&sorted, &mut rng)))
 }
 
 fn field(r: &PointResult, name: &str) -> Option<f64> {

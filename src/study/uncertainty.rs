@@ -18,7 +18,7 @@ use super::grid::GridPoint;
 use super::paper::TABLE_1;
 use super::posterior::{self, Chain, SamplerSettings, TableModel, Uncertain, UNCERTAIN};
 use super::sweep::{Setting, Study};
-use rand::{RngExt, SeedableRng};
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 use rayon::prelude::*;
@@ -309,7 +309,7 @@ fn bands_of(to: f64, samples: &[Vec<f64>], runs: &[Vec<Option<f64>>], seed: u64)
             let mut sorted = draws.clone();
             sorted.sort_by(f64::total_cmp);
             let band_mm = [0.05, 0.5, 0.95].map(|p| posterior::quantile(&sorted, p));
-            let standard_error_mm = bootstrap_se(&draws, &mut rng);
+            let standard_error_mm = posterior::bootstrap_se(&draws, &mut rng);
             let paper_mm = (to == 0.1).then_some(paper * 1e3);
             Band {
                 to,
@@ -323,27 +323,6 @@ fn bands_of(to: f64, samples: &[Vec<f64>], runs: &[Vec<Option<f64>>], seed: u64)
             }
         })
         .collect()
-}
-
-/// Bootstrap standard errors of the 5, 50 and 95 % quantiles (200 resamples).
-pub(super) fn bootstrap_se(draws: &[f64], rng: &mut ChaCha8Rng) -> [f64; 3] {
-    if draws.len() < 2 {
-        return [f64::NAN; 3];
-    }
-    let mut stats: [Vec<f64>; 3] = Default::default();
-    for _ in 0..200 {
-        let mut r: Vec<f64> = (0..draws.len())
-            .map(|_| draws[rng.random_range(0..draws.len())])
-            .collect();
-        r.sort_by(f64::total_cmp);
-        for (k, p) in [0.05, 0.5, 0.95].into_iter().enumerate() {
-            stats[k].push(posterior::quantile(&r, p));
-        }
-    }
-    stats.map(|s| {
-        let mean = s.iter().sum::<f64>() / s.len() as f64;
-        (s.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (s.len() - 1) as f64).sqrt()
-    })
 }
 
 /// The band's log-variance split (module docs): σ's share, then each parameter's η².
