@@ -180,6 +180,9 @@ fn a_sweep_at_posterior_samples_has_every_table_1_entry_inside_its_band() {
     assert!(csv.lines().next().unwrap().ends_with(
         "band_p05_mm,band_p50_mm,band_p95_mm,band_p05_se_mm,band_p50_se_mm,band_p95_se_mm"
     ));
+    // The figure's lines are the bands' medians, and its caption says so.
+    let svg = std::fs::read_to_string(out.join("max_error.svg")).unwrap();
+    assert!(svg.contains("posterior predictive"), "caption");
     // A file that is not a posterior is bad input.
     let o = tracksim(&[
         "sweep",

@@ -98,6 +98,7 @@ pub fn figure(
         not_positive: 0,
         runs: 0,
         lost: Vec::new(),
+        posterior: false,
     };
     let mut panels = Vec::new();
     for tracker in &layout.trackers {
@@ -140,6 +141,9 @@ struct Tally {
     /// Runs that measured an error.
     runs: usize,
     lost: Vec<LostRun>,
+    /// The runs were at posterior samples (`sweep --posterior`): the lines are the
+    /// predictive bands' medians, the bands their 5–95 %.
+    posterior: bool,
 }
 
 /// One To's line in a panel: the mean over the seeds at each Vref, the band from the
@@ -292,6 +296,14 @@ impl<'a> Layout<'a> {
         if measured > 0 {
             tally.seeds = (tally.seeds.0.min(measured), tally.seeds.1.max(measured));
         }
+        if let Some((band, _)) = crate::study::sweep::posterior_band(at_v) {
+            // At posterior samples: the predictive band, its top held to the axis.
+            tally.posterior = true;
+            let [lo, mid, hi] = band.map(|e| 1e3 * e);
+            line.line.push((v, mid));
+            line.band.push((v, lo, hi.min(self.style.lost_above_mm)));
+            return;
+        }
         let over = OverSeeds::of(kept.len(), 0, &kept, &[]);
         if let (Some(mean), Some(lo), Some(hi)) = (over.mean_mm, over.min_mm, over.max_mm) {
             line.line.push((v, mean));
@@ -388,7 +400,14 @@ impl<'a> Layout<'a> {
     /// The caption: what the lines and markers are, what was not drawn and why, and the
     /// settings a reader needs to reproduce the figure.
     fn caption(&self, tally: &Tally, world: Option<&World>) -> Vec<String> {
-        let mut caption = vec![lines_sentence(tally.seeds)];
+        let mut caption = vec![if tally.posterior {
+            format!(
+                "Lines: the median of each point's posterior predictive max error over {} runs at posterior samples (each × exp(σ·z)); band: its 5 to 95 %; markers alone: the paper's tables at their own points (hollow black: Table 1, filled grey: Table 2).",
+                tally.seeds.1
+            )
+        } else {
+            lines_sentence(tally.seeds)
+        }];
         if tally.failed > 0 {
             caption.push(format!(
                 "{} of {} points failed to run or measured no error, and are not drawn.",
@@ -414,10 +433,15 @@ impl<'a> Layout<'a> {
             format!("No run lost the track (max error above {limit} mm).")
         } else {
             format!(
-                "{} of {} runs lost the track (max error above {limit} mm, up to {} mm): drawn as ▲ at the top edge, left out of the mean.",
+                "{} of {} runs lost the track (max error above {limit} mm, up to {} mm): drawn as ▲ at the top edge, {}.",
                 tally.lost.len(),
                 tally.runs,
                 style::tick(tally.lost.iter().map(|l| l.error_mm).fold(0.0, f64::max).round()),
+                if tally.posterior {
+                    "counted in the bands, whose top is held to the edge"
+                } else {
+                    "left out of the mean"
+                },
             )
         }
     }
