@@ -180,6 +180,21 @@ fn a_sweep_at_posterior_samples_has_every_table_1_entry_inside_its_band() {
     assert!(csv.lines().next().unwrap().ends_with(
         "band_p05_mm,band_p50_mm,band_p95_mm,band_p05_se_mm,band_p50_se_mm,band_p95_se_mm"
     ));
+    // Beside the table, each cell's band split over σ and the parameters.
+    let shares = std::fs::read_to_string(out.join("sensitivities.md")).unwrap();
+    assert_eq!(
+        shares
+            .lines()
+            .filter(|l| l.starts_with("| scaglia2010"))
+            .count(),
+        8
+    );
+    assert!(shares.contains("| sigma |") && shares.contains("dynamics.pwm_per_unit"));
+    assert!(
+        rows[0]["band_shares"].as_array().unwrap().len() == 9,
+        "{}",
+        rows[0]
+    );
     // The figure's lines are the bands' medians, and its caption says so.
     let svg = std::fs::read_to_string(out.join("max_error.svg")).unwrap();
     assert!(svg.contains("posterior predictive"), "caption");

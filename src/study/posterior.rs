@@ -386,6 +386,42 @@ pub fn bootstrap_se(draws: &[f64], rng: &mut ChaCha8Rng) -> [f64; 3] {
     })
 }
 
+/// A band's log-variance split over `runs` (each its parameter values, in `names`'
+/// order, its σ and its max error): σ's share E(σ²) over the total, then each
+/// parameter's first-order correlation ratio η² = Var(E(ln m | θᵢ)) / Var(ln m) over four
+/// quantile bins of the runs, scaled to the model's part; largest first. Empty below 8
+/// runs, too few for four bins.
+pub fn variance_shares(names: &[String], runs: &[(&[f64], f64, f64)]) -> Vec<(String, f64)> {
+    if runs.len() < 8 {
+        return Vec::new();
+    }
+    let variance = |x: &[f64]| {
+        let mean = x.iter().sum::<f64>() / x.len() as f64;
+        x.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / x.len() as f64
+    };
+    let logs: Vec<f64> = runs.iter().map(|(_, _, m)| m.ln()).collect();
+    let var = variance(&logs);
+    let sigma2 = runs.iter().map(|(_, s, _)| s * s).sum::<f64>() / runs.len() as f64;
+    let total = var + sigma2;
+    let mut out = vec![("sigma".to_string(), sigma2 / total)];
+    for (d, name) in names.iter().enumerate() {
+        let mut order: Vec<usize> = (0..runs.len()).collect();
+        order.sort_by(|&a, &b| runs[a].0[d].total_cmp(&runs[b].0[d]));
+        let means: Vec<f64> = order
+            .chunks(runs.len().div_ceil(4))
+            .map(|c| c.iter().map(|&k| logs[k]).sum::<f64>() / c.len() as f64)
+            .collect();
+        let eta2 = if var > 0.0 {
+            variance(&means) / var
+        } else {
+            0.0
+        };
+        out.push((name.clone(), eta2 * var / total));
+    }
+    out.sort_by(|a, b| b.1.total_cmp(&a.1));
+    out
+}
+
 /// Split-R̂: each trace cut in two halves, the halves as chains.
 pub fn split_r_hat(traces: &[Vec<f64>]) -> f64 {
     let halves: Vec<&[f64]> = traces
@@ -459,6 +495,24 @@ mod tests {
             .map(|w| (0..500).map(|_| rng.random::<f64>() + w as f64).collect())
             .collect();
         assert!(split_r_hat(&apart) > 2.0);
+    }
+
+    #[test]
+    fn a_band_that_one_parameter_makes_is_that_parameters_share() {
+        // ln m = 2·θ₀ exactly, θ₁ irrelevant, σ = 0: θ₀'s η² is near 1 (four bins of a
+        // linear trend keep 15/16 of its variance), θ₁'s near 0.
+        let mut rng = ChaCha8Rng::seed_from_u64(2);
+        let values: Vec<[f64; 2]> = (0..400).map(|_| [rng.random(), rng.random()]).collect();
+        let runs: Vec<(&[f64], f64, f64)> = values
+            .iter()
+            .map(|v| (v.as_slice(), 0.0, (2.0 * v[0]).exp()))
+            .collect();
+        let names = ["a".to_string(), "b".to_string()];
+        let shares = variance_shares(&names, &runs);
+        let share = |n: &str| shares.iter().find(|(m, _)| m == n).unwrap().1;
+        assert!((share("a") - 15.0 / 16.0).abs() < 0.03, "{shares:?}");
+        assert!(share("b") < 0.03 && share("sigma") == 0.0, "{shares:?}");
+        assert!(variance_shares(&names, &runs[..7]).is_empty());
     }
 
     #[test]

@@ -474,6 +474,83 @@ pub struct Row {
     /// Their Monte Carlo standard errors (a bootstrap over the runs), m.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub max_error_band_se_m: Option<[f64; 3]>,
+    /// The band's log-variance split: (`sigma` or the parameter's field, share), largest
+    /// first ([`super::posterior::variance_shares`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub band_shares: Option<Vec<(String, f64)>>,
+}
+
+/// The band's variance split over a cell's runs at posterior samples; `None` if there
+/// are none, or their samples do not set the same fields.
+fn band_shares(results: &[&PointResult]) -> Option<Vec<(String, f64)>> {
+    let drawn: Vec<(&super::grid::PosteriorDraw, f64)> = results
+        .iter()
+        .filter(|r| r.status == "done")
+        .filter_map(|r| Some((r.point.posterior.as_ref()?, field(r, "max_error_m")?)))
+        .collect();
+    let (first, _) = drawn.first()?;
+    let names: Vec<String> = first
+        .sets
+        .iter()
+        .map(|(t, n, _)| format!("{t}.{n}"))
+        .collect();
+    let values: Vec<Vec<f64>> = drawn
+        .iter()
+        .map(|(d, _)| {
+            d.sets
+                .iter()
+                .map(|(_, _, v)| v.parse().unwrap_or(f64::NAN))
+                .collect()
+        })
+        .collect();
+    if values.iter().any(|v| v.len() != names.len()) {
+        return None;
+    }
+    let runs: Vec<(&[f64], f64, f64)> = drawn
+        .iter()
+        .zip(&values)
+        .map(|((d, m), v)| (v.as_slice(), d.sigma, *m))
+        .collect();
+    Some(super::posterior::variance_shares(&names, &runs))
+}
+
+/// `sensitivities.md` of `sweep --posterior`: each cell's band split over σ and the
+/// parameters, in per cent, beside the table.
+pub fn sensitivities(rows: &[Row]) -> Option<String> {
+    let first = rows.iter().find_map(|r| r.band_shares.as_ref())?;
+    let mut names: Vec<&str> = first.iter().map(|(n, _)| n.as_str()).collect();
+    names.sort_unstable();
+    let mut s = format!(
+        "Shares of each cell's posterior predictive band (its log-variance), %: σ's is E(σ²); a \
+         parameter's, its first-order correlation ratio η² over four quantile bins of the \
+         cell's runs, scaled to the model's part (a first-order split: it need not sum to \
+         100).\n\n| tracker | plant | To (s) | Vref (m/s) | {} |\n|{}\n",
+        names.join(" | "),
+        "---|".repeat(4 + names.len())
+    );
+    for r in rows {
+        let Some(shares) = &r.band_shares else {
+            continue;
+        };
+        let cells: Vec<String> = names
+            .iter()
+            .map(|n| {
+                shares
+                    .iter()
+                    .find(|(m, _)| m == n)
+                    .map_or_else(|| "—".into(), |(_, v)| format!("{:.0}", 100.0 * v))
+            })
+            .collect();
+        s += &format!(
+            "| {} | {} | {} | {} | {} |\n",
+            r.tracker,
+            r.plant,
+            r.to,
+            r.vref,
+            cells.join(" | ")
+        );
+    }
+    Some(s)
 }
 
 /// The posterior predictive band of a cell's runs at posterior samples, m, and its Monte
@@ -552,6 +629,7 @@ pub fn table(results: &[PointResult], registry: &crate::registry::Registry) -> V
             let compared = compared_mm(paper_table, mean_mm, inter_sample_mm);
             let band = posterior_band(&rs);
             Row {
+                band_shares: band_shares(&rs),
                 max_error_band_m: band.map(|b| b.0),
                 max_error_band_se_m: band.map(|b| b.1),
                 runs: rs.iter().filter(|r| !r.shared).count()
@@ -741,6 +819,9 @@ pub fn write_tables_of(
     std::fs::create_dir_all(out)?;
     crate::output::write_whole(&out.join("table.md"), markdown(&rows))?;
     crate::output::write_whole(&out.join("table.csv"), csv(&rows))?;
+    if let Some(md) = sensitivities(&rows) {
+        crate::output::write_whole(&out.join("sensitivities.md"), md)?;
+    }
     Ok(rows)
 }
 

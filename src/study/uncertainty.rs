@@ -327,40 +327,12 @@ fn bands_of(to: f64, samples: &[Vec<f64>], runs: &[Vec<Option<f64>>], seed: u64)
 
 /// The band's log-variance split (module docs): σ's share, then each parameter's η².
 fn shares(kept: &[(&Vec<f64>, f64)]) -> Vec<(String, f64)> {
-    if kept.len() < 8 {
-        return Vec::new();
-    }
-    let logs: Vec<f64> = kept.iter().map(|(_, m)| m.ln()).collect();
-    let var = variance(&logs);
-    let sigma2 = kept
+    let names: Vec<String> = UNCERTAIN.iter().map(field).collect();
+    let runs: Vec<(&[f64], f64, f64)> = kept
         .iter()
-        .map(|(s, _)| s[UNCERTAIN.len()].powi(2))
-        .sum::<f64>()
-        / kept.len() as f64;
-    let total = var + sigma2;
-    let mut out = vec![("sigma".to_string(), sigma2 / total)];
-    for (d, p) in UNCERTAIN.iter().enumerate() {
-        let mut order: Vec<usize> = (0..kept.len()).collect();
-        order.sort_by(|&a, &b| kept[a].0[d].total_cmp(&kept[b].0[d]));
-        let bins = 4;
-        let means: Vec<f64> = order
-            .chunks(kept.len().div_ceil(bins))
-            .map(|c| c.iter().map(|&k| logs[k]).sum::<f64>() / c.len() as f64)
-            .collect();
-        let eta2 = if var > 0.0 {
-            variance(&means) / var
-        } else {
-            0.0
-        };
-        out.push((field(p), eta2 * var / total));
-    }
-    out.sort_by(|a, b| b.1.total_cmp(&a.1));
-    out
-}
-
-fn variance(x: &[f64]) -> f64 {
-    let mean = x.iter().sum::<f64>() / x.len() as f64;
-    x.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / x.len() as f64
+        .map(|(s, m)| (&s[..UNCERTAIN.len()], s[UNCERTAIN.len()], *m))
+        .collect();
+    posterior::variance_shares(&names, &runs)
 }
 
 /// calibration.md: the posterior's intervals and diagnostics, what Table 1 cannot pin
