@@ -198,6 +198,33 @@ fn a_sweep_at_posterior_samples_has_every_table_1_entry_inside_its_band() {
     // The figure's lines are the bands' medians, and its caption says so.
     let svg = std::fs::read_to_string(out.join("max_error.svg")).unwrap();
     assert!(svg.contains("posterior predictive"), "caption");
+    // Resumed with another posterior, the sweep runs its points again.
+    let other = dir.join("other");
+    std::fs::create_dir_all(&other).unwrap();
+    small(&other, "9", "200", &["--samples", "8"]);
+    let o = tracksim(&[
+        "sweep",
+        "circle",
+        "--plant",
+        "physics",
+        "--tracker",
+        "scaglia2010",
+        "--to",
+        "0.1",
+        "--vref",
+        "0.1",
+        "--posterior",
+        other.join("posterior.json").to_str().unwrap(),
+        "--samples",
+        "4",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        stderr.contains("4 done, 0 failed, 0 already done"),
+        "{stderr}"
+    );
     // A file that is not a posterior is bad input.
     let o = tracksim(&[
         "sweep",

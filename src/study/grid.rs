@@ -88,13 +88,15 @@ pub struct PosteriorDraw {
     pub sigma: f64,
 }
 
-/// Every point of `points` once at each of `draws`, its id suffixed `-p<index>`.
+/// Every point of `points` once at each of `draws`, its id suffixed `-p<index>-<crc>`:
+/// the CRC of the draw's values and σ, so that a sweep resumed with another posterior
+/// runs its points again rather than taking another's results.
 pub fn at_posterior(points: Vec<GridPoint>, draws: &[PosteriorDraw]) -> Vec<GridPoint> {
     points
         .into_iter()
         .flat_map(|p| {
             draws.iter().map(move |d| GridPoint {
-                id: format!("{}-p{}", p.id, d.index),
+                id: format!("{}-p{}-{:08x}", p.id, d.index, draw_crc(d)),
                 posterior: Some(d.clone()),
                 ..p.clone()
             })
@@ -182,6 +184,17 @@ pub fn variant_id(resolved_world: &str, sets: &[(String, String, String)]) -> St
         "-{:08x}{settings}",
         crc32fast::hash(resolved_world.as_bytes())
     )
+}
+
+/// The CRC-32 of a draw's values and σ, as text.
+fn draw_crc(d: &PosteriorDraw) -> u32 {
+    let text: String = d
+        .sets
+        .iter()
+        .map(|(t, n, v)| format!("{t}.{n}={v};"))
+        .chain(std::iter::once(format!("sigma={}", d.sigma)))
+        .collect();
+    crc32fast::hash(text.as_bytes())
 }
 
 /// The axes of a sweep's grid.
