@@ -149,12 +149,12 @@ impl Uncertainty<'_> {
         values: &[Vec<f64>],
         to: f64,
         seed: impl Fn(usize) -> u64 + Sync,
-    ) -> Result<Vec<Vec<Option<f64>>>, UncertaintyError> {
+    ) -> Vec<Vec<Option<f64>>> {
         let jobs: Vec<(usize, f64)> = (0..values.len())
             .flat_map(|k| TABLE_1.iter().map(move |&(vref, _)| (k, vref)))
             .collect();
         let done = std::sync::atomic::AtomicUsize::new(0);
-        let flat: Vec<Result<Option<f64>, String>> = self.pool.install(|| {
+        let flat: Vec<Option<f64>> = self.pool.install(|| {
             jobs.par_iter()
                 .map(|&(k, vref)| {
                     let point = GridPoint {
@@ -168,25 +168,19 @@ impl Uncertainty<'_> {
                     };
                     // A world refused with these values (a servo it cannot hold) is
                     // a failed point, outside the prior's support.
-                    let Ok(world) = self.study(&values[k]).world(&point) else {
-                        return Ok(None);
-                    };
+                    let world = self.study(&values[k]).world(&point).ok()?;
                     let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
                     if n.is_multiple_of(64) {
                         (self.progress)(&format!("To {to} s: run {n} of {}", jobs.len()));
                     }
-                    Ok(crate::run::run(&world)
+                    crate::run::run(&world)
                         .ok()
                         .and_then(|o| o.report.metrics.max_error_m)
-                        .map(|m| 1e3 * m))
+                        .map(|m| 1e3 * m)
                 })
                 .collect()
         });
-        let flat: Vec<Option<f64>> = flat
-            .into_iter()
-            .collect::<Result<_, _>>()
-            .map_err(UncertaintyError::World)?;
-        Ok(flat.chunks(TABLE_1.len()).map(<[_]>::to_vec).collect())
+        flat.chunks(TABLE_1.len()).map(<[_]>::to_vec).collect()
     }
 
     /// The design's real runs, and the emulator fitted on them.
@@ -197,7 +191,7 @@ impl Uncertainty<'_> {
             .iter()
             .map(|u| UNCERTAIN.iter().zip(u).map(|(p, u)| p.value(*u)).collect())
             .collect();
-        let errors = self.runs(&values, 0.1, |_| 0)?;
+        let errors = self.runs(&values, 0.1, |_| 0);
         let complete: Vec<(Vec<f64>, Vec<f64>)> = units
             .into_iter()
             .zip(errors)
@@ -257,7 +251,7 @@ impl Uncertainty<'_> {
                 .iter()
                 .map(|s| s[..UNCERTAIN.len()].to_vec())
                 .collect();
-            let runs = self.runs(&params, to, |k| k as u64)?;
+            let runs = self.runs(&params, to, |k| k as u64);
             bands.extend(bands_of(to, &picked, &runs, self.sampler.seed));
         }
         Ok(PosteriorFile {
