@@ -188,10 +188,16 @@ fn uncertainty(
         pool,
         progress: &|what| bar.tell(what),
     };
-    let posterior = job.run().map_err(|e| match e {
-        uncertainty::UncertaintyError::World(w) => anyhow::Error::new(BadInput(w)),
-        other => other.into(),
-    })?;
+    let posterior = match job.run() {
+        Ok(p) => p,
+        Err(uncertainty::UncertaintyError::World(w)) => return Err(BadInput(w).into()),
+        // Too few design points ran through: a calibration that failed, not bad input.
+        Err(e @ uncertainty::UncertaintyError::Emulator(_)) => {
+            bar.finish();
+            eprintln!("calibrate --uncertainty: {e} (more --design, or wider ranges that run)");
+            return Ok(Outcome::Fail);
+        }
+    };
     bar.finish();
     let json = args.out.with_file_name("posterior.json");
     let md = args.out.with_file_name("calibration.md");
