@@ -133,13 +133,10 @@ fn a_fixed_table_sigma_is_every_samples_sigma() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-#[test]
-fn a_sweep_at_posterior_samples_has_every_table_1_entry_inside_its_band() {
-    let dir = scratch("uncertainty", "sweep");
-    small(&dir, "2", "300", &["--samples", "8"]);
-    let posterior = dir.join("posterior.json");
-    let out = dir.join("sweep");
-    let o = tracksim(&[
+/// Table 1's sweep (the circle, physics plant, the paper's controller, To = 0.1 s) at
+/// samples of `posterior` into `out`, `extra` flags added.
+fn circle_sweep(posterior: &Path, out: &Path, extra: &[&str]) -> std::process::Output {
+    let mut args = vec![
         "sweep",
         "circle",
         "--plant",
@@ -150,12 +147,20 @@ fn a_sweep_at_posterior_samples_has_every_table_1_entry_inside_its_band() {
         "0.1",
         "--posterior",
         posterior.to_str().unwrap(),
-        "--samples",
-        "12",
-        "--json",
         "--out",
         out.to_str().unwrap(),
-    ]);
+    ];
+    args.extend_from_slice(extra);
+    tracksim(&args)
+}
+
+#[test]
+fn a_sweep_at_posterior_samples_has_every_table_1_entry_inside_its_band() {
+    let dir = scratch("uncertainty", "sweep");
+    small(&dir, "2", "300", &["--samples", "8"]);
+    let posterior = dir.join("posterior.json");
+    let out = dir.join("sweep");
+    let o = circle_sweep(&posterior, &out, &["--samples", "12", "--json"]);
     assert!(
         matches!(o.status.code(), Some(0 | 1)),
         "{}",
@@ -202,24 +207,11 @@ fn a_sweep_at_posterior_samples_has_every_table_1_entry_inside_its_band() {
     let other = dir.join("other");
     std::fs::create_dir_all(&other).unwrap();
     small(&other, "9", "200", &["--samples", "8"]);
-    let o = tracksim(&[
-        "sweep",
-        "circle",
-        "--plant",
-        "physics",
-        "--tracker",
-        "scaglia2010",
-        "--to",
-        "0.1",
-        "--vref",
-        "0.1",
-        "--posterior",
-        other.join("posterior.json").to_str().unwrap(),
-        "--samples",
-        "4",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let o = circle_sweep(
+        &other.join("posterior.json"),
+        &out,
+        &["--vref", "0.1", "--samples", "4"],
+    );
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert!(
         stderr.contains("4 done, 0 failed, 0 already done"),

@@ -280,15 +280,8 @@ impl Calibration<'_> {
         let points: Vec<GridPoint> = TABLE_1
             .iter()
             .flat_map(|&(vref, _)| {
-                (0..self.seeds.max(1)).map(move |seed| GridPoint {
-                    id: format!("calibrate-v{vref}-s{seed}"),
-                    vref,
-                    to,
-                    plant: crate::names::PlantName::PHYSICS,
-                    // Table 1 was measured with the paper's controller.
-                    tracker: crate::names::TrackerName::SCAGLIA2010,
-                    seed,
-                    posterior: None,
+                (0..self.seeds.max(1)).map(move |seed| {
+                    GridPoint::table_1(format!("calibrate-v{vref}-s{seed}"), vref, to, seed)
                 })
             })
             .collect();
@@ -342,15 +335,7 @@ impl Calibration<'_> {
         }
         let base = self
             .study(&[])
-            .world(&GridPoint {
-                id: "calibrate".into(),
-                vref: 0.1,
-                to: 0.1,
-                plant: crate::names::PlantName::PHYSICS,
-                tracker: crate::names::TrackerName::SCAGLIA2010,
-                seed: 0,
-                posterior: None,
-            })
+            .world(&GridPoint::table_1("calibrate".into(), 0.1, 0.1, 0))
             .map_err(CalibrateError::World)?;
         let current = serde_json::to_value(base.dynamics).expect("dynamics serialise");
         let start: Vec<(String, f64)> = self

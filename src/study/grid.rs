@@ -76,6 +76,22 @@ pub struct GridPoint {
     pub posterior: Option<PosteriorDraw>,
 }
 
+impl GridPoint {
+    /// A run of Table 1's experiment: the physics plant under the paper's controller
+    /// (Table 1 was measured with it), at `vref` and `to`, seed `seed`.
+    pub fn table_1(id: String, vref: f64, to: f64, seed: u64) -> Self {
+        Self {
+            id,
+            vref,
+            to,
+            plant: PlantName::PHYSICS,
+            tracker: TrackerName::SCAGLIA2010,
+            seed,
+            posterior: None,
+        }
+    }
+}
+
 /// One posterior sample a point runs at (`sweep --posterior`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PosteriorDraw {

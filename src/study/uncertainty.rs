@@ -157,15 +157,8 @@ impl Uncertainty<'_> {
         let flat: Vec<Option<f64>> = self.pool.install(|| {
             jobs.par_iter()
                 .map(|&(k, vref)| {
-                    let point = GridPoint {
-                        id: format!("uncertainty-{k}-v{vref}"),
-                        vref,
-                        to,
-                        plant: crate::names::PlantName::PHYSICS,
-                        tracker: crate::names::TrackerName::SCAGLIA2010,
-                        seed: seed(k),
-                        posterior: None,
-                    };
+                    let point =
+                        GridPoint::table_1(format!("uncertainty-{k}-v{vref}"), vref, to, seed(k));
                     // A world refused with these values (a servo it cannot hold) is
                     // a failed point, outside the prior's support.
                     let world = self.study(&values[k]).world(&point).ok()?;
@@ -212,15 +205,7 @@ impl Uncertainty<'_> {
         // found before any run (a design point the loader refuses is only a failed point).
         let base = self
             .study(&[])
-            .world(&GridPoint {
-                id: "uncertainty".into(),
-                vref: 0.1,
-                to: 0.1,
-                plant: crate::names::PlantName::PHYSICS,
-                tracker: crate::names::TrackerName::SCAGLIA2010,
-                seed: 0,
-                posterior: None,
-            })
+            .world(&GridPoint::table_1("uncertainty".into(), 0.1, 0.1, 0))
             .map_err(UncertaintyError::World)?;
         (self.progress)("design runs");
         let (emulator, design_failed) = self.emulator()?;
