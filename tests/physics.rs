@@ -99,13 +99,18 @@ fn step_response(world: &World, v: f64, w: f64, rotation: bool, seconds: f64) ->
     )
 }
 
-/// The same step on the identified plant of `set`.
-fn identified_step(set: &str, v: f64, w: f64, rotation: bool, seconds: f64) -> Step {
+/// The circle world on the identified plant of `set`.
+fn identified_world(set: &str) -> World {
     let text = format!(
         "{}\n[plant]\nkind = \"identified\"\n[identified]\nset = \"{set}\"\n",
         world::builtin_text("circle").unwrap()
     );
-    let world = world::parse("circle", "<test>", &text).unwrap();
+    world::parse("circle", "<test>", &text).unwrap()
+}
+
+/// The same step on the identified plant of `set`.
+fn identified_step(set: &str, v: f64, w: f64, rotation: bool, seconds: f64) -> Step {
+    let world = identified_world(set);
     let plant = IdentifiedPlant::new(
         world.identified(),
         world.robot(),
@@ -472,12 +477,7 @@ fn a_movable_box_is_pushed_and_the_contact_counted() {
 fn the_two_models_disagree_by_the_physics_servos_persistent_mismatch() {
     let physics = physics_world("circle", |t| t);
     let identified_circle = |vref: f64| {
-        let text = format!(
-            "{}\n[plant]\nkind = \"identified\"\n[identified]\nset = \"pioneer2_pc\"\n",
-            world::builtin_text("circle").unwrap()
-        );
-        let w = world::parse("circle", "<test>", &text)
-            .unwrap()
+        let w = identified_world("pioneer2_pc")
             .with_overrides(&Overrides {
                 vref: Some(vref),
                 ..Overrides::default()
@@ -530,4 +530,121 @@ fn the_two_models_disagree_by_the_physics_servos_persistent_mismatch() {
     };
     assert!(growth(0) < 8.0 && growth(1) > 8.0, "{rows:?}");
     assert!(rows[0].0 / rows[0].1 > rows[2].0 / rows[2].1, "{rows:?}");
+}
+
+/// The identified model linearised at (V₀, 0) is two first-order lags:
+/// V/V_ref = 1/(θ1·s + θ4) and W/W_ref = 1/(θ2·s + θ5·V₀ + θ6). Measured through the
+/// plant (its 5 ms servo cycle, its command units, its chassis in the scene), the
+/// frequency response must be those closed forms.
+#[test]
+fn the_identified_models_frequency_response_is_its_closed_form() {
+    use tracksim::study::frequency_response::{bode_probe, measure, VelocityLoop, BODE_HZ};
+    let world = identified_world("pioneer2_pc");
+    let [t1, t2, _, t4, t5, t6] = world.identified().resolved_theta();
+    let v0 = 0.4;
+    // Amplitudes whole in the firmware's units (50 mm/s, 12 °/s): the rounding of a
+    // sinusoid then passes its fundamental to within 0.3 % (at 11.46 °/s it is 0.8 % low).
+    for (velocity_loop, amplitude, inertia, damping) in [
+        (VelocityLoop::Translation, 0.05, t1, t4),
+        (VelocityLoop::Rotation, 12f64.to_radians(), t2, t5 * v0 + t6),
+    ] {
+        for f in BODE_HZ {
+            let measured =
+                measure(&world, &bode_probe(velocity_loop, (v0, 0.0), amplitude, f)).unwrap();
+            let w = std::f64::consts::TAU * f;
+            let gain = 1.0 / (inertia * w).hypot(damping);
+            let phase = -(inertia * w).atan2(damping).to_degrees();
+            // The command waits for the next 5 ms servo cycle: up to 360°·f·5 ms more lag.
+            let servo_lag = 360.0 * f * 0.005;
+            eprintln!("{velocity_loop:?} {f} Hz: {measured:?}, closed form {gain:.4} {phase:.2}°");
+            assert!(
+                (measured.gain / gain - 1.0).abs() < 0.01,
+                "{measured:?} vs {gain}"
+            );
+            assert!(
+                measured.phase_deg <= phase + 0.2 && measured.phase_deg >= phase - servo_lag - 0.2,
+                "{measured:?} vs {phase}°"
+            );
+        }
+    }
+}
+
+/// The two velocity loops side by side at the circle's operating point (V, V/R) for
+/// Vref = 0.4 m/s: the README's table. The physics servo is the faster loop, but its
+/// forward loop holds 6–7 % short at low frequency where the identified model's holds
+/// its command to within 2 %; both turn loops hold about 7 % short. The circle asks for
+/// a steady (V, W), so its error is made by the low-frequency gain, the persistent
+/// mismatch d, and that differs in the forward loop alone.
+#[test]
+fn the_physics_loop_is_faster_but_holds_short_where_the_identified_loop_lags() {
+    use tracksim::study::frequency_response::{bode_probe, measure, VelocityLoop, BODE_HZ};
+    let physics = physics_world("circle", |t| t);
+    let identified = identified_world("pioneer2_pc");
+    let spec = DynamicsSpec::pioneer_2dx();
+    let operating = (0.4, 0.4);
+    eprintln!("| loop | f (Hz) | physics gain | physics phase (°) | distortion | pioneer2_pc gain | pioneer2_pc phase (°) |");
+    // Amplitudes inside the firmware's ramps up to 2 Hz (2πf·A < TransAcc, RotAcc) and
+    // whole in its units (20 mm/s, 6 °/s).
+    for (velocity_loop, amplitude, ramp) in [
+        (VelocityLoop::Translation, 0.02, spec.trans_acc_m_s2),
+        (
+            VelocityLoop::Rotation,
+            6f64.to_radians(),
+            spec.rot_acc_rad_s2,
+        ),
+    ] {
+        let bode = |world: &World, amplitude: f64| -> Vec<_> {
+            BODE_HZ
+                .iter()
+                .map(|&f| {
+                    measure(world, &bode_probe(velocity_loop, operating, amplitude, f)).unwrap()
+                })
+                .collect()
+        };
+        let (ours, theirs) = (bode(&physics, amplitude), bode(&identified, amplitude));
+        for (p, q) in ours.iter().zip(&theirs) {
+            eprintln!(
+                "| {velocity_loop:?} | {} | {:.3} | {:.1} | {:.3} | {:.3} | {:.1} |",
+                p.frequency_hz, p.gain, p.phase_deg, p.distortion, q.gain, q.phase_deg
+            );
+        }
+        let (low_ours, low_theirs) = (ours[0], theirs[0]);
+        assert!((0.88..0.96).contains(&low_ours.gain), "{low_ours:?}");
+        match velocity_loop {
+            // Forward: the physics loop's shortfall is over 3× the identified one's.
+            VelocityLoop::Translation => assert!(
+                1.0 - low_ours.gain > 3.0 * (1.0 - low_theirs.gain).abs(),
+                "{low_ours:?} {low_theirs:?}"
+            ),
+            // Turning: both hold short alike (θ6 > 1 is the identified model's drag).
+            VelocityLoop::Rotation => assert!(
+                (low_ours.gain / low_theirs.gain - 1.0).abs() < 0.03,
+                "{low_ours:?} {low_theirs:?}"
+            ),
+        }
+        // At 0.5 Hz the identified model lags by 35–50°, the physics loop by under 15°.
+        let (mid_ours, mid_theirs) = (ours[3], theirs[3]);
+        assert_eq!(mid_ours.frequency_hz, 0.5);
+        assert!(mid_ours.phase_deg > -15.0, "{mid_ours:?}");
+        assert!(
+            (-50.0..-35.0).contains(&mid_theirs.phase_deg),
+            "{mid_theirs:?}"
+        );
+        // Past the firmware's ramp the physics loop is rate limited: a sinusoid at 2 Hz
+        // twice the ramp's amplitude comes out smaller and later (the rate limiter's
+        // describing function).
+        let linear = ours[5];
+        assert_eq!(linear.frequency_hz, 2.0);
+        let large = 2.0 * ramp / (std::f64::consts::TAU * 2.0);
+        let limited = measure(&physics, &bode_probe(velocity_loop, operating, large, 2.0)).unwrap();
+        eprintln!("{velocity_loop:?} at 2 Hz, A = {large:.3}: {limited:?}");
+        assert!(
+            limited.gain < 0.85 * linear.gain,
+            "{limited:?} vs {linear:?}"
+        );
+        assert!(
+            limited.phase_deg < linear.phase_deg - 20.0,
+            "{limited:?} vs {linear:?}"
+        );
+    }
 }

@@ -6,6 +6,7 @@ pub mod budget;
 pub mod calibrate;
 pub mod check;
 pub mod emulator;
+pub mod frequency_response;
 pub mod grid;
 pub mod paper;
 pub mod posterior;
