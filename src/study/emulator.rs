@@ -2,19 +2,18 @@
 //! `calibrate --uncertainty` samples its posterior on.
 //!
 //! One evaluation of the likelihood is eight circle runs; an ensemble sampler in nine
-//! dimensions wants 10⁵ of them. So the sampler sees an emulator instead: a full
-//! quadratic in the parameters' unit coordinates (1, xᵢ, xᵢxⱼ with x = 2u − 1: 45 terms
-//! in 8 dimensions) for each Table 1 Vref's ln(max error), least squares over a Latin
-//! hypercube of real runs. Points kept out of the fit measure its error (RMS of the log
-//! residual per Vref), and that error goes into the likelihood's variance: the sampler is
-//! told how far to trust the surface. Bands are never computed on it
-//! (`predictive.rs` runs the plant).
+//! dimensions wants 10⁵ of them. So the sampler sees an emulator instead: a Gaussian
+//! process of each Table 1 Vref's ln(max error) over the parameters' unit coordinates
+//! (`gaussian_process.rs`), fitted to a Latin hypercube of real runs. Points kept out of
+//! the fit measure its error (RMS of the log residual per Vref), and that error goes into
+//! the likelihood's variance: the sampler is told how far to trust the surface. Bands
+//! are never computed on it (`uncertainty.rs` runs the plant).
 //!
-//! Written here rather than taken from a crate: a least-squares polynomial is a few lines
-//! over nalgebra's SVD, and the Gaussian-process crates at hand would add a kernel and a
-//! hyperparameter fit to tune for a surface this smooth.
+//! Until 0.3 this was a full quadratic (45 terms in 8 dimensions): the surface has a
+//! ridge along two parameters that a quadratic cannot bend to, and its held-out RMS log
+//! error was 0.43–0.64 against the GP's 0.2–0.3 on the same design.
 
-use nalgebra::{DMatrix, DVector};
+use super::gaussian_process::Gp;
 use rand::{Rng, RngExt};
 
 /// `n` points of a Latin hypercube in `dims` dimensions: each axis cut into `n` strata,
@@ -36,42 +35,40 @@ pub fn latin_hypercube(n: usize, dims: usize, rng: &mut impl Rng) -> Vec<Vec<f64
     points
 }
 
-/// The quadratic's terms at unit coordinates `u`: 1, xᵢ, xᵢxⱼ (i ≤ j), x = 2u − 1.
-pub fn features(u: &[f64]) -> Vec<f64> {
-    let x: Vec<f64> = u.iter().map(|u| 2.0 * u - 1.0).collect();
-    let mut out = Vec::with_capacity(1 + x.len() + x.len() * (x.len() + 1) / 2);
-    out.push(1.0);
-    out.extend_from_slice(&x);
-    for i in 0..x.len() {
-        for j in i..x.len() {
-            out.push(x[i] * x[j]);
-        }
-    }
-    out
+/// The fewest complete design points the surface is fitted from: five per parameter,
+/// half of Loeppky et al.'s (2009) rule of ten per input for a GP's design.
+pub fn min_points(dims: usize) -> usize {
+    5 * dims
 }
 
-/// Terms of the quadratic in `dims` dimensions.
-pub fn terms(dims: usize) -> usize {
-    1 + dims + dims * (dims + 1) / 2
-}
-
-/// The fitted surface: one coefficient vector per output, and its held-out error.
+/// The fitted surface and its held-out error.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Emulator {
-    /// Coefficients, one row per output (Table 1 Vref), one column per term.
-    pub coefficients: Vec<Vec<f64>>,
+    /// What the surface is.
+    pub kind: String,
+    /// The GP's length scale along each parameter's unit coordinate (longer: the output
+    /// varies less with it).
+    pub length_scales: Vec<f64>,
+    /// Per output (Table 1 Vref): the GP's signal standard deviation, log units.
+    pub signal_sd: Vec<f64>,
+    /// Per output: the GP's noise standard deviation, log units.
+    pub noise_sd: Vec<f64>,
     /// RMS of ln(real / emulated) on the held-out points, per output.
     pub held_out_rms: Vec<f64>,
-    /// Design points fitted on, and held out.
+    /// Design points fitted on.
     pub fitted_on: usize,
     /// Held-out points.
     pub held_out: usize,
+    /// The fitted GP itself (its design and weights), not written to posterior.json: the
+    /// seed and the world re-make it.
+    #[serde(skip)]
+    gp: Gp,
 }
 
 /// Why a surface cannot be fitted.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum EmulatorError {
-    /// Fewer complete design points than the quadratic has terms.
+    /// Too few complete design points for the surface.
     #[error("{0} design points ran to a max error at every Vref; the surface needs at least {1}")]
     TooFewPoints(usize, usize),
 }
@@ -84,43 +81,54 @@ impl Emulator {
     ) -> Result<Self, EmulatorError> {
         let dims = train.first().map_or(0, |(u, _)| u.len());
         let outputs = train.first().map_or(0, |(_, y)| y.len());
-        let k = terms(dims);
-        if train.len() < k {
-            return Err(EmulatorError::TooFewPoints(train.len(), k));
+        if train.len() < min_points(dims) || train.is_empty() {
+            return Err(EmulatorError::TooFewPoints(
+                train.len(),
+                min_points(dims).max(1),
+            ));
         }
-        let x = DMatrix::from_fn(train.len(), k, |i, j| features(&train[i].0)[j]);
-        let svd = x.svd(true, true);
-        let coefficients: Vec<Vec<f64>> = (0..outputs)
-            .map(|o| {
-                let y = DVector::from_fn(train.len(), |i, _| train[i].1[o]);
-                svd.solve(&y, 1e-12)
-                    .map(|b| b.iter().copied().collect())
-                    .unwrap_or_else(|_| vec![0.0; k])
-            })
-            .collect();
-        let mut emulator = Self {
-            coefficients,
-            held_out_rms: vec![0.0; outputs],
-            fitted_on: train.len(),
-            held_out: test.len(),
-        };
-        for o in 0..outputs {
+        let (inputs, values): (Vec<Vec<f64>>, Vec<Vec<f64>>) = train.iter().cloned().unzip();
+        let gp = Gp::fit(&inputs, &values);
+        let mut held_out_rms = vec![0.0; outputs];
+        for (o, rms) in held_out_rms.iter_mut().enumerate() {
             let squares: f64 = test
                 .iter()
-                .map(|(u, y)| (emulator.predict(u)[o] - y[o]).powi(2))
+                .map(|(u, y)| (gp.predict(u)[o] - y[o]).powi(2))
                 .sum();
-            emulator.held_out_rms[o] = (squares / test.len().max(1) as f64).sqrt();
+            *rms = (squares / test.len().max(1) as f64).sqrt();
         }
-        Ok(emulator)
+        Ok(Self {
+            kind: "gaussian process: Matérn 5/2, a length scale per parameter shared by the \
+                   outputs, constant mean, estimated noise"
+                .into(),
+            length_scales: gp.length_scales.clone(),
+            signal_sd: gp.signal_sd.clone(),
+            noise_sd: gp.noise_sd.clone(),
+            held_out_rms,
+            fitted_on: train.len(),
+            held_out: test.len(),
+            gp,
+        })
+    }
+
+    /// A surface that is `values` everywhere, trusted exactly: a known answer for the
+    /// sampler's tests.
+    pub fn constant(values: &[f64]) -> Self {
+        Self {
+            kind: "constant".into(),
+            length_scales: Vec::new(),
+            signal_sd: vec![0.0; values.len()],
+            noise_sd: vec![0.0; values.len()],
+            held_out_rms: vec![0.0; values.len()],
+            fitted_on: 0,
+            held_out: 0,
+            gp: Gp::constant(values),
+        }
     }
 
     /// The emulated outputs at unit coordinates `u`.
     pub fn predict(&self, u: &[f64]) -> Vec<f64> {
-        let f = features(u);
-        self.coefficients
-            .iter()
-            .map(|c| c.iter().zip(&f).map(|(c, f)| c * f).sum())
-            .collect()
+        self.gp.predict(u)
     }
 }
 
@@ -141,7 +149,7 @@ mod tests {
     }
 
     #[test]
-    fn a_quadratic_is_recovered_exactly_and_its_held_out_error_is_zero() {
+    fn a_smooth_surface_is_emulated_and_its_held_out_error_is_small() {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(4);
         let truth = |u: &[f64]| vec![1.0 + 2.0 * u[0] - u[1] * u[2] + 0.5 * u[0] * u[0]];
         let sample = |rng: &mut rand_chacha::ChaCha8Rng, n| {
@@ -153,13 +161,13 @@ mod tests {
                 })
                 .collect::<Vec<_>>()
         };
-        let (train, test) = (sample(&mut rng, 30), sample(&mut rng, 10));
+        let (train, test) = (sample(&mut rng, 40), sample(&mut rng, 20));
         let e = Emulator::fit(&train, &test).unwrap();
-        assert!(e.held_out_rms[0] < 1e-9, "{:?}", e.held_out_rms);
-        // Too few points for 10 terms is an error, not a guess.
+        assert!(e.held_out_rms[0] < 0.01, "{:?}", e.held_out_rms);
+        // Too few points is an error, not a guess.
         assert_eq!(
             Emulator::fit(&train[..5], &test).unwrap_err(),
-            EmulatorError::TooFewPoints(5, 10)
+            EmulatorError::TooFewPoints(5, 15)
         );
     }
 }

@@ -7,6 +7,7 @@ pub mod calibrate;
 pub mod check;
 pub mod emulator;
 pub mod frequency_response;
+pub mod gaussian_process;
 pub mod grid;
 pub mod paper;
 pub mod posterior;

@@ -528,15 +528,7 @@ mod tests {
     fn on_a_flat_surface_the_posterior_is_the_prior_and_sigma_is_what_the_table_says() {
         // An emulator whose every output is ln 10 mm, exactly: the parameters are not
         // pinned at all, and with Table 1 all 10 mm, σ falls to its prior's low end.
-        let k = super::super::emulator::terms(UNCERTAIN.len());
-        let mut c = vec![0.0; k];
-        c[0] = 10f64.ln();
-        let emulator = Emulator {
-            coefficients: vec![c; 8],
-            held_out_rms: vec![0.0; 8],
-            fitted_on: k,
-            held_out: 0,
-        };
+        let emulator = Emulator::constant(&[10f64.ln(); 8]);
         let model = TableModel::new(&emulator, &[10.0; 8], None);
         let settings = SamplerSettings {
             walkers: 48,

@@ -372,8 +372,10 @@ pub fn markdown(f: &PosteriorFile) -> String {
     );
     s += &correlations_md(f);
     s += &format!(
-        "Emulator: a quadratic on {} design runs, {} held out ({} failed); held-out RMS of \
-         ln(real/emulated) per Vref: {}. Acceptance {:.3}.\n\n",
+        "Emulator: a {} on {} design runs, {} held out ({} failed); held-out RMS of \
+         ln(real/emulated) per Vref: {}. Length scales per parameter (unit coordinates; \
+         long: the errors hardly vary with it): {}. Acceptance {:.3}.\n\n",
+        f.emulator.kind,
         f.emulator.fitted_on,
         f.emulator.held_out,
         f.design_failed,
@@ -381,6 +383,12 @@ pub fn markdown(f: &PosteriorFile) -> String {
             .held_out_rms
             .iter()
             .map(|e| format!("{e:.3}"))
+            .collect::<Vec<_>>()
+            .join(", "),
+        UNCERTAIN
+            .iter()
+            .zip(&f.emulator.length_scales)
+            .map(|(p, l)| format!("{} {l:.2}", p.name))
             .collect::<Vec<_>>()
             .join(", "),
         f.chain.acceptance
