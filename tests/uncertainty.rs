@@ -200,6 +200,13 @@ fn a_sweep_at_posterior_samples_has_every_table_1_entry_inside_its_band() {
         "{}",
         rows[0]
     );
+    // report.html carries the same split, a row per cell.
+    let page = std::fs::read_to_string(out.join("report.html")).unwrap();
+    let section = &page[page
+        .find("id=\"sensitivities\"")
+        .expect("sensitivities section")..];
+    assert_eq!(section.matches("<td>scaglia2010</td>").count(), 8);
+    assert!(section.contains("<th>sigma</th>"));
     // The figure's lines are the bands' medians, and its caption says so.
     let svg = std::fs::read_to_string(out.join("max_error.svg")).unwrap();
     assert!(svg.contains("posterior predictive"), "caption");

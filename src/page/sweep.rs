@@ -6,7 +6,8 @@ use crate::figure::style::tick;
 use crate::figure::sweep::{LostRun, SweepStyle};
 use crate::figure::Drawn;
 use crate::study::sweep::{
-    band_cells, row_cells, PointResult, Row, StudyRecord, BAND_COLUMNS, COLUMNS,
+    band_cells, row_cells, share_cells, share_columns, PointResult, Row, StudyRecord, BAND_COLUMNS,
+    COLUMNS, SHARES_METHOD,
 };
 use maud::{html, Markup};
 
@@ -142,6 +143,32 @@ fn results_table(rows: &[Row]) -> Markup {
     }
 }
 
+/// `sweep --posterior`'s sensitivities, as `sensitivities.md` has them; nothing for a
+/// sweep without a posterior.
+fn sensitivities(rows: &[Row]) -> Markup {
+    let Some(columns) = share_columns(rows) else {
+        return html! {};
+    };
+    html! {
+        section #sensitivities {
+            h2 { "Sensitivities" }
+            p { (SHARES_METHOD) " As " code { "sensitivities.md" } "." }
+            table #shares {
+                tr {
+                    @for h in ["tracker", "plant", "To (s)", "Vref (m/s)"] { th { (h) } }
+                    @for c in &columns { th { (c) } }
+                }
+                @for r in rows.iter().filter(|r| r.band_shares.is_some()) {
+                    tr {
+                        td { (r.tracker) } td { (r.plant) } td { (r.to) } td { (r.vref) }
+                        @for v in share_cells(r, &columns) { (number(v.map(|v| 100.0 * v), 0)) }
+                    }
+                }
+            }
+        }
+    }
+}
+
 fn failures(p: &SweepPage) -> Markup {
     let failed: Vec<&PointResult> = p.results.iter().filter(|r| r.status != "done").collect();
     html! {
@@ -175,6 +202,7 @@ pub fn render(p: &SweepPage) -> String {
             p { "One row per tracker, plant, To and Vref, over its seeds, as " code { "table.csv" } " (hover a number for its full figure, kept in " code { "data-value" } ")." }
             (results_table(p.rows))
         }
+        (sensitivities(p.rows))
         section #failures { h2 { "Failed and lost points" } (failures(p)) }
     };
     document(&format!("tracksim sweep: {}", p.world), body)

@@ -514,32 +514,48 @@ fn band_shares(results: &[&PointResult]) -> Option<Vec<(String, f64)>> {
     Some(super::posterior::variance_shares(&names, &runs))
 }
 
+/// The heading of each share column of `sweep --posterior`'s sensitivities (`sigma` and
+/// the sampled fields, sorted), if any row has shares.
+pub fn share_columns(rows: &[Row]) -> Option<Vec<String>> {
+    let first = rows.iter().find_map(|r| r.band_shares.as_ref())?;
+    let mut names: Vec<String> = first.iter().map(|(n, _)| n.clone()).collect();
+    names.sort_unstable();
+    Some(names)
+}
+
+/// A row's share (0–1) in each of `columns`, if it has one there.
+pub fn share_cells(row: &Row, columns: &[String]) -> Vec<Option<f64>> {
+    columns
+        .iter()
+        .map(|c| {
+            row.band_shares
+                .as_ref()?
+                .iter()
+                .find(|(n, _)| n == c)
+                .map(|(_, v)| *v)
+        })
+        .collect()
+}
+
+/// What a share is, in words: the caption of the sensitivities in both files.
+pub const SHARES_METHOD: &str = "Shares of each cell's posterior predictive band (its \
+     log-variance), %: σ's is E(σ²); a parameter's, its first-order correlation ratio η² \
+     over four quantile bins of the cell's runs, scaled to the model's part (a first-order \
+     split: it need not sum to 100).";
+
 /// `sensitivities.md` of `sweep --posterior`: each cell's band split over σ and the
 /// parameters, in per cent, beside the table.
 pub fn sensitivities(rows: &[Row]) -> Option<String> {
-    let first = rows.iter().find_map(|r| r.band_shares.as_ref())?;
-    let mut names: Vec<&str> = first.iter().map(|(n, _)| n.as_str()).collect();
-    names.sort_unstable();
+    let names = share_columns(rows)?;
     let mut s = format!(
-        "Shares of each cell's posterior predictive band (its log-variance), %: σ's is E(σ²); a \
-         parameter's, its first-order correlation ratio η² over four quantile bins of the \
-         cell's runs, scaled to the model's part (a first-order split: it need not sum to \
-         100).\n\n| tracker | plant | To (s) | Vref (m/s) | {} |\n|{}\n",
+        "{SHARES_METHOD}\n\n| tracker | plant | To (s) | Vref (m/s) | {} |\n|{}\n",
         names.join(" | "),
         "---|".repeat(4 + names.len())
     );
-    for r in rows {
-        let Some(shares) = &r.band_shares else {
-            continue;
-        };
-        let cells: Vec<String> = names
+    for r in rows.iter().filter(|r| r.band_shares.is_some()) {
+        let cells: Vec<String> = share_cells(r, &names)
             .iter()
-            .map(|n| {
-                shares
-                    .iter()
-                    .find(|(m, _)| m == n)
-                    .map_or_else(|| "—".into(), |(_, v)| format!("{:.0}", 100.0 * v))
-            })
+            .map(|v| v.map_or_else(|| "—".into(), |v| format!("{:.0}", 100.0 * v)))
             .collect();
         s += &format!(
             "| {} | {} | {} | {} | {} |\n",
