@@ -554,8 +554,9 @@ fn the_identified_models_frequency_response_is_its_closed_form() {
             let w = std::f64::consts::TAU * f;
             let gain = 1.0 / (inertia * w).hypot(damping);
             let phase = -(inertia * w).atan2(damping).to_degrees();
-            // The command waits for the next 5 ms servo cycle: up to 360°·f·5 ms more lag.
-            let servo_lag = 360.0 * f * 0.005;
+            // The command waits for the next 5 ms servo cycle (2.5 ms on average) and is
+            // read at the next 1 ms tick: 360°·f·3.5 ms more lag at most.
+            let servo_lag = 360.0 * f * 0.0035;
             eprintln!("{velocity_loop:?} {f} Hz: {measured:?}, closed form {gain:.4} {phase:.2}°");
             assert!(
                 (measured.gain / gain - 1.0).abs() < 0.01,

@@ -224,6 +224,8 @@ fn a_sweep_at_posterior_samples_has_every_table_1_entry_inside_its_band() {
         stderr.contains("4 done, 0 failed, 0 already done"),
         "{stderr}"
     );
+    // Four runs a cell are too few to split: no split is left beside the new table.
+    assert!(!out.join("sensitivities.md").exists());
     // A file that is not a posterior is bad input.
     let o = tracksim(&[
         "sweep",
@@ -233,4 +235,107 @@ fn a_sweep_at_posterior_samples_has_every_table_1_entry_inside_its_band() {
     ]);
     assert_eq!(o.status.code(), Some(2));
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_budget_with_a_posterior_has_the_bands_split_beside_the_mechanisms() {
+    let dir = scratch("uncertainty", "budget");
+    small(&dir, "5", "200", &["--samples", "8"]);
+    let out = dir.join("budget-sweep");
+    let o = circle_sweep(
+        &dir.join("posterior.json"),
+        &out,
+        &["--budget", "--vref", "0.3", "--samples", "8"],
+    );
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let text = std::fs::read_to_string(out.join("budget.md")).unwrap();
+    assert_eq!(String::from_utf8_lossy(&o.stdout), text);
+    // The mechanisms' table first, as without a posterior ...
+    let all_on = text.lines().find(|l| l.starts_with("| all on |")).unwrap();
+    let (head, posterior) = text.split_once("## At the posterior's samples").unwrap();
+    assert!(head.contains(all_on) && head.contains("| all off |"));
+    // ... then the band of the one cell, from its eight runs at posterior samples ...
+    let band: Vec<f64> = posterior
+        .lines()
+        .find(|l| l.starts_with("| scaglia2010 | physics | 0.1 | 0.3 | ") && l.contains('/'))
+        .unwrap()
+        .split('|')
+        .nth(5)
+        .unwrap()
+        .split('/')
+        .map(|v| v.trim().parse().unwrap())
+        .collect();
+    assert!(
+        band[0] <= band[1] && band[1] <= band[2] && band[0] > 0.0,
+        "{band:?}"
+    );
+    let runs = std::fs::read_dir(out.join("budget").join("posterior").join("points"))
+        .unwrap()
+        .count();
+    assert_eq!(runs, 8);
+    // ... and its split over σ and the parameters.
+    let shares = posterior
+        .lines()
+        .find(|l| l.starts_with("| scaglia2010 | physics | 0.1 | 0.3 |") && !l.contains('/'))
+        .unwrap();
+    assert_eq!(shares.split('|').count(), 4 + 9 + 2, "{shares}");
+    // A shard's budget has the bands of its own cells, each from all its samples.
+    for shard in ["0/2", "1/2"] {
+        let out = dir.join(format!("shard-{}", &shard[..1]));
+        let o = circle_sweep(
+            &dir.join("posterior.json"),
+            &out,
+            &[
+                "--budget",
+                "--vref",
+                "0.1:0.4:0.1",
+                "--samples",
+                "8",
+                "--shard",
+                shard,
+            ],
+        );
+        assert_eq!(
+            o.status.code(),
+            Some(0),
+            "{}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let text = std::fs::read_to_string(out.join("budget.md")).unwrap();
+        let (head, posterior) = text.split_once("## At the posterior's samples").unwrap();
+        let own: Vec<String> = head
+            .lines()
+            .next()
+            .unwrap()
+            .split("To ")
+            .skip(1)
+            .map(|c| {
+                c.split(':')
+                    .next()
+                    .unwrap()
+                    .replace(" s, ", " | ")
+                    .replace(" m/s", "")
+            })
+            .collect();
+        let banded: Vec<String> = posterior
+            .lines()
+            .filter(|l| l.starts_with("| scaglia2010 | physics |") && l.contains('/'))
+            .map(|l| {
+                l.split('|')
+                    .skip(3)
+                    .take(2)
+                    .map(str::trim)
+                    .collect::<Vec<_>>()
+                    .join(" | ")
+            })
+            .collect();
+        assert!(!own.is_empty());
+        assert_eq!(own, banded, "{text}");
+        assert!(!posterior.contains("No split"), "{posterior}");
+    }
 }

@@ -71,7 +71,9 @@ pub(crate) struct SweepArgs {
     /// Run every point at posterior samples of `calibrate --uncertainty`'s posterior.json:
     /// the tables gain its posterior predictive band (5, 50, 95 %, with Monte Carlo
     /// standard errors), the JSON rows `max_error_band_m`.
-    #[arg(long, value_name = "FILE", conflicts_with = "budget")]
+    /// With --budget: the budget's points run once more at its samples, and budget.md
+    /// gains their bands and the bands' split beside the mechanisms' table.
+    #[arg(long, value_name = "FILE")]
     posterior: Option<PathBuf>,
     /// With --posterior: the samples each point runs at, evenly over the file's.
     #[arg(long, default_value_t = 64, requires = "posterior", value_parser = clap::value_parser!(u64).range(1..=10_000))]
@@ -197,6 +199,9 @@ pub(crate) fn sweep(mut args: SweepArgs, context: &super::Context) -> Result<Out
 struct Plan {
     study: sweep::Study,
     points: Vec<grid::GridPoint>,
+    /// With `--budget --posterior`: this shard's points at the posterior's samples, run
+    /// after the budget's variants.
+    posterior_points: Option<Vec<grid::GridPoint>>,
     out: PathBuf,
     options: sweep::RunOptions,
 }
@@ -235,6 +240,7 @@ fn plan(args: &SweepArgs, context: &super::Context) -> Result<Plan> {
     .map_err(bad)?;
     let study = sweep::Study::of(&world, sets);
     let mut all = grid::grid(world.name(), &axes, &study.variant_id());
+    let mut posterior_points = None;
     if let Some(path) = &args.posterior {
         let draws = posterior_draws(path, args.samples)?;
         if all.len().saturating_mul(draws.len()) as u64 > grid::MAX_POINTS {
@@ -245,12 +251,18 @@ fn plan(args: &SweepArgs, context: &super::Context) -> Result<Plan> {
             )))
             .into());
         }
-        all = grid::at_posterior(all, &draws);
+        if args.budget {
+            // A cell's samples stay with the shard that runs the cell's budget.
+            posterior_points = Some(grid::at_posterior(shard.select(all.clone()), &draws));
+        } else {
+            all = grid::at_posterior(all, &draws);
+        }
     }
     let points = shard.select(all);
     Ok(Plan {
         study,
         points,
+        posterior_points,
         out: args
             .out
             .clone()
@@ -313,15 +325,22 @@ fn budget(plan: &Plan) -> Result<Outcome> {
     let Plan {
         study,
         points,
+        posterior_points,
         out,
         options,
     } = plan;
-    let budget = budget::run(study, points, out, *options, &progress::Progress::bar).map_err(
-        |e| match e {
-            budget::BudgetError::BadPoint(e) => anyhow::Error::new(BadInput(e)),
-            budget::BudgetError::Io(e) => e.into(),
-        },
-    )?;
+    let budget = budget::run(
+        study,
+        points,
+        posterior_points.as_deref(),
+        out,
+        *options,
+        &progress::Progress::bar,
+    )
+    .map_err(|e| match e {
+        budget::BudgetError::BadPoint(e) => anyhow::Error::new(BadInput(e)),
+        budget::BudgetError::Io(e) => e.into(),
+    })?;
     print!("{}", budget.markdown());
     Ok(if budget.failed > 0 {
         Outcome::IoError
@@ -337,6 +356,7 @@ fn run_grid(plan: &Plan, figures: &FigureArgs, json: bool) -> Result<Outcome> {
         points,
         out,
         options,
+        ..
     } = plan;
     // Every point's world checked before any runs: a bad --to or --set is bad input, not
     // a sweep of failed points.

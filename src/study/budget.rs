@@ -5,6 +5,12 @@
 //! `<out>/budget/<variant>/`; `<out>/budget.md` tabulates the max error by odometry and
 //! by truth per To and Vref, a row per variant. The effects are the `[dynamics]`
 //! switches and the host–robot link (off: `mode = "ideal"`).
+//!
+//! With a posterior (`sweep --budget --posterior FILE`), the same points run once more at
+//! its samples, every effect on, into `<out>/budget/posterior/`, and `budget.md` gains
+//! their predictive bands and the bands' split over σ and the parameters
+//! (`sweep::sensitivities`) beside the mechanisms' table: what makes the error, and what
+//! the uncertainty about it is made of.
 
 use super::grid::GridPoint;
 use super::sweep::{self, cell, Row, RunOptions, Setting, Study};
@@ -42,34 +48,86 @@ pub trait Bar: Sync {
 pub struct Budget {
     /// (variant name, its table), in the order of [`variants`].
     pub tables: Vec<(String, Vec<Row>)>,
+    /// The table of the points at posterior samples, every effect on, if a posterior was
+    /// given: its rows carry the bands and their shares.
+    pub posterior: Option<Vec<Row>>,
     /// Points that failed to run, over every variant.
     pub failed: usize,
 }
 
 impl Budget {
-    /// The budget table, as `budget.md` holds it.
+    /// The budget table, as `budget.md` holds it, with the posterior's bands and their
+    /// split below it when there is one.
     pub fn markdown(&self) -> String {
-        markdown(&self.tables)
+        let mut s = markdown(&self.tables);
+        if let Some(rows) = &self.posterior {
+            s += &posterior_markdown(rows);
+        }
+        s
     }
+}
+
+/// The posterior's part of `budget.md`: each cell's band, then its split.
+fn posterior_markdown(rows: &[Row]) -> String {
+    let mut s = String::from(
+        "\n## At the posterior's samples, every effect on\n\n\
+         Posterior predictive band of the max error by odometry, mm (5 / 50 / 95 %):\n\n\
+         | tracker | plant | To (s) | Vref (m/s) | band |\n|---|---|---|---|---|\n",
+    );
+    for r in rows {
+        let band = r.max_error_band_m.map_or_else(
+            || "—".to_string(),
+            |b| {
+                format!(
+                    "{} / {} / {}",
+                    cell(Some(1e3 * b[0])),
+                    cell(Some(1e3 * b[1])),
+                    cell(Some(1e3 * b[2]))
+                )
+            },
+        );
+        s += &format!(
+            "| {} | {} | {} | {} | {band} |\n",
+            r.tracker, r.plant, r.to, r.vref
+        );
+    }
+    s += "\n";
+    s += &sweep::sensitivities(rows).unwrap_or_else(|| {
+        "No split of the bands: it needs 8 or more runs at posterior samples per cell \
+         (--samples).\n"
+            .into()
+    });
+    s
 }
 
 /// Runs the budget of `study`'s physics points among `points` into `out`, showing each
 /// variant's progress on the bar `bar_for(variant, points)` gives, and writes
-/// `budget.md`. A variant's points are checked just before it runs.
+/// `budget.md`. A variant's points are checked just before it runs. `posterior`: the
+/// same points at posterior samples (`grid::at_posterior`), run last, every effect on.
 pub fn run<B: Bar>(
     study: &Study,
     points: &[GridPoint],
+    posterior: Option<&[GridPoint]>,
     out: &Path,
     options: RunOptions,
     bar_for: &dyn Fn(&str, u64) -> B,
 ) -> Result<Budget, BudgetError> {
-    let physics: Vec<GridPoint> = points
-        .iter()
-        .filter(|p| p.plant == PlantName::PHYSICS)
-        .cloned()
-        .collect();
+    let physics_of = |points: &[GridPoint]| -> Vec<GridPoint> {
+        points
+            .iter()
+            .filter(|p| p.plant == PlantName::PHYSICS)
+            .cloned()
+            .collect()
+    };
+    let physics = physics_of(points);
+    // The posterior's points are checked with the rest, before anything runs.
+    let drawn = posterior.map(physics_of);
+    if let Some(drawn) = &drawn {
+        study.check(drawn).map_err(BudgetError::BadPoint)?;
+    }
     let mut budget = Budget {
         tables: Vec::new(),
+        posterior: None,
         failed: 0,
     };
     for (name, variant_sets) in variants() {
@@ -92,6 +150,19 @@ pub fn run<B: Bar>(
             &study.registry,
         )?;
         budget.tables.push((name, rows));
+    }
+    if let Some(drawn) = drawn {
+        let dir = out.join("budget").join("posterior");
+        let bar = bar_for("posterior", drawn.len() as u64);
+        budget.failed += sweep::run(study, &drawn, &dir, options, &|l: &str| bar.step(l))?.failed;
+        bar.finish();
+        let rows = sweep::write_tables(
+            std::slice::from_ref(&dir),
+            &dir,
+            Some(&drawn),
+            &study.registry,
+        )?;
+        budget.posterior = Some(rows);
     }
     crate::output::write_whole(&out.join(BUDGET_FILE), budget.markdown())?;
     Ok(budget)

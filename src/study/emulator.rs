@@ -9,9 +9,10 @@
 //! the likelihood's variance: the sampler is told how far to trust the surface. Bands
 //! are never computed on it (`uncertainty.rs` runs the plant).
 //!
-//! Until 0.3 this was a full quadratic (45 terms in 8 dimensions): the surface has a
-//! ridge along two parameters that a quadratic cannot bend to, and its held-out RMS log
-//! error was 0.43–0.64 against the GP's 0.2–0.3 on the same design.
+//! Its first version was a full quadratic (45 terms in 8 dimensions): the surface bends
+//! sharply along two parameters (the GP's length scales for them are 0.2–0.5 of the
+//! prior's width), which a quadratic cannot follow, and its held-out RMS log error was
+//! 0.43–0.64 against the GP's 0.18–0.27 on the same default design.
 
 use super::gaussian_process::Gp;
 use rand::{Rng, RngExt};
@@ -42,7 +43,9 @@ pub fn min_points(dims: usize) -> usize {
 }
 
 /// The fitted surface and its held-out error.
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+/// Written to posterior.json, never read back: the file holds what the surface was (its
+/// hyperparameters and held-out error), and the seed and the world re-make the surface.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Emulator {
     /// What the surface is.
     pub kind: String,
@@ -59,8 +62,7 @@ pub struct Emulator {
     pub fitted_on: usize,
     /// Held-out points.
     pub held_out: usize,
-    /// The fitted GP itself (its design and weights), not written to posterior.json: the
-    /// seed and the world re-make it.
+    /// The fitted GP itself (its design and weights), not written to posterior.json.
     #[serde(skip)]
     gp: Gp,
 }

@@ -56,7 +56,8 @@ pub struct FrequencyPoint {
     pub frequency_hz: f64,
     /// |Y/X| at f.
     pub gain: f64,
-    /// arg(Y/X) at f, degrees (negative: the response lags).
+    /// arg(Y/X) at f, degrees, in (−180°, 180°] (negative: the response lags; a lag past
+    /// 180° wraps to positive).
     pub phase_deg: f64,
     /// RMS of the fit's residual over the amplitude: 0 for a linear loop.
     pub distortion: f64,
@@ -121,7 +122,8 @@ fn fit(samples: &[(f64, f64)], omega: f64, amplitude: f64, frequency_hz: f64) ->
         .clone()
         .svd(true, true)
         .solve(&y, 1e-12)
-        .unwrap_or_else(|_| DVector::zeros(4));
+        // A fit that cannot be solved says so: NaN, not a gain of 0.
+        .unwrap_or_else(|_| DVector::from_element(4, f64::NAN));
     let residual = &y - &x * &coefficients;
     let (c, d) = (coefficients[2], coefficients[3]);
     FrequencyPoint {

@@ -481,7 +481,7 @@ pub struct Row {
 }
 
 /// The band's variance split over a cell's runs at posterior samples; `None` if there
-/// are none, or their samples do not set the same fields.
+/// are fewer than 8, or their samples do not set the same fields.
 fn band_shares(results: &[&PointResult]) -> Option<Vec<(String, f64)>> {
     let drawn: Vec<(&super::grid::PosteriorDraw, f64)> = results
         .iter()
@@ -511,7 +511,9 @@ fn band_shares(results: &[&PointResult]) -> Option<Vec<(String, f64)>> {
         .zip(&values)
         .map(|((d, m), v)| (v.as_slice(), d.sigma, *m))
         .collect();
-    Some(super::posterior::variance_shares(&names, &runs))
+    // Fewer runs than the split's bins can hold give no split, not an empty one.
+    let shares = super::posterior::variance_shares(&names, &runs);
+    (!shares.is_empty()).then_some(shares)
 }
 
 /// The heading of each share column of `sweep --posterior`'s sensitivities (`sigma` and
@@ -835,8 +837,15 @@ pub fn write_tables_of(
     std::fs::create_dir_all(out)?;
     crate::output::write_whole(&out.join("table.md"), markdown(&rows))?;
     crate::output::write_whole(&out.join("table.csv"), csv(&rows))?;
-    if let Some(md) = sensitivities(&rows) {
-        crate::output::write_whole(&out.join("sensitivities.md"), md)?;
+    let shares = out.join("sensitivities.md");
+    match sensitivities(&rows) {
+        Some(md) => crate::output::write_whole(&shares, md)?,
+        // A split left from an earlier sweep into this directory would sit beside a
+        // table it is not of.
+        None => match std::fs::remove_file(&shares) {
+            Err(e) if e.kind() != std::io::ErrorKind::NotFound => return Err(e),
+            _ => {}
+        },
     }
     Ok(rows)
 }

@@ -72,7 +72,7 @@ pub struct Band {
 }
 
 /// What `calibrate --uncertainty` writes to posterior.json.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct PosteriorFile {
     /// The tracksim version that wrote it.
     pub tracksim: String,
