@@ -237,24 +237,27 @@ fn a_sweep_at_posterior_samples_has_every_table_1_entry_inside_its_band() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// `sweep --budget` of the circle at samples of `posterior` into `out`: its budget.md,
+/// which it also printed, after a clean exit.
+fn budget_at(posterior: &Path, out: &Path, extra: &[&str]) -> String {
+    let o = circle_sweep(posterior, out, &[&["--budget"], extra].concat());
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(0), "{stderr}");
+    let text = std::fs::read_to_string(out.join("budget.md")).unwrap();
+    assert_eq!(String::from_utf8_lossy(&o.stdout), text);
+    text
+}
+
 #[test]
 fn a_budget_with_a_posterior_has_the_bands_split_beside_the_mechanisms() {
     let dir = scratch("uncertainty", "budget");
     small(&dir, "5", "200", &["--samples", "8"]);
     let out = dir.join("budget-sweep");
-    let o = circle_sweep(
+    let text = budget_at(
         &dir.join("posterior.json"),
         &out,
-        &["--budget", "--vref", "0.3", "--samples", "8"],
+        &["--vref", "0.3", "--samples", "8"],
     );
-    assert_eq!(
-        o.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    let text = std::fs::read_to_string(out.join("budget.md")).unwrap();
-    assert_eq!(String::from_utf8_lossy(&o.stdout), text);
     // The mechanisms' table first, as without a posterior ...
     let all_on = text.lines().find(|l| l.starts_with("| all on |")).unwrap();
     let (head, posterior) = text.split_once("## At the posterior's samples").unwrap();
@@ -287,26 +290,11 @@ fn a_budget_with_a_posterior_has_the_bands_split_beside_the_mechanisms() {
     // A shard's budget has the bands of its own cells, each from all its samples.
     for shard in ["0/2", "1/2"] {
         let out = dir.join(format!("shard-{}", &shard[..1]));
-        let o = circle_sweep(
+        let text = budget_at(
             &dir.join("posterior.json"),
             &out,
-            &[
-                "--budget",
-                "--vref",
-                "0.1:0.4:0.1",
-                "--samples",
-                "8",
-                "--shard",
-                shard,
-            ],
+            &["--vref", "0.1:0.4:0.1", "--samples", "8", "--shard", shard],
         );
-        assert_eq!(
-            o.status.code(),
-            Some(0),
-            "{}",
-            String::from_utf8_lossy(&o.stderr)
-        );
-        let text = std::fs::read_to_string(out.join("budget.md")).unwrap();
         let (head, posterior) = text.split_once("## At the posterior's samples").unwrap();
         let own: Vec<String> = head
             .lines()
@@ -338,4 +326,5 @@ fn a_budget_with_a_posterior_has_the_bands_split_beside_the_mechanisms() {
         assert_eq!(own, banded, "{text}");
         assert!(!posterior.contains("No split"), "{posterior}");
     }
+    let _ = std::fs::remove_dir_all(&dir);
 }
