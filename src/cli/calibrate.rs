@@ -48,7 +48,7 @@ pub(crate) struct CalibrateArgs {
     #[arg(long, value_name = "S", requires = "uncertainty", value_parser = table_sigma)]
     table_sigma: Option<f64>,
     /// With --uncertainty: design runs (× 8 Vref) the emulator is fitted on (at most
-    /// 1000: the Gaussian process's fit grows as the cube of it, about 30 s at 400).
+    /// 1000: the Gaussian process's fit grows as the cube of it: 19 s at 400).
     #[arg(long, default_value_t = 400, requires = "uncertainty", value_parser = clap::value_parser!(u64).range(40..=1_000))]
     design: u64,
     /// With --uncertainty: design runs held out to measure the emulator's error.

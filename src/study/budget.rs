@@ -139,33 +139,50 @@ pub fn run<B: Bar>(
         };
         variant.check(&physics).map_err(BudgetError::BadPoint)?;
         let dir = out.join("budget").join(name.replace(' ', "_"));
-        let bar = bar_for(&name, physics.len() as u64);
-        budget.failed +=
-            sweep::run(&variant, &physics, &dir, options, &|l: &str| bar.step(l))?.failed;
-        bar.finish();
-        let rows = sweep::write_tables(
-            std::slice::from_ref(&dir),
+        let rows = run_part(
+            &variant,
+            &physics,
             &dir,
-            Some(&physics),
-            &study.registry,
+            options,
+            &bar_for(&name, physics.len() as u64),
+            &mut budget.failed,
         )?;
         budget.tables.push((name, rows));
     }
     if let Some(drawn) = drawn {
         let dir = out.join("budget").join("posterior");
         let bar = bar_for("posterior", drawn.len() as u64);
-        budget.failed += sweep::run(study, &drawn, &dir, options, &|l: &str| bar.step(l))?.failed;
-        bar.finish();
-        let rows = sweep::write_tables(
-            std::slice::from_ref(&dir),
+        budget.posterior = Some(run_part(
+            study,
+            &drawn,
             &dir,
-            Some(&drawn),
-            &study.registry,
-        )?;
-        budget.posterior = Some(rows);
+            options,
+            &bar,
+            &mut budget.failed,
+        )?);
     }
     crate::output::write_whole(&out.join(BUDGET_FILE), budget.markdown())?;
     Ok(budget)
+}
+
+/// One part of the budget (a variant, or the posterior's samples): `points` of `study`
+/// run into `dir` on `bar`, their failures added to `failed`, and their table.
+fn run_part<B: Bar>(
+    study: &Study,
+    points: &[GridPoint],
+    dir: &Path,
+    options: RunOptions,
+    bar: &B,
+    failed: &mut usize,
+) -> Result<Vec<Row>, BudgetError> {
+    *failed += sweep::run(study, points, dir, options, &|l: &str| bar.step(l))?.failed;
+    bar.finish();
+    Ok(sweep::write_tables(
+        std::slice::from_ref(&dir.to_path_buf()),
+        dir,
+        Some(points),
+        &study.registry,
+    )?)
 }
 
 /// The error budget's variants: every effect on, each off alone, each on alone, all off.

@@ -83,11 +83,9 @@ impl Emulator {
     ) -> Result<Self, EmulatorError> {
         let dims = train.first().map_or(0, |(u, _)| u.len());
         let outputs = train.first().map_or(0, |(_, y)| y.len());
-        if train.len() < min_points(dims) || train.is_empty() {
-            return Err(EmulatorError::TooFewPoints(
-                train.len(),
-                min_points(dims).max(1),
-            ));
+        let needed = min_points(dims).max(1);
+        if train.len() < needed {
+            return Err(EmulatorError::TooFewPoints(train.len(), needed));
         }
         let (inputs, values): (Vec<Vec<f64>>, Vec<Vec<f64>>) = train.iter().cloned().unzip();
         let gp = Gp::fit(&inputs, &values);
